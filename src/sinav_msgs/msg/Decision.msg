@@ -1,0 +1,13 @@
+# One decision of the RL agent or of the shared-intelligence fusion.
+Header header
+# Sources: rl = the DDPG actor alone, si = the shared-intelligence fusion (with or without the RL
+# grid), user = the user's command alone. (String constants take the rest of the line verbatim.)
+string SOURCE_RL=rl
+string SOURCE_SI=si
+string SOURCE_USER=user
+string source
+uint32 episode
+uint32 step
+float32[] state            # the state the decision was made from
+float32[] action           # (dx, dy) subgoal offset [m], world-aligned, relative to the robot
+geometry_msgs/Pose subgoal # subgoal pose in header.frame_id

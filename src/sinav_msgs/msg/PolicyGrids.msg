@@ -1,0 +1,5 @@
+# The shared-intelligence policy grids of one decision (DESIGN.md §9), for inspection and bags.
+Header header
+nav_msgs/MapMetaData info  # geometry shared by every grid (same as the local costmap)
+string[] names             # one name per grid, e.g. obstacle, distance, direction, user, rl, fused
+FloatGrid[] grids          # grids[i] belongs to names[i]; values in [0, 1]
