@@ -1,0 +1,86 @@
+"""The TIAGo (PMB2) base and its sensors, as numbers (DESIGN.md §3)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+__all__ = ["Pose2D", "RobotParams", "LaserParams", "SonarParams", "OdometryNoise", "SimConfig"]
+
+
+class Pose2D(NamedTuple):
+    x: float
+    y: float
+    yaw: float
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    radius: float = 0.27              # footprint circle [m]
+    height: float = 0.3               # collision cylinder height [m] (obstacles are taller)
+    mass: float = 45.0                # [kg]
+    wheel_radius: float = 0.0985      # [m] (documented; the drive is modelled as a planar motor)
+    wheel_separation: float = 0.4044  # [m]
+    v_min: float = -0.2               # [m/s]
+    v_max: float = 1.0                # [m/s]
+    accel_max: float = 1.0            # [m/s^2]
+    w_max: float = 2.09               # [rad/s] (120 deg/s)
+    alpha_max: float = 2.09           # [rad/s^2]
+    cmd_timeout: float = 0.25         # [s] without a command the base stops
+
+
+@dataclass(frozen=True)
+class LaserParams:
+    rate: float = 10.0                      # [Hz]
+    fov: float = math.radians(220.0)        # centred on the heading
+    beams: int = 667
+    range_min: float = 0.05                 # [m]
+    range_max: float = 10.0                 # [m]
+    noise_std: float = 0.01                 # Gaussian range noise [m]
+    mount_x: float = 0.202                  # base_laser_link in base_footprint [m]
+    frame_id: str = "base_laser_link"
+
+    @property
+    def angle_min(self) -> float:
+        return -self.fov / 2
+
+    @property
+    def angle_increment(self) -> float:
+        return self.fov / (self.beams - 1)
+
+
+@dataclass(frozen=True)
+class SonarParams:
+    """The 3 rear sonars: each returns the nearest echo inside its cone."""
+
+    rate: float = 10.0
+    yaws: tuple[float, ...] = (math.radians(150.0), math.radians(180.0), math.radians(-150.0))
+    mount_radius: float = 0.25              # sonars sit on the base's rim [m]
+    fov: float = 0.5                        # cone opening [rad]
+    rays_per_cone: int = 7
+    range_min: float = 0.03
+    range_max: float = 1.0
+    noise_std: float = 0.01
+    frame_ids: tuple[str, ...] = ("base_sonar_01_link", "base_sonar_02_link", "base_sonar_03_link")
+
+
+@dataclass(frozen=True)
+class OdometryNoise:
+    """Wheel odometry errors: relative (multiplicative) noise per tick and a constant yaw drift."""
+
+    linear_std: float = 0.0    # fraction of the distance travelled
+    angular_std: float = 0.0   # fraction of the angle turned
+    yaw_drift: float = 0.0     # [rad/s]
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    dt: float = 0.02                           # physics tick = base controller period (50 Hz)
+    robot: RobotParams = field(default_factory=RobotParams)
+    laser: LaserParams = field(default_factory=LaserParams)
+    sonar: SonarParams = field(default_factory=SonarParams)
+    odometry: OdometryNoise = field(default_factory=OdometryNoise)
+    sensors: bool = True                       # compute laser and sonar at their rates
+    collision_ends_run: bool = False           # halt the robot at its first collision until reset
+    start_clearance: float = 0.1               # free space around the footprint for sampled poses [m]
