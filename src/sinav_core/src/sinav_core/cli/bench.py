@@ -1,0 +1,39 @@
+"""``sinav bench``: speed and quality figures, printed (``--json``: one JSON object)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+__all__ = ["register"]
+
+
+def _print(result: dict, as_json: bool) -> int:
+    if as_json:
+        print(json.dumps(result))
+    else:
+        print(json.dumps(result, indent=2))
+    return 0
+
+
+def _sim(args: argparse.Namespace) -> int:
+    from sinav_sim.bench import bench_sim
+
+    return _print(bench_sim(tuple(args.worlds.split(",")), args.seconds, args.seed), args.json)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("bench", help="benchmarks that print their figures (JSON)",
+                                   description="Benchmarks. Each prints its figures; --json prints one JSON "
+                                               "object on one line for scripts.")
+    bench_sub = parser.add_subparsers(title="benchmarks", metavar="BENCH", required=True)
+    sim = bench_sub.add_parser(
+        "sim", help="simulator real-time factor (physics only; physics + laser + sonars)",
+        description="Real-time factor of the simulator in one process: simulated seconds per wall second, "
+                    "with physics only (rtf_physics) and with the laser and sonars at their rates "
+                    "(rtf_sensors). Top-level figures are the minimum over the worlds.")
+    sim.add_argument("--worlds", default="office,dynamic_1", help="comma-separated world names or paths")
+    sim.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per run")
+    sim.add_argument("--seed", type=int, default=0)
+    sim.add_argument("--json", action="store_true", help="one JSON object on one line")
+    sim.set_defaults(handler=_sim)

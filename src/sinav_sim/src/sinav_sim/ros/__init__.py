@@ -1,0 +1,1 @@
+"""ROS adapters of sinav_sim (the only modules here that import rospy)."""

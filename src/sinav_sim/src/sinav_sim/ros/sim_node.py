@@ -1,0 +1,215 @@
+"""ROS adapter of the simulator: publishes /clock, sensors, odometry, tf and events; takes cmd_vel.
+
+Parameters (private, read once at start):
+  ~world (str, "office")        shipped world name or YAML path
+  ~seed (int, 0)                seed of every random source
+  ~rate (float, 1.0)            real-time factor: 1 = real time, 5 = five times faster, 0 = as fast as possible
+  ~collision_ends_run (bool, false)  halt the robot at its first collision until ~reset
+  ~laser_noise (float, 0.01)    laser range noise std [m]
+  ~odom_linear_noise, ~odom_angular_noise (float, 0.0)  relative odometry noise per tick
+  ~odom_yaw_drift (float, 0.0)  odometry yaw drift [rad/s]
+  ~start_pose ([x, y, yaw], none)  start here instead of sampling the world's start region
+
+Simulated time is published on /clock and never runs backwards: a reset restarts the world's own
+clock (moving obstacles back to their path starts) but /clock keeps counting. map -> odom comes from
+the simulator's ground truth (perfect localisation); odometry restarts at the origin on reset and
+teleport, which nodes see as a RESET event on /sinav/event.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import rospy
+from geometry_msgs.msg import Quaternion, TransformStamped, Twist
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan as LaserScanMsg, Range
+from sinav_msgs.msg import Event
+from sinav_msgs.srv import Reset, ResetResponse, Teleport, TeleportResponse
+from tf2_msgs.msg import TFMessage
+
+from sinav_sim.robot import LaserParams, OdometryNoise, Pose2D, SimConfig
+from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SimulatorError, SonarScan
+from sinav_sim.world import WorldError, load_world
+
+__all__ = ["SimNode", "main"]
+
+
+def _quaternion(yaw: float) -> Quaternion:
+    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+
+
+def _transform(stamp: rospy.Time, parent: str, child: str, x: float, y: float, yaw: float) -> TransformStamped:
+    msg = TransformStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = parent
+    msg.child_frame_id = child
+    msg.transform.translation.x = x
+    msg.transform.translation.y = y
+    msg.transform.rotation = _quaternion(yaw)
+    return msg
+
+
+class SimNode:
+    def __init__(self) -> None:
+        world = load_world(rospy.get_param("~world", "office"))
+        config = SimConfig(
+            laser=LaserParams(noise_std=float(rospy.get_param("~laser_noise", 0.01))),
+            odometry=OdometryNoise(float(rospy.get_param("~odom_linear_noise", 0.0)),
+                                   float(rospy.get_param("~odom_angular_noise", 0.0)),
+                                   float(rospy.get_param("~odom_yaw_drift", 0.0))),
+            collision_ends_run=bool(rospy.get_param("~collision_ends_run", False)))
+        self.rate = float(rospy.get_param("~rate", 1.0))
+        self.start_pose = rospy.get_param("~start_pose", None)
+        self.sim = Simulator(world, config, seed=int(rospy.get_param("~seed", 0)))
+        if self.start_pose is not None:
+            self.sim.reset(pose=Pose2D(*map(float, self.start_pose)))
+        self.lock = threading.Lock()
+        self.clock_offset = 0.0   # /clock = offset + the world's own time, so /clock never runs backwards
+
+        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
+        self.scan_pub = rospy.Publisher("/scan", LaserScanMsg, queue_size=5)
+        self.sonar_pub = rospy.Publisher("/sonar_base", Range, queue_size=10)
+        self.odom_pub = rospy.Publisher("/mobile_base_controller/odom", Odometry, queue_size=10)
+        self.truth_pub = rospy.Publisher("/sinav/ground_truth", Odometry, queue_size=10)
+        self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=10)
+        self.event_pub = rospy.Publisher("/sinav/event", Event, queue_size=20)
+        self.static_tf_pub = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+        rospy.Subscriber("/mobile_base_controller/cmd_vel", Twist, self._on_cmd_vel, queue_size=1)
+        rospy.Service("~reset", Reset, self._on_reset)
+        rospy.Service("~teleport", Teleport, self._on_teleport)
+        self._publish_static_tf()
+        rospy.loginfo("sinav_sim: world '%s' (%s), real-time factor %s, start %s", world.name, world.source,
+                      self.rate or "max", self.sim.pose)
+
+    # --- inputs ----------------------------------------------------------------------------------------
+
+    def _on_cmd_vel(self, msg: Twist) -> None:
+        with self.lock:
+            try:
+                self.sim.set_command(msg.linear.x, msg.angular.z)
+            except ValueError as exc:
+                rospy.logwarn_throttle(5.0, f"sinav_sim: dropped cmd_vel: {exc}")
+
+    def _on_reset(self, request) -> ResetResponse:
+        with self.lock:
+            self.clock_offset += self.sim.time
+            try:
+                pose = self.sim.reset(seed=None if request.seed < 0 else int(request.seed),
+                                      pose=None if self.start_pose is None else Pose2D(*map(float, self.start_pose)))
+            except SimulatorError as exc:
+                return ResetResponse(success=False, message=str(exc))
+            self._publish_event(Event.RESET, pose, "reset")
+        return ResetResponse(success=True, message=f"reset: robot at ({pose.x:.3f}, {pose.y:.3f}, {pose.yaw:.3f})")
+
+    def _on_teleport(self, request) -> TeleportResponse:
+        pose = Pose2D(request.pose.x, request.pose.y, request.pose.theta)
+        with self.lock:
+            try:
+                self.sim.teleport(pose)
+            except SimulatorError as exc:
+                return TeleportResponse(success=False, message=str(exc))
+            self._publish_event(Event.RESET, pose, "teleport")
+        return TeleportResponse(success=True, message="teleported")
+
+    # --- outputs ---------------------------------------------------------------------------------------
+
+    def now(self) -> rospy.Time:
+        return rospy.Time.from_sec(self.clock_offset + self.sim.time)
+
+    def _publish_static_tf(self) -> None:
+        config = self.sim.config
+        stamp = rospy.Time(0)
+        transforms = [_transform(stamp, "base_footprint", config.laser.frame_id, config.laser.mount_x, 0.0, 0.0)]
+        for frame, yaw in zip(config.sonar.frame_ids, config.sonar.yaws):
+            r = config.sonar.mount_radius
+            transforms.append(_transform(stamp, "base_footprint", frame, r * math.cos(yaw), r * math.sin(yaw), yaw))
+        self.static_tf_pub.publish(TFMessage(transforms=transforms))
+
+    def _publish_event(self, kind: int, pose: Pose2D, detail: str) -> None:
+        msg = Event(type=kind, detail=detail)
+        msg.header.stamp = self.now()
+        msg.header.frame_id = "map"
+        msg.pose.position.x, msg.pose.position.y = pose.x, pose.y
+        msg.pose.orientation = _quaternion(pose.yaw)
+        self.event_pub.publish(msg)
+
+    def _odometry(self, stamp: rospy.Time, frame: str, pose: Pose2D, velocity: tuple[float, float]) -> Odometry:
+        msg = Odometry()
+        msg.header.stamp = stamp
+        msg.header.frame_id = frame
+        msg.child_frame_id = "base_footprint"
+        msg.pose.pose.position.x, msg.pose.pose.position.y = pose.x, pose.y
+        msg.pose.pose.orientation = _quaternion(pose.yaw)
+        msg.twist.twist.linear.x, msg.twist.twist.angular.z = velocity
+        return msg
+
+    def _publish_scan(self, stamp: rospy.Time, scan: LaserScan) -> None:
+        msg = LaserScanMsg()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self.sim.config.laser.frame_id
+        msg.angle_min = scan.angle_min
+        msg.angle_increment = scan.angle_increment
+        msg.angle_max = scan.angle_min + scan.angle_increment * (len(scan.ranges) - 1)
+        msg.scan_time = 1.0 / self.sim.config.laser.rate
+        msg.range_min, msg.range_max = scan.range_min, scan.range_max
+        msg.ranges = scan.ranges.tolist()
+        self.scan_pub.publish(msg)
+
+    def _publish_sonar(self, stamp: rospy.Time, sonar: SonarScan) -> None:
+        params = self.sim.config.sonar
+        for frame, value in zip(params.frame_ids, sonar.ranges):
+            msg = Range(radiation_type=Range.ULTRASOUND, field_of_view=params.fov, min_range=params.range_min,
+                        max_range=params.range_max, range=float(value))
+            msg.header.stamp = stamp
+            msg.header.frame_id = frame
+            self.sonar_pub.publish(msg)
+
+    def _publish_collision(self, event: CollisionEvent) -> None:
+        self._publish_event(Event.COLLISION, event.pose,
+                            f"hit '{event.obstacle}' at ({event.point[0]:.3f}, {event.point[1]:.3f})")
+
+    def step(self) -> None:
+        with self.lock:
+            tick = self.sim.step()
+            stamp = self.now()
+            odom, odom_velocity, origin = self.sim.odom_pose, self.sim.odom_velocity, self.sim.odom_origin
+            truth, velocity = self.sim.pose, self.sim.velocity
+        self.clock_pub.publish(Clock(clock=stamp))
+        self.odom_pub.publish(self._odometry(stamp, "odom", odom, odom_velocity))
+        self.truth_pub.publish(self._odometry(stamp, "map", truth, velocity))
+        self.tf_pub.publish(TFMessage(transforms=[
+            _transform(stamp, "map", "odom", origin.x, origin.y, origin.yaw),
+            _transform(stamp, "odom", "base_footprint", odom.x, odom.y, odom.yaw)]))
+        if tick.scan is not None:
+            self._publish_scan(stamp, tick.scan)
+        if tick.sonar is not None:
+            self._publish_sonar(stamp, tick.sonar)
+        for event in tick.collisions:
+            self._publish_collision(event)
+
+    def spin(self) -> None:
+        dt = self.sim.config.dt
+        wall_start, ticks = time.monotonic(), 0
+        while not rospy.is_shutdown():
+            self.step()
+            ticks += 1
+            if self.rate > 0:
+                ahead = wall_start + ticks * dt / self.rate - time.monotonic()
+                if ahead > 0:
+                    time.sleep(ahead)
+                elif ahead < -1.0:   # far behind (e.g. the machine was busy): do not try to catch up
+                    wall_start, ticks = time.monotonic(), 0
+
+
+def main() -> None:
+    rospy.init_node("sinav_sim")
+    try:
+        node = SimNode()
+    except (WorldError, SimulatorError) as exc:
+        rospy.logfatal(f"sinav_sim: {exc}")
+        raise SystemExit(1) from exc
+    node.spin()
