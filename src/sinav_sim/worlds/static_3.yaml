@@ -1,7 +1,7 @@
 name: static_3
 description: >
   The robot surrounded by obstacles (the hardest): a ring of chairs, a bin and boxes about 1 m
-  around it with two ways out (north-east, about 0.7 m wide, and south-west), and more obstacles
+  around it with two ways out (north-east, about 0.85 m wide, and south-west), and more obstacles
   behind the ring.
 walls:
   - {name: wall_south, from: [-4, -4], to: [4, -4]}
@@ -9,9 +9,9 @@ walls:
   - {name: wall_west, from: [-4, -4], to: [-4, 4]}
   - {name: wall_east, from: [4, -4], to: [4, 4]}
 boxes:
-  - {name: box_e, center: [1.05, 0.0], size: [0.4, 0.7]}
+  - {name: box_e, center: [1.05, -0.1], size: [0.4, 0.7]}
   - {name: box_w, center: [-1.05, 0.1], size: [0.4, 0.8]}
-  - {name: box_n, center: [0.0, 1.1], size: [0.8, 0.4]}
+  - {name: box_n, center: [-0.1, 1.1], size: [0.8, 0.4]}
   - {name: crate_far_ne, center: [1.9, 1.6], size: [0.6, 0.6], yaw: 0.4}
   - {name: crate_far_sw, center: [-1.8, -1.7], size: [0.7, 0.5], yaw: -0.2}
 cylinders:

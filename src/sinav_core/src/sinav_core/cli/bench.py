@@ -22,6 +22,13 @@ def _sim(args: argparse.Namespace) -> int:
     return _print(bench_sim(tuple(args.worlds.split(",")), args.seconds, args.seed), args.json)
 
 
+def _nav(args: argparse.Namespace) -> int:
+    from sinav_core.benchmarks.nav import bench_nav
+
+    return _print(bench_nav(tuple(args.worlds.split(",")), args.trials, args.seed, args.timeout,
+                            progress=not args.json), args.json)
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("bench", help="benchmarks that print their figures (JSON)",
                                    description="Benchmarks. Each prints its figures; --json prints one JSON "
@@ -37,3 +44,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sim.add_argument("--seed", type=int, default=0)
     sim.add_argument("--json", action="store_true", help="one JSON object on one line")
     sim.set_defaults(handler=_sim)
+    nav = bench_sub.add_parser(
+        "nav", help="costmap/planner speed and planner-only success in the test worlds",
+        description="Costmap update and global planning times (median, p95), and point-to-point "
+                    "navigation with random reachable goals (planner only, no RL): success rate and trials "
+                    "with a collision, pooled over the static worlds (success_rate, collisions) and the "
+                    "dynamic ones (*_dynamic), and per world.")
+    nav.add_argument("--worlds", default="static_1,static_2,static_3,dynamic_1,dynamic_2",
+                     help="comma-separated world names or paths")
+    nav.add_argument("--trials", type=int, default=20, help="trials per world")
+    nav.add_argument("--seed", type=int, default=0)
+    nav.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per trial")
+    nav.add_argument("--json", action="store_true", help="one JSON object on one line (no progress bar)")
+    nav.set_defaults(handler=_nav)

@@ -1,0 +1,1 @@
+"""Benchmarks behind ``sinav bench``: each returns one JSON-ready dict of figures."""

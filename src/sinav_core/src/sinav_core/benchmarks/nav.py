@@ -1,0 +1,84 @@
+"""Planner-only navigation: costmap and planning speed, and point-to-point success in the test worlds.
+
+Each trial resets the world with its own seed (random start pose in the start region), draws a
+goal in the goal region that is reachable by ground truth (static geometry, footprint + 10 cm) and at
+least 1 m away, and lets the navigator drive there (no RL, no fusion), with a 60 s limit.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+from tqdm import tqdm
+
+from sinav_core.stack import NavStack
+from sinav_sim.reachability import ReachabilityMap
+from sinav_sim.simulator import Simulator
+
+__all__ = ["STATIC_WORLDS", "DYNAMIC_WORLDS", "bench_nav"]
+
+STATIC_WORLDS = ("static_1", "static_2", "static_3")
+DYNAMIC_WORLDS = ("dynamic_1", "dynamic_2")
+
+
+def _ms(values: list[float], q: float) -> float:
+    return round(float(np.percentile(values, q)) * 1000, 3) if values else float("nan")
+
+
+def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: int = 20, seed: int = 0,
+              timeout: float = 60.0, progress: bool = True) -> dict:
+    timings: dict[str, list[float]] = {"costmap_update": [], "plan": []}
+    per_world: dict[str, dict] = {}
+    bar = tqdm(total=len(worlds) * trials, desc="bench nav", unit="trial", disable=not progress)
+    for world_index, name in enumerate(worlds):
+        sim = Simulator(name, seed=seed)
+        stack = NavStack(sim, profile=True)
+        outcomes = []
+        for trial in range(trials):
+            trial_seed = seed * 100_000 + world_index * 1000 + trial
+            start = sim.reset(seed=trial_seed)
+            stack.reset_perception()
+            goal = ReachabilityMap(sim.world, start[:2]).sample_goal(start[:2], sim.world.goal, sim.rng, min_distance=1.0)
+            outcome = stack.navigate(goal, timeout=timeout)
+            outcomes.append(outcome)
+            bar.update()
+        for key in timings:
+            timings[key].extend(stack.timings[key])
+        successes = [o for o in outcomes if o.succeeded]
+        per_world[name] = {
+            "trials": trials,
+            "success_rate": round(len(successes) / trials, 4),
+            "trials_with_collision": sum(bool(o.collisions) for o in outcomes),
+            "mean_time_s": round(float(np.mean([o.duration for o in successes])), 2) if successes else None,
+            "mean_path_m": round(float(np.mean([o.path_length for o in successes])), 2) if successes else None,
+            "failures": dict(Counter(o.reason.split(" (")[0].split(" for ")[0] for o in outcomes if not o.succeeded)),
+        }
+    bar.close()
+
+    def pooled(group: tuple[str, ...]) -> tuple[float | None, int, int]:
+        names = [w for w in worlds if w in group]
+        count = sum(per_world[w]["trials"] for w in names)
+        if not count:
+            return None, 0, 0
+        rate = sum(per_world[w]["success_rate"] * per_world[w]["trials"] for w in names) / count
+        return round(rate, 4), sum(per_world[w]["trials_with_collision"] for w in names), count
+
+    static_rate, static_collisions, static_trials = pooled(STATIC_WORLDS)
+    dynamic_rate, dynamic_collisions, dynamic_trials = pooled(DYNAMIC_WORLDS)
+    others = tuple(w for w in worlds if w not in STATIC_WORLDS + DYNAMIC_WORLDS)
+    other_rate, other_collisions, other_trials = pooled(others)
+    return {
+        "costmap_update_ms_median": _ms(timings["costmap_update"], 50),
+        "costmap_update_ms_p95": _ms(timings["costmap_update"], 95),
+        "plan_ms_median": _ms(timings["plan"], 50),
+        "plan_ms_p95": _ms(timings["plan"], 95),
+        "success_rate": static_rate if static_trials else other_rate,
+        "collisions": static_collisions if static_trials else other_collisions,
+        "trials": static_trials if static_trials else other_trials,
+        "success_rate_dynamic": dynamic_rate,
+        "collisions_dynamic": dynamic_collisions,
+        "trials_dynamic": dynamic_trials,
+        "collisions_counted_as": "trials with at least one contact",
+        "worlds": per_world,
+    }

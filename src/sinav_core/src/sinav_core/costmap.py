@@ -1,0 +1,214 @@
+"""A rolling local costmap from laser and sonar, with costmap_2d's semantics (DESIGN.md §5).
+
+The window is aligned with the odom axes and centred on the robot (costmap_2d's ``rolling_window``):
+its origin snaps to whole cells, so rolling shifts the grid by whole cells and never resamples it.
+
+Per update:
+1. roll the window to the robot (cells that enter the window are unknown);
+2. clear: every cell inside a beam's field of view and closer than its range (and than the
+   ray-trace range) becomes free. This is done in polar form for all cells at once — the beam a
+   cell falls in is found from its bearing — instead of walking each ray;
+3. mark: beam end points closer than the obstacle range become lethal;
+4. inflate: costs decay exponentially with the distance to the nearest lethal cell.
+
+Costs inside use costmap_2d's 0..255 scale (254 lethal, 253 inscribed, 255 unknown);
+:meth:`Costmap.occupancy` translates them to the published OccupancyGrid values
+(0 free, 1..98, 99 inscribed, 100 lethal, -1 unknown). Sensor readings of +inf (no return) clear
+up to the ray-trace range (or the sensor's range_max if shorter), like costmap_2d's ``inf_is_valid: true``, so obstacles that moved away
+disappear even when nothing is behind them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+__all__ = ["CostmapParams", "Observation", "Costmap", "LETHAL", "INSCRIBED", "UNKNOWN", "FREE",
+           "occupancy_from_costs"]
+
+FREE = 0
+INSCRIBED = 253
+LETHAL = 254
+UNKNOWN = 255
+
+
+@dataclass(frozen=True)
+class CostmapParams:
+    width_m: float = 4.0
+    resolution: float = 0.025
+    obstacle_range: float = 3.0        # mark hits closer than this [m]
+    raytrace_range: float = 4.0        # clear up to this [m]
+    inscribed_radius: float = 0.275    # robot radius [m]
+    inflation_radius: float = 0.55     # [m]
+    cost_scaling_factor: float = 5.0
+    update_rate: float = 5.0           # [Hz] (used by the nodes and the fast-mode stack)
+
+    @property
+    def cells(self) -> int:
+        return int(round(self.width_m / self.resolution))
+
+
+@dataclass(frozen=True)
+class Observation:
+    """A fan of range readings from one sensor pose, in the costmap's (odom) frame."""
+
+    origin: tuple[float, float]
+    angle_min: float            # world angle of the first beam
+    angle_increment: float
+    ranges: np.ndarray          # metres; +inf = no return within range_max
+    range_min: float
+    range_max: float
+    mark: bool = True           # False: only clear (e.g. a sonar cone, whose echo direction is unknown)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.origin[0]) and math.isfinite(self.origin[1]) and math.isfinite(self.angle_min)):
+            raise ValueError(f"observation pose not finite: origin {self.origin}, angle_min {self.angle_min}")
+        if self.angle_increment <= 0 and len(self.ranges) > 1:
+            raise ValueError(f"observation angle_increment must be > 0, got {self.angle_increment}")
+
+
+def occupancy_from_costs(costs: np.ndarray) -> np.ndarray:
+    """costmap_2d's published translation of 0..255 costs to OccupancyGrid values (int8)."""
+    table = np.empty(256, dtype=np.int8)
+    table[0] = 0
+    table[1:253] = 1 + (97 * (np.arange(1, 253) - 1)) // 251
+    table[INSCRIBED], table[LETHAL], table[UNKNOWN] = 99, 100, -1
+    return table[costs]
+
+
+class Costmap:
+    """The rolling window. ``costs[row, col]``: row = y index, col = x index (OccupancyGrid order)."""
+
+    def __init__(self, params: CostmapParams | None = None) -> None:
+        self.params = params or CostmapParams()
+        n = self.params.cells
+        self.size = n
+        self.resolution = self.params.resolution
+        self.obstacles = np.full((n, n), UNKNOWN, dtype=np.uint8)   # UNKNOWN / FREE / LETHAL only
+        self.costs = np.full((n, n), UNKNOWN, dtype=np.uint8)
+        self.origin_cell = (0, 0)   # world cell index of costs[0, 0] (x, y)
+        centres = (np.arange(n) + 0.5) * self.resolution
+        self._cx, self._cy = np.meshgrid(centres, centres)   # cell centres relative to the origin
+        self._kernel = self._inflation_table()
+
+    # --- geometry --------------------------------------------------------------------------------------
+
+    @property
+    def origin(self) -> tuple[float, float]:
+        """World coordinates of the lower-left corner of cell (0, 0)."""
+        return self.origin_cell[0] * self.resolution, self.origin_cell[1] * self.resolution
+
+    def world_to_cell(self, x: np.ndarray | float, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """(col, row) indices; may fall outside the window."""
+        ox, oy = self.origin
+        return (np.floor((np.asarray(x) - ox) / self.resolution).astype(int),
+                np.floor((np.asarray(y) - oy) / self.resolution).astype(int))
+
+    def cell_to_world(self, col, row) -> tuple[np.ndarray, np.ndarray]:
+        ox, oy = self.origin
+        return ox + (np.asarray(col) + 0.5) * self.resolution, oy + (np.asarray(row) + 0.5) * self.resolution
+
+    def in_window(self, col, row) -> np.ndarray:
+        return (np.asarray(col) >= 0) & (np.asarray(col) < self.size) & (np.asarray(row) >= 0) & (np.asarray(row) < self.size)
+
+    def cost_at(self, x: float, y: float) -> int:
+        col, row = self.world_to_cell(x, y)
+        return int(self.costs[row, col]) if self.in_window(col, row) else UNKNOWN
+
+    # --- updates ---------------------------------------------------------------------------------------
+
+    def reset(self) -> None:
+        self.obstacles.fill(UNKNOWN)
+        self.costs.fill(UNKNOWN)
+
+    def roll_to(self, x: float, y: float) -> None:
+        """Centre the window on (x, y): the robot's cell becomes (size/2, size/2)."""
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError(f"robot position not finite: ({x}, {y})")
+        half = self.size // 2
+        new = (int(math.floor(x / self.resolution)) - half, int(math.floor(y / self.resolution)) - half)
+        dx, dy = new[0] - self.origin_cell[0], new[1] - self.origin_cell[1]
+        if (dx, dy) == (0, 0):
+            return
+        shifted = np.full_like(self.obstacles, UNKNOWN)
+        n = self.size
+        if abs(dx) < n and abs(dy) < n:
+            src_x, dst_x = slice(max(dx, 0), n + min(dx, 0)), slice(max(-dx, 0), n + min(-dx, 0))
+            src_y, dst_y = slice(max(dy, 0), n + min(dy, 0)), slice(max(-dy, 0), n + min(-dy, 0))
+            shifted[dst_y, dst_x] = self.obstacles[src_y, src_x]
+        self.obstacles = shifted
+        self.origin_cell = new
+
+    def update(self, robot_xy: tuple[float, float], observations: list[Observation]) -> None:
+        """Roll, clear and mark with every observation, then inflate."""
+        self.roll_to(*robot_xy)
+        for observation in observations:
+            self._clear(observation)
+        for observation in observations:
+            if observation.mark:
+                self._mark(observation)
+        self._inflate()
+
+    def _clear(self, obs: Observation) -> None:
+        p = self.params
+        clear_max = min(p.raytrace_range, obs.range_max)
+        # Only the cells within clear_max of the sensor can be cleared: work on that sub-window.
+        (c0, c1), (r0, r1) = ((int(np.clip(np.floor((o - clear_max - w0) / self.resolution), 0, self.size)),
+                               int(np.clip(np.ceil((o + clear_max - w0) / self.resolution) + 1, 0, self.size)))
+                              for o, w0 in zip(obs.origin, self.origin))
+        if c1 <= c0 or r1 <= r0:
+            return
+        ox, oy = self.origin
+        rel_x = self._cx[r0:r1, c0:c1] + (ox - obs.origin[0])
+        rel_y = self._cy[r0:r1, c0:c1] + (oy - obs.origin[1])
+        distance = np.hypot(rel_x, rel_y)
+        count = len(obs.ranges)
+        beam = np.rint(((np.arctan2(rel_y, rel_x) - obs.angle_min + math.pi) % (2 * math.pi) - math.pi)
+                       / (obs.angle_increment if count > 1 else 1.0)).astype(int)
+        in_fan = (beam >= 0) & (beam < count)
+        reach = np.where(np.isfinite(obs.ranges), np.minimum(obs.ranges, clear_max), clear_max)
+        reach = np.where(np.isnan(obs.ranges), 0.0, reach)
+        limit = np.where(in_fan, reach[np.clip(beam, 0, count - 1)], 0.0)
+        # Keep half a cell in front of the hit so the hit's own cell is never cleared.
+        free = in_fan & (distance < limit - 0.5 * self.resolution)
+        self.obstacles[r0:r1, c0:c1][free] = FREE
+
+    def _mark(self, obs: Observation) -> None:
+        ranges = np.asarray(obs.ranges, dtype=float)
+        angles = obs.angle_min + obs.angle_increment * np.arange(len(ranges))
+        hit = np.isfinite(ranges) & (ranges >= obs.range_min) & (ranges <= min(obs.range_max, self.params.obstacle_range))
+        col, row = self.world_to_cell(obs.origin[0] + ranges[hit] * np.cos(angles[hit]),
+                                      obs.origin[1] + ranges[hit] * np.sin(angles[hit]))
+        inside = self.in_window(col, row)
+        self.obstacles[row[inside], col[inside]] = LETHAL
+
+    def _inflation_table(self) -> np.ndarray:
+        """Cost for each distance in cells (index = distance in 1/8 cell steps) up to the inflation radius."""
+        p = self.params
+        steps = np.arange(int(math.ceil(p.inflation_radius / self.resolution * 8)) + 2) / 8 * self.resolution
+        cost = np.where(steps <= p.inscribed_radius, INSCRIBED,
+                        np.floor((INSCRIBED - 1) * np.exp(-p.cost_scaling_factor * (steps - p.inscribed_radius))))
+        cost[0] = LETHAL
+        cost[steps > p.inflation_radius] = FREE
+        return cost.astype(np.uint8)
+
+    def _inflate(self) -> None:
+        lethal = self.obstacles == LETHAL
+        if not lethal.any():
+            self.costs = np.where(self.obstacles == UNKNOWN, UNKNOWN, FREE).astype(np.uint8)
+            return
+        distance = ndimage.distance_transform_edt(~lethal)      # in cells, to the nearest lethal cell
+        index = np.minimum(np.rint(distance * 8).astype(int), len(self._kernel) - 1)
+        inflated = self._kernel[index]
+        unknown = self.obstacles == UNKNOWN
+        # costmap_2d keeps unknown cells unknown unless inflation makes them (at least) inscribed.
+        self.costs = np.where(unknown & (inflated < INSCRIBED), UNKNOWN, inflated).astype(np.uint8)
+
+    # --- output ----------------------------------------------------------------------------------------
+
+    def occupancy(self) -> np.ndarray:
+        """Published values (int8, rows = y): 0 free, 1..98, 99 inscribed, 100 lethal, -1 unknown."""
+        return occupancy_from_costs(self.costs)

@@ -1,0 +1,97 @@
+"""Global planning on the local costmap: Dijkstra from the goal over the 8-connected grid (like
+navfn), which yields both the path and a navigation function (cost-to-go of every cell) that the
+local controller uses as its progress critic.
+
+Edge weight = step length x (1 + cost_factor x cost / 252) of the cell the edge enters; cells at or
+above the inscribed cost are impassable, unknown cells count as free (navfn's ``allow_unknown``).
+The search runs outwards from the goal and stops at a cost ``search_limit`` (relative to the
+straight-line distance), so short subgoals cost little. The
+8-neighbour graph's structure is built once; each plan only recomputes the edge weights, and
+scipy's compiled Dijkstra does the search.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from sinav_core.costmap import INSCRIBED, LETHAL, UNKNOWN
+
+__all__ = ["GridGraph", "Plan"]
+
+_NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
+
+
+@dataclass(frozen=True)
+class Plan:
+    cells: np.ndarray          # (K, 2) (col, row) from start to goal
+    potential: np.ndarray      # (n, n) cost-to-go in metres, rows = y (unreached cells: see _fill_unreached)
+    goal_cell: tuple[int, int]
+
+
+class GridGraph:
+    """The 8-connected graph of an n x n grid, with per-plan edge weights from costs."""
+
+    def __init__(self, size: int, resolution: float, cost_factor: float = 3.0, search_factor: float = 4.0,
+                 search_margin: float = 1.5, unreached_slope: float = 3.0) -> None:
+        self.size, self.resolution, self.cost_factor = size, resolution, cost_factor
+        self.unreached_slope = unreached_slope
+        self.search_factor, self.search_margin = search_factor, search_margin
+        count = size * size
+        row, col = np.divmod(np.arange(count), size)
+        sources, targets, lengths = [], [], []
+        for dr, dc in _NEIGHBOURS:
+            rr, cc = row + dr, col + dc
+            ok = (rr >= 0) & (rr < size) & (cc >= 0) & (cc < size)
+            sources.append(np.flatnonzero(ok))
+            targets.append((rr * size + cc)[ok])
+            lengths.append(np.full(int(ok.sum()), np.hypot(dr, dc) * resolution))
+        sources, targets, lengths = map(np.concatenate, (sources, targets, lengths))
+        order = np.lexsort((targets, sources))
+        self._sources, self._targets, self._lengths = sources[order], targets[order], lengths[order]
+        self._indptr = np.searchsorted(self._sources, np.arange(count + 1))
+
+    def plan(self, costs: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
+             escape_radius_cells: int = 4) -> Plan | None:
+        """Cheapest path from ``start`` to ``goal`` (both (col, row)); None if there is none.
+
+        Impassable cells within ``escape_radius_cells`` of the start are made passable (but costly),
+        so that a robot that ended up inside the inflation can still leave it."""
+        n = self.size
+        flat = costs.ravel()
+        blocked = (flat >= INSCRIBED) & (flat != UNKNOWN)
+        sc, sr = start
+        r0, r1 = max(sr - escape_radius_cells, 0), sr + escape_radius_cells + 1
+        c0, c1 = max(sc - escape_radius_cells, 0), sc + escape_radius_cells + 1
+        near = np.zeros((n, n), dtype=bool)
+        near[r0:r1, c0:c1] = True
+        blocked[near.ravel() & (flat != LETHAL)] = False
+        entry = 1.0 + self.cost_factor * np.minimum(np.where(flat == UNKNOWN, 0, flat), 252) / 252.0
+        entry[blocked] = np.inf
+        graph = csr_matrix((self._lengths * entry[self._targets], self._targets, self._indptr), shape=(n * n, n * n))
+        goal_index = goal[1] * n + goal[0]
+        straight = np.hypot(start[0] - goal[0], start[1] - goal[1]) * self.resolution
+        limit = self.search_factor * straight + self.search_margin
+        distance, predecessor = dijkstra(graph, indices=goal_index, return_predecessors=True, limit=limit)
+        start_index = sr * n + sc
+        if not np.isfinite(distance[start_index]):
+            return None
+        path = [start_index]
+        while path[-1] != goal_index:
+            path.append(int(predecessor[path[-1]]))
+        rows, cols = np.divmod(np.array(path), n)
+        return Plan(np.stack([cols, rows], axis=1), self._fill_unreached(distance.reshape(n, n)), goal)
+
+    def _fill_unreached(self, potential: np.ndarray) -> np.ndarray:
+        """Give cells the search did not reach (obstacles, their inflation, beyond the limit) the
+        potential of the nearest reached cell plus a steep slope, so that the controller's critics
+        see a gradient everywhere rather than a wall of infinities next to narrow passages."""
+        reached = np.isfinite(potential)
+        if reached.all():
+            return potential
+        distance, (rows, cols) = ndimage.distance_transform_edt(~reached, return_indices=True)
+        return np.where(reached, potential, potential[rows, cols] + self.unreached_slope * distance * self.resolution)

@@ -1,0 +1,166 @@
+"""Fast mode: simulator + costmap + navigator composed in one process, stepping simulated time as
+fast as the CPU allows. The same classes the ROS nodes wrap, at the same rates: physics 50 Hz,
+laser/sonar 10 Hz, costmap 5 Hz, planner 5 Hz, controller 10 Hz.
+
+Everything the navigation sees comes from the sensors and odometry (never the simulator's ground
+truth); ground truth is used only to score the outcome.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sinav_core.costmap import Costmap, CostmapParams, Observation
+from sinav_core.planner import NavParams, NavStatus, Navigator
+from sinav_sim.robot import Pose2D
+from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan
+
+__all__ = ["NavOutcome", "NavStack", "SONAR_MARK_RANGE", "laser_observation", "sonar_observations"]
+
+
+#: Sonar echoes farther than this do not mark: across a 0.5 rad cone the echo's direction is uncertain
+#: by about range x 0.25 m, which at 0.5 m is one robot-radius worth of phantom obstacle at most.
+SONAR_MARK_RANGE = 0.5
+
+
+def laser_observation(scan: LaserScan, pose: Pose2D, mount_x: float) -> Observation:
+    """A laser scan as an Observation in the frame of ``pose`` (the odom frame)."""
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    return Observation((pose.x + mount_x * c, pose.y + mount_x * s), pose.yaw + scan.angle_min,
+                       scan.angle_increment, scan.ranges, scan.range_min, scan.range_max)
+
+
+def sonar_observations(sonar: SonarScan, pose: Pose2D, yaws, mount_radius: float, fov: float,
+                       range_min: float, range_max: float, beams: int = 5,
+                       mark_range: float = SONAR_MARK_RANGE) -> list[Observation]:
+    """Each sonar reading as a fan of equal ranges across its cone that only clears, plus its axis,
+    which marks readings up to ``mark_range``: the echo may come from anywhere in the cone, so
+    marking the whole arc (or far readings) would paint phantom obstacles beside the real one."""
+    observations = []
+    for value, mount_yaw in zip(sonar.ranges, yaws):
+        heading = pose.yaw + mount_yaw
+        origin = (pose.x + mount_radius * math.cos(heading), pose.y + mount_radius * math.sin(heading))
+        observations.append(Observation(origin, heading - fov / 2, fov / (beams - 1), np.full(beams, value),
+                                        range_min, range_max, mark=False))
+        observations.append(Observation(origin, heading, 1.0, np.array([value]), range_min,
+                                        min(range_max, mark_range)))
+    return observations
+
+
+def _to_frame(origin: Pose2D, x: float, y: float, yaw: float) -> tuple[float, float, float]:
+    """(x, y, yaw) given in the parent frame, expressed in the frame whose pose is ``origin``."""
+    c, s = math.cos(origin.yaw), math.sin(origin.yaw)
+    dx, dy = x - origin.x, y - origin.y
+    return c * dx + s * dy, -s * dx + c * dy, yaw - origin.yaw
+
+
+@dataclass
+class NavOutcome:
+    status: NavStatus
+    reason: str
+    duration: float                               # simulated seconds
+    trajectory: np.ndarray                        # (N, 3) ground-truth t, x, y (map frame)
+    collisions: list[CollisionEvent] = field(default_factory=list)
+
+    @property
+    def path_length(self) -> float:
+        return float(np.hypot(*np.diff(self.trajectory[:, 1:], axis=0).T).sum()) if len(self.trajectory) > 1 else 0.0
+
+    @property
+    def succeeded(self) -> bool:
+        return self.status is NavStatus.SUCCEEDED
+
+
+class NavStack:
+    def __init__(self, sim: Simulator, costmap_params: CostmapParams | None = None,
+                 nav_params: NavParams | None = None, profile: bool = False) -> None:
+        self.sim = sim
+        #: Wall seconds of each costmap update and replan, when profiling (for the benchmarks).
+        self.timings: dict[str, list[float]] | None = defaultdict(list) if profile else None
+        self.costmap = Costmap(costmap_params)
+        self.navigator = Navigator(self.costmap, nav_params)
+        dt = sim.config.dt
+        self._costmap_every = max(1, round(1.0 / (self.costmap.params.update_rate * dt)))
+        self._plan_every = max(1, round(1.0 / (self.navigator.params.planner_frequency * dt)))
+        self._control_every = max(1, round(1.0 / (self.navigator.params.controller_frequency * dt)))
+        self.reset_perception()
+
+    def reset_perception(self) -> None:
+        """Forget the costmap and sensor buffers (after the simulator was reset or teleported)."""
+        self.costmap.reset()
+        self.navigator.cancel()
+        self._ticks = 0
+        # Look once before moving, as a robot that was just placed would.
+        odom = self.sim.odom_pose
+        self._laser = laser_observation(self.sim.laser_scan(), odom, self.sim.config.laser.mount_x)
+        sonar = self.sim.config.sonar
+        self._sonars = sonar_observations(self.sim.sonar_scan(), odom, sonar.yaws, sonar.mount_radius, sonar.fov,
+                                          sonar.range_min, sonar.range_max)
+        self.update_costmap()
+
+    def goal_in_odom(self, goal_map: tuple[float, float, float]) -> tuple[float, float, float]:
+        return _to_frame(self.sim.odom_origin, *goal_map)
+
+    def _timed(self, name: str, function, *args) -> None:
+        if self.timings is None:
+            function(*args)
+            return
+        start = time.perf_counter()
+        function(*args)
+        self.timings[name].append(time.perf_counter() - start)
+
+    def update_costmap(self) -> None:
+        self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2], [self._laser, *self._sonars])
+
+    def replan(self) -> None:
+        self._timed("plan", self.navigator.replan, self.sim.time, self.sim.odom_pose)
+
+    def step(self):
+        """One simulator tick with perception, planning and control at their rates."""
+        sim = self.sim
+        tick = sim.step()
+        self._ticks += 1
+        odom = sim.odom_pose
+        if tick.scan is not None:
+            self._laser = laser_observation(tick.scan, odom, sim.config.laser.mount_x)
+        if tick.sonar is not None:
+            sonar = sim.config.sonar
+            self._sonars = sonar_observations(tick.sonar, odom, sonar.yaws, sonar.mount_radius, sonar.fov,
+                                              sonar.range_min, sonar.range_max)
+        if self._ticks % self._costmap_every == 0:
+            self.update_costmap()
+        if self._ticks % self._plan_every == 0:
+            self.replan()
+        if self._ticks % self._control_every == 0:
+            sim.set_command(*self.navigator.control(sim.time, odom, sim.odom_velocity))
+        return tick
+
+    def navigate(self, goal_map: tuple[float, float, float], timeout: float = 60.0,
+                 stop_on_collision: bool = False) -> NavOutcome:
+        """Drive to ``goal_map`` (map frame) until the navigator finishes, ``timeout`` passes, or
+        (optionally) the first collision."""
+        start_time = self.sim.time
+        self.navigator.set_goal(*self.goal_in_odom(goal_map), now=self.sim.time)
+        self.replan()
+        trajectory = [(self.sim.time, *self.sim.pose[:2])]
+        collisions: list[CollisionEvent] = []
+        while self.navigator.status is NavStatus.ACTIVE:
+            tick = self.step()
+            trajectory.append((self.sim.time, *self.sim.pose[:2]))
+            collisions.extend(tick.collisions)
+            if stop_on_collision and collisions:
+                self.navigator.cancel()
+                self.sim.set_command(0.0, 0.0)
+                return NavOutcome(NavStatus.ABORTED, f"collision with '{collisions[0].obstacle}'",
+                                  self.sim.time - start_time, np.array(trajectory), collisions)
+            if self.sim.time - start_time > timeout:
+                self.navigator.cancel()
+                return NavOutcome(NavStatus.ABORTED, f"timeout after {timeout:.0f} s", self.sim.time - start_time,
+                                  np.array(trajectory), collisions)
+        return NavOutcome(self.navigator.status, self.navigator.reason, self.sim.time - start_time,
+                          np.array(trajectory), collisions)

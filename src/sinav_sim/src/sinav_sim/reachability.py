@@ -1,0 +1,59 @@
+"""Ground-truth reachability: which goals the robot could drive to, judged from the world's static
+geometry (moving obstacles only block for a while). Used to draw "random reachable goals" for
+training and benchmarks, and to report which test goals were infeasible."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from sinav_sim.geometry import Scene
+from sinav_sim.robot import Pose2D
+from sinav_sim.world import Region, World
+
+__all__ = ["ReachabilityMap"]
+
+
+class ReachabilityMap:
+    """Free configuration space (footprint + margin clear of static obstacles) on a grid around
+    ``center``, split into connected components."""
+
+    def __init__(self, world: World, center: tuple[float, float], half_width: float = 2.0,
+                 resolution: float = 0.05, radius: float = 0.27, margin: float = 0.1) -> None:
+        static = World(world.name, world.boxes, world.circles, (), world.start, world.goal)
+        self.scene = Scene(static)
+        self.resolution, self.clearance_needed = resolution, radius + margin
+        self.origin = (center[0] - half_width, center[1] - half_width)
+        n = int(round(2 * half_width / resolution))
+        xs = self.origin[0] + (np.arange(n) + 0.5) * resolution
+        ys = self.origin[1] + (np.arange(n) + 0.5) * resolution
+        gx, gy = np.meshgrid(xs, ys)
+        clearance, _ = self.scene.clearance(np.stack([gx.ravel(), gy.ravel()], axis=1))
+        self.free = clearance.reshape(n, n) >= self.clearance_needed
+        self.labels, _ = ndimage.label(self.free, structure=np.ones((3, 3)))
+
+    def _label(self, x: float, y: float) -> int:
+        col = int(np.floor((x - self.origin[0]) / self.resolution))
+        row = int(np.floor((y - self.origin[1]) / self.resolution))
+        n = self.free.shape[0]
+        return int(self.labels[row, col]) if 0 <= row < n and 0 <= col < n else 0
+
+    def reachable(self, start: tuple[float, float], goal: tuple[float, float]) -> bool:
+        """Both free, in the same connected component (inside this map)."""
+        label = self._label(*start)
+        if label == 0:
+            # The start may sit within the margin (e.g. after sliding along a wall): use its free neighbourhood.
+            col = int(np.floor((start[0] - self.origin[0]) / self.resolution))
+            row = int(np.floor((start[1] - self.origin[1]) / self.resolution))
+            patch = self.labels[max(row - 2, 0):row + 3, max(col - 2, 0):col + 3]
+            label = int(patch.max()) if patch.size else 0
+        return label != 0 and self._label(*goal) == label
+
+    def sample_goal(self, start: tuple[float, float], region: Region, rng: np.random.Generator,
+                    min_distance: float = 0.5, attempts: int = 2000) -> Pose2D:
+        """A goal pose in ``region`` reachable from ``start`` and at least ``min_distance`` away."""
+        for _ in range(attempts):
+            x, y, yaw = region.sample(rng)
+            if np.hypot(x - start[0], y - start[1]) >= min_distance and self.reachable(start, (x, y)):
+                return Pose2D(x, y, yaw)
+        raise ValueError(f"no reachable goal in {region} from {start} after {attempts} tries")
