@@ -31,6 +31,7 @@ __all__ = ["CostmapParams", "Observation", "Costmap", "LETHAL", "INSCRIBED", "UN
 
 FREE = 0
 INSCRIBED = 253
+CLEARING_NEIGHBOURS = 2   # beams on each side whose reach also bounds a cell's clearing
 LETHAL = 254
 UNKNOWN = 255
 
@@ -171,9 +172,14 @@ class Costmap:
         in_fan = (beam >= 0) & (beam < count)
         reach = np.where(np.isfinite(obs.ranges), np.minimum(obs.ranges, clear_max), clear_max)
         reach = np.where(np.isnan(obs.ranges), 0.0, reach)
+        # A cell takes the shortest reach of its beam and the neighbours on either side: a beam that
+        # grazes past an obstacle's corner must not clear the corner's cell (it would erode edges
+        # seen at shallow angles, and the robot would cut corners).
+        padded = np.pad(reach, CLEARING_NEIGHBOURS, mode="edge")
+        reach = np.min(np.stack([padded[i:i + count] for i in range(2 * CLEARING_NEIGHBOURS + 1)]), axis=0)
         limit = np.where(in_fan, reach[np.clip(beam, 0, count - 1)], 0.0)
-        # Keep half a cell in front of the hit so the hit's own cell is never cleared.
-        free = in_fan & (distance < limit - 0.5 * self.resolution)
+        # Stop a cell short of the hit so the hit's own cell is never cleared.
+        free = in_fan & (distance < limit - self.resolution)
         self.obstacles[r0:r1, c0:c1][free] = FREE
 
     def _mark(self, obs: Observation) -> None:

@@ -43,6 +43,7 @@ class NavParams:
     yaw_goal_tolerance: float = 0.2      # [rad]; >= pi ignores the goal orientation
     max_vel_x: float = 0.6               # [m/s]
     min_vel_x: float = 0.0               # [m/s] (no reversing by default)
+    escape_vel_x: float = 0.15           # [m/s] speed limit while inside the inscribed radius
     max_vel_theta: float = 1.5           # [rad/s]
     acc_lim_x: float = 1.0               # [m/s^2] (TIAGo's limit)
     acc_lim_theta: float = 2.09          # [rad/s^2]
@@ -240,6 +241,11 @@ class Navigator:
     def _dwa(self, robot: tuple[float, float, float], velocity: tuple[float, float], distance: float) -> tuple[float, float]:
         p, dt = self.params, 1.0 / self.params.controller_frequency
         v_cap = min(p.max_vel_x, max(0.1, p.approach_gain * distance))
+        start_cost = self.costmap.cost_at(robot[0], robot[1])
+        escaping = INSCRIBED <= start_cost < UNKNOWN
+        if escaping:
+            # Already within the inscribed radius (an obstacle came into view): creep out, do not race.
+            v_cap = min(v_cap, p.escape_vel_x)
         v_lo = max(p.min_vel_x, velocity[0] - p.acc_lim_x * dt)
         v_hi = min(v_cap, velocity[0] + p.acc_lim_x * dt)
         v_lo = min(v_lo, v_hi)
@@ -260,8 +266,7 @@ class Navigator:
                      robot[1] - v[:, None] / safe_w * (np.cos(yaw) - math.cos(robot[2])))
         costs = self._lookup_costs(x, y)
         costs[costs == UNKNOWN] = 0
-        start_cost = self.costmap.cost_at(robot[0], robot[1])
-        limit = max(INSCRIBED - 1, min(start_cost if start_cost != UNKNOWN else 0, INSCRIBED))
+        limit = INSCRIBED if escaping else INSCRIBED - 1
         # A rollout counts up to its first step in inscribed/lethal cost; it is admissible if that
         # leaves the robot room to brake from its speed (plus a margin).
         collide = costs > limit
