@@ -10,7 +10,7 @@ catkin_add_env_hooks(50.sinav_python SHELLS sh DIRECTORY ${CMAKE_CURRENT_SOURCE_
 
 catkin_package(CATKIN_DEPENDS sinav_msgs)
 
-file(GLOB _sinav_nodes ${CMAKE_CURRENT_SOURCE_DIR}/nodes/*)
+file(GLOB _sinav_nodes ${CMAKE_CURRENT_SOURCE_DIR}/nodes/* ${CMAKE_CURRENT_SOURCE_DIR}/scripts/*)
 if(_sinav_nodes)
   catkin_install_python(PROGRAMS ${_sinav_nodes} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()

@@ -27,7 +27,7 @@ import numpy as np
 from scipy import ndimage
 
 __all__ = ["CostmapParams", "Observation", "Costmap", "LETHAL", "INSCRIBED", "UNKNOWN", "FREE",
-           "occupancy_from_costs"]
+           "SONAR_MARK_RANGE", "occupancy_from_costs", "sonar_reading"]
 
 FREE = 0
 INSCRIBED = 253
@@ -69,6 +69,23 @@ class Observation:
             raise ValueError(f"observation pose not finite: origin {self.origin}, angle_min {self.angle_min}")
         if self.angle_increment <= 0 and len(self.ranges) > 1:
             raise ValueError(f"observation angle_increment must be > 0, got {self.angle_increment}")
+
+
+#: Sonar echoes farther than this do not mark: across a 0.5 rad cone the echo's direction is uncertain
+#: by about range x 0.25 m, which at 0.5 m is one robot-radius worth of phantom obstacle at most.
+SONAR_MARK_RANGE = 0.5
+
+
+def sonar_reading(origin: tuple[float, float], heading: float, value: float, fov: float, range_min: float,
+                  range_max: float, beams: int = 5) -> list[Observation]:
+    """One sonar reading as a fan of equal ranges across its cone that only clears, plus its axis,
+    which marks readings up to SONAR_MARK_RANGE: the echo may come from anywhere in the cone, so
+    marking the whole arc (or far echoes) would paint phantom obstacles beside the real one."""
+    if not (fov > 0 and math.isfinite(fov)):
+        raise ValueError(f"sonar field_of_view must be a positive number, got {fov}")
+    ranges = np.full(beams, value)
+    return [Observation(origin, heading - fov / 2, fov / (beams - 1), ranges, range_min, range_max, mark=False),
+            Observation(origin, heading, 1.0, ranges[:1], range_min, min(range_max, SONAR_MARK_RANGE))]
 
 
 def occupancy_from_costs(costs: np.ndarray) -> np.ndarray:

@@ -15,17 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sinav_core.costmap import Costmap, CostmapParams, Observation
+from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
 from sinav_core.planner import NavParams, NavStatus, Navigator
 from sinav_sim.robot import Pose2D
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan
 
-__all__ = ["NavOutcome", "NavStack", "SONAR_MARK_RANGE", "laser_observation", "sonar_observations"]
-
-
-#: Sonar echoes farther than this do not mark: across a 0.5 rad cone the echo's direction is uncertain
-#: by about range x 0.25 m, which at 0.5 m is one robot-radius worth of phantom obstacle at most.
-SONAR_MARK_RANGE = 0.5
+__all__ = ["NavOutcome", "NavStack", "laser_observation", "sonar_observations"]
 
 
 def laser_observation(scan: LaserScan, pose: Pose2D, mount_x: float) -> Observation:
@@ -36,19 +31,13 @@ def laser_observation(scan: LaserScan, pose: Pose2D, mount_x: float) -> Observat
 
 
 def sonar_observations(sonar: SonarScan, pose: Pose2D, yaws, mount_radius: float, fov: float,
-                       range_min: float, range_max: float, beams: int = 5,
-                       mark_range: float = SONAR_MARK_RANGE) -> list[Observation]:
-    """Each sonar reading as a fan of equal ranges across its cone that only clears, plus its axis,
-    which marks readings up to ``mark_range``: the echo may come from anywhere in the cone, so
-    marking the whole arc (or far readings) would paint phantom obstacles beside the real one."""
+                       range_min: float, range_max: float) -> list[Observation]:
+    """The simulator's sonar readings as costmap observations (see :func:`sonar_reading`)."""
     observations = []
     for value, mount_yaw in zip(sonar.ranges, yaws):
         heading = pose.yaw + mount_yaw
         origin = (pose.x + mount_radius * math.cos(heading), pose.y + mount_radius * math.sin(heading))
-        observations.append(Observation(origin, heading - fov / 2, fov / (beams - 1), np.full(beams, value),
-                                        range_min, range_max, mark=False))
-        observations.append(Observation(origin, heading, 1.0, np.array([value]), range_min,
-                                        min(range_max, mark_range)))
+        observations.extend(sonar_reading(origin, heading, float(value), fov, range_min, range_max))
     return observations
 
 

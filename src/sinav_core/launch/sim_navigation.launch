@@ -1,0 +1,13 @@
+<launch>
+  <!-- The simulator with sinav navigation on top: send goals with actionlib (move_base),
+       `rostopic pub /move_base_simple/goal ...` or `rosrun sinav_core send_goal X Y`. -->
+  <arg name="world" default="static_1"/>
+  <arg name="rate" default="1.0"/>
+  <arg name="seed" default="0"/>
+  <include file="$(find sinav_sim)/launch/sim.launch">
+    <arg name="world" value="$(arg world)"/>
+    <arg name="rate" value="$(arg rate)"/>
+    <arg name="seed" value="$(arg seed)"/>
+  </include>
+  <include file="$(find sinav_core)/launch/navigation.launch"/>
+</launch>

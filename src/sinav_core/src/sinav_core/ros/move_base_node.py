@@ -1,0 +1,184 @@
+"""move_base-compatible navigation node: actionlib ``move_base`` (move_base_msgs/MoveBaseAction)
+and /move_base_simple/goal, planning on /move_base/local_costmap/costmap, commanding
+/mobile_base_controller/cmd_vel, publishing /move_base/plan.
+
+Parameters (private; defaults from sinav_core.planner.NavParams): ~controller_frequency,
+~planner_frequency, ~xy_goal_tolerance, ~yaw_goal_tolerance, ~max_vel_x, ~max_vel_theta,
+~planner_patience, ~progress_timeout, ~goal_timeout, ~goal_blocked_patience, ~odom_frame ("odom").
+
+Goals may be given in any frame tf can relate to odom (usually ``map``). A new goal replaces the
+current one without stopping the robot (the old goal ends PREEMPTED); a cancel stops it. Results
+carry the reason in their text: SUCCEEDED "goal reached"; ABORTED "no path ...", "goal in an
+obstacle ...", "no progress ...", "timeout ...".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+
+import actionlib
+import rospy
+import tf2_ros
+from geometry_msgs.msg import PoseStamped, Twist
+from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseGoal, MoveBaseResult
+from nav_msgs.msg import OccupancyGrid, Odometry, Path
+
+from sinav_core.costmap import Costmap
+from sinav_core.planner import NavParams, NavStatus, Navigator
+from sinav_core.ros.conversions import compose, costmap_from_msg, pose_xyyaw, quaternion_of, yaw_of
+
+__all__ = ["MoveBaseNode", "main"]
+
+
+def _params_from_ros() -> NavParams:
+    defaults = NavParams()
+    values = {f.name: type(getattr(defaults, f.name))(rospy.get_param(f"~{f.name}", getattr(defaults, f.name)))
+              for f in dataclasses.fields(NavParams)}
+    return NavParams(**values)
+
+
+class MoveBaseNode:
+    def __init__(self) -> None:
+        self.params = _params_from_ros()
+        self.frame = rospy.get_param("~odom_frame", "odom")
+        self.costmap = Costmap()
+        self.navigator = Navigator(self.costmap, self.params)
+        self.lock = threading.Lock()
+        self.odom: tuple[float, float, float] | None = None
+        self.velocity = (0.0, 0.0)
+        self.have_costmap = False
+        self.goal_frame = "map"
+        self.tf_buffer = tf2_ros.Buffer(rospy.Duration(10.0))
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        self.cmd_pub = rospy.Publisher("/mobile_base_controller/cmd_vel", Twist, queue_size=1)
+        self.plan_pub = rospy.Publisher("/move_base/plan", Path, queue_size=1)
+        rospy.Subscriber("/move_base/local_costmap/costmap", OccupancyGrid, self._on_costmap, queue_size=1)
+        rospy.Subscriber("/mobile_base_controller/odom", Odometry, self._on_odom, queue_size=1)
+        rospy.Subscriber("/move_base_simple/goal", PoseStamped, self._on_simple_goal, queue_size=1)
+        self.server = actionlib.SimpleActionServer("move_base", MoveBaseAction, auto_start=False)
+        self.server.register_goal_callback(self._on_goal)
+        self.server.register_preempt_callback(self._on_preempt)
+        self.server.start()
+        self.simple_client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+
+    # --- inputs ----------------------------------------------------------------------------------------
+
+    def _on_costmap(self, msg: OccupancyGrid) -> None:
+        with self.lock:
+            try:
+                costmap_from_msg(msg, self.costmap)
+            except ValueError as exc:
+                rospy.logwarn_throttle(5.0, f"move_base: dropped costmap: {exc}")
+                return
+            self.have_costmap = True
+
+    def _on_odom(self, msg: Odometry) -> None:
+        with self.lock:
+            self.odom = pose_xyyaw(msg.pose.pose)
+            self.velocity = (msg.twist.twist.linear.x, msg.twist.twist.angular.z)
+
+    def _on_simple_goal(self, msg: PoseStamped) -> None:
+        # Like move_base: a simple goal becomes an action goal of our own server.
+        self.simple_client.send_goal(MoveBaseGoal(target_pose=msg))
+
+    def _goal_in_odom(self, target: PoseStamped) -> tuple[float, float, float] | None:
+        frame = target.header.frame_id or self.frame
+        try:
+            t = self.tf_buffer.lookup_transform(self.frame, frame, rospy.Time(0), rospy.Duration(1.0))
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
+            rospy.logwarn(f"move_base: cannot transform goal from '{frame}' to '{self.frame}': {exc}")
+            return None
+        transform = (t.transform.translation.x, t.transform.translation.y, yaw_of(t.transform.rotation))
+        return compose(transform, pose_xyyaw(target.pose))
+
+    def _on_goal(self) -> None:
+        goal = self.server.accept_new_goal()
+        self.goal_frame = goal.target_pose.header.frame_id or self.frame
+        target = self._goal_in_odom(goal.target_pose)
+        if target is None:
+            self.server.set_aborted(MoveBaseResult(), f"goal frame '{self.goal_frame}' not connected to '{self.frame}'")
+            return
+        try:
+            with self.lock:
+                self.navigator.set_goal(*target, now=rospy.Time.now().to_sec())
+        except ValueError as exc:
+            self.server.set_aborted(MoveBaseResult(), f"invalid goal: {exc}")
+            return
+        rospy.loginfo("move_base: new goal (%.2f, %.2f) in %s", goal.target_pose.pose.position.x,
+                      goal.target_pose.pose.position.y, self.goal_frame)
+
+    def _on_preempt(self) -> None:
+        # A new goal preempts through _on_goal (the robot keeps moving); a bare cancel stops.
+        if not self.server.is_new_goal_available():
+            with self.lock:
+                self.navigator.cancel()
+            self.server.set_preempted(MoveBaseResult(), "cancelled")
+            self.cmd_pub.publish(Twist())
+
+    # --- loop ------------------------------------------------------------------------------------------
+
+    def _publish_plan(self, stamp: rospy.Time) -> None:
+        path = Path()
+        path.header.stamp, path.header.frame_id = stamp, self.frame
+        for x, y in self.navigator.path_xy:
+            pose = PoseStamped()
+            pose.header = path.header
+            pose.pose.position.x, pose.pose.position.y = float(x), float(y)
+            pose.pose.orientation.w = 1.0
+            path.poses.append(pose)
+        self.plan_pub.publish(path)
+
+    def _feedback(self, stamp: rospy.Time, robot: tuple[float, float, float]) -> None:
+        feedback = MoveBaseFeedback()
+        feedback.base_position.header.stamp = stamp
+        feedback.base_position.header.frame_id = self.frame
+        try:
+            t = self.tf_buffer.lookup_transform(self.goal_frame, self.frame, rospy.Time(0))
+            robot = compose((t.transform.translation.x, t.transform.translation.y, yaw_of(t.transform.rotation)), robot)
+            feedback.base_position.header.frame_id = self.goal_frame
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException):
+            pass
+        feedback.base_position.pose.position.x, feedback.base_position.pose.position.y = robot[0], robot[1]
+        feedback.base_position.pose.orientation = quaternion_of(robot[2])
+        self.server.publish_feedback(feedback)
+
+    def spin(self) -> None:
+        rate = rospy.Rate(self.params.controller_frequency)
+        plan_every = max(1, round(self.params.controller_frequency / self.params.planner_frequency))
+        cycle = 0
+        while not rospy.is_shutdown():
+            try:
+                rate.sleep()
+            except rospy.ROSTimeMovedBackwardsException:
+                continue
+            except rospy.ROSInterruptException:
+                return
+            cycle += 1
+            if not self.server.is_active():
+                continue
+            now = rospy.Time.now()
+            with self.lock:
+                if self.odom is None or not self.have_costmap:
+                    continue
+                robot, velocity = self.odom, self.velocity
+                if cycle % plan_every == 0 or self.navigator.plan is None:
+                    self.navigator.replan(now.to_sec(), robot)
+                    self._publish_plan(now)
+                command = self.navigator.control(now.to_sec(), robot, velocity)
+                status, reason = self.navigator.status, self.navigator.reason
+            self.cmd_pub.publish(Twist(linear=type(Twist().linear)(x=command[0]),
+                                       angular=type(Twist().angular)(z=command[1])))
+            if status is NavStatus.SUCCEEDED:
+                self.server.set_succeeded(MoveBaseResult(), reason)
+            elif status is NavStatus.ABORTED:
+                self.cmd_pub.publish(Twist())
+                self.server.set_aborted(MoveBaseResult(), reason)
+                rospy.logwarn("move_base: goal aborted: %s", reason)
+            else:
+                self._feedback(now, robot)
+
+
+def main() -> None:
+    rospy.init_node("move_base")
+    MoveBaseNode().spin()
