@@ -55,9 +55,9 @@ def test_clearing_after_obstacle_moves_away():
     costmap = Costmap()
     costmap.update((0.0, 0.0), [wall_scan(1.0)])
     assert costmap.cost_at(1.01, 0.0) == LETHAL
-    costmap.update((0.0, 0.0), [wall_scan(1.8)])
+    costmap.update((0.0, 0.0), [wall_scan(1.81)])
     assert costmap.cost_at(1.01, 0.0) == FREE
-    assert costmap.cost_at(1.81, 0.0) == LETHAL
+    assert costmap.cost_at(1.82, 0.0) == LETHAL
 
 
 def test_no_return_clears_to_raytrace_range():

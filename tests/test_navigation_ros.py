@@ -1,0 +1,71 @@
+"""sim + costmap + move_base nodes on a real roscore: an ordinary actionlib client gets SUCCEEDED,
+/move_base_simple/goal moves the robot, a goal inside an obstacle is aborted with its reason."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import time
+
+import pytest
+
+from sinav_core.testing import RosLaunch
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope="module")
+def navigation(roscore, tmp_path_factory):
+    log = tmp_path_factory.mktemp("nav_launch") / "roslaunch.log"
+    with RosLaunch(roscore, "sinav_core", "sim_navigation.launch", log, world="static_1", rate=4, seed=0) as launch:
+        launch.wait_for_topics("/move_base/local_costmap/costmap", "/move_base/status", timeout_s=60)
+        yield launch
+
+
+def test_send_goal_script_gets_succeeded(roscore, navigation):
+    result = subprocess.run(["rosrun", "sinav_core", "send_goal", "1.8", "0.3", "0.0", "--timeout", "60"],
+                            env=roscore.client_env(), capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr + navigation.output()[-2000:]
+    assert "SUCCEEDED" in result.stdout and "goal reached" in result.stdout
+
+
+def test_simple_goal_moves_the_robot_and_plan_is_published(rospy_node, navigation):
+    rospy = rospy_node
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Odometry, Path
+
+    truth, plans = [], []
+    subs = [rospy.Subscriber("/sinav/ground_truth", Odometry, truth.append),
+            rospy.Subscriber("/move_base/plan", Path, plans.append)]
+    goal_pub = rospy.Publisher("/move_base_simple/goal", PoseStamped, queue_size=1, latch=True)
+    goal = PoseStamped()
+    goal.header.frame_id = "map"
+    goal.pose.position.x, goal.pose.position.y = -1.8, -0.4
+    goal.pose.orientation.w = 1.0
+    time.sleep(0.5)
+    goal_pub.publish(goal)
+    deadline = time.monotonic() + 60
+    while not truth or math.hypot(truth[-1].pose.pose.position.x + 1.8, truth[-1].pose.pose.position.y + 0.4) > 0.2:
+        assert time.monotonic() < deadline, "the robot did not reach the simple goal"
+        time.sleep(0.1)
+    assert plans and plans[-1].header.frame_id == "odom" and len(plans[-1].poses) > 0
+    for sub in subs:
+        sub.unregister()
+    goal_pub.unregister()
+
+
+def test_goal_in_obstacle_is_aborted_with_reason(rospy_node, navigation):
+    import actionlib
+    from actionlib_msgs.msg import GoalStatus
+    from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+
+    client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+    assert client.wait_for_server(rospy_node.Duration(20))
+    goal = MoveBaseGoal()
+    goal.target_pose.header.frame_id = "map"
+    goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = -1.4, -1.1   # centre of box_sw
+    goal.target_pose.pose.orientation.w = 1.0
+    client.send_goal(goal)
+    assert client.wait_for_result(rospy_node.Duration(60))
+    assert client.get_state() == GoalStatus.ABORTED
+    assert "goal in" in client.get_goal_status_text()
