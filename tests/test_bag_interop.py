@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from io import BytesIO
 
 import genpy
 import pytest
@@ -12,20 +11,11 @@ from rosbags.rosbag1 import Reader, Writer
 from tf2_msgs.msg import TFMessage
 
 from sinav_core.bags import sinav_typestore
-from sinav_core.testing import filled_message, message_classes
+from sinav_core.testing import filled_message, message_classes, rosbags_type, wire_bytes
 
 GENPY_TYPES = [*message_classes("sinav_msgs"), Odometry, TFMessage]
 
 
-def rosbags_name(genpy_type: str) -> str:
-    package, name = genpy_type.split("/")
-    return f"{package}/msg/{name}"
-
-
-def wire(message) -> bytes:
-    buffer = BytesIO()
-    message.serialize(buffer)
-    return buffer.getvalue()
 
 
 def native_event(store, stamp_ns: int):
@@ -57,8 +47,8 @@ def test_rosbags_writes_rosbag_reads(tmp_path, compression):
         for cls in GENPY_TYPES:
             topic = f"/test/{cls.__name__.lower()}"
             message = filled_message(cls, 11)
-            connection = writer.add_connection(topic, rosbags_name(cls._type), typestore=store)
-            writer.write(connection, 5 * 10**9, wire(message))
+            connection = writer.add_connection(topic, rosbags_type(cls._type), typestore=store)
+            writer.write(connection, 5 * 10**9, wire_bytes(message))
             expected[topic] = message
 
     with rosbag.Bag(str(path)) as bag:
@@ -70,7 +60,7 @@ def test_rosbags_writes_rosbag_reads(tmp_path, compression):
         assert events[0][0].detail == "wall_north" and events[0][0].pose.position.x == 1.5
         for topic, message, _ in bag.read_messages(topics=list(expected)):
             assert message._md5sum == expected[topic]._md5sum
-            assert wire(message) == wire(expected[topic])
+            assert wire_bytes(message) == wire_bytes(expected[topic])
 
 
 @pytest.mark.parametrize("compression", [rosbag.Compression.NONE, rosbag.Compression.BZ2])
@@ -90,7 +80,7 @@ def test_rosbag_writes_rosbags_reads(tmp_path, compression):
     assert set(seen) == set(sent)
     for i, (topic, message) in enumerate(sent.items()):
         connection, timestamp, rewired = seen[topic]
-        assert connection.msgtype == rosbags_name(message._type)
+        assert connection.msgtype == rosbags_type(message._type)
         assert timestamp == (100 + i) * 10**9
-        assert rewired == wire(message)
+        assert rewired == wire_bytes(message)
 

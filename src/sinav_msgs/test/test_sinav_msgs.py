@@ -3,24 +3,14 @@
 from __future__ import annotations
 
 import pytest
-from io import BytesIO
 
 from sinav_core.bags import sinav_typestore
-from sinav_core.testing import filled_message, message_classes
+from sinav_core.testing import filled_message, message_classes, rosbags_type, wire_bytes
 
 SINAV_MESSAGES = message_classes("sinav_msgs")
 EXPECTED = {"Decision", "Event", "FloatGrid", "ObstacleCluster", "ObstacleClusters", "PolicyGrids", "UserCommand"}
 
 
-def rosbags_name(genpy_type: str) -> str:
-    package, name = genpy_type.split("/")
-    return f"{package}/msg/{name}"
-
-
-def genpy_bytes(message) -> bytes:
-    buffer = BytesIO()
-    message.serialize(buffer)
-    return buffer.getvalue()
 
 
 def test_every_designed_message_is_generated():
@@ -38,7 +28,7 @@ def test_constants():
 
 @pytest.mark.parametrize("cls", SINAV_MESSAGES, ids=lambda cls: cls.__name__)
 def test_md5_matches_rosbags(cls):
-    _, md5 = sinav_typestore().generate_msgdef(rosbags_name(cls._type))
+    _, md5 = sinav_typestore().generate_msgdef(rosbags_type(cls._type))
     assert md5 == cls._md5sum
 
 
@@ -47,13 +37,13 @@ def test_md5_matches_rosbags(cls):
 def test_genpy_to_rosbags_and_back(cls, seed):
     store = sinav_typestore()
     original = filled_message(cls, seed)
-    wire = genpy_bytes(original)
+    wire = wire_bytes(original)
 
-    decoded = store.deserialize_ros1(wire, rosbags_name(cls._type))
+    decoded = store.deserialize_ros1(wire, rosbags_type(cls._type))
     if hasattr(original, "header"):
         assert decoded.header.frame_id == original.header.frame_id
         assert decoded.header.stamp.sec == original.header.stamp.secs
-    rewired = bytes(store.serialize_ros1(decoded, rosbags_name(cls._type)))
+    rewired = bytes(store.serialize_ros1(decoded, rosbags_type(cls._type)))
     assert rewired == wire
 
     back = cls()
@@ -65,7 +55,7 @@ def test_fields_survive_rosbags_by_name():
     from sinav_msgs.msg import ObstacleClusters
 
     original = filled_message(ObstacleClusters, 3)
-    decoded = sinav_typestore().deserialize_ros1(genpy_bytes(original), "sinav_msgs/msg/ObstacleClusters")
+    decoded = sinav_typestore().deserialize_ros1(wire_bytes(original), "sinav_msgs/msg/ObstacleClusters")
     assert decoded.algorithm == original.algorithm
     assert [c.size for c in decoded.clusters] == [c.size for c in original.clusters]
     assert decoded.clusters[0].closest_point.x == original.clusters[0].closest_point.x

@@ -1,7 +1,7 @@
 """Helpers to run real ROS infrastructure in tests and benchmarks (no mocks)."""
 
 from sinav_core.testing.launch import RosLaunch
-from sinav_core.testing.messages import filled_message, message_classes
+from sinav_core.testing.messages import filled_message, message_classes, rosbags_type, wire_bytes
 from sinav_core.testing.roscore import RosCore, RosCoreError, free_port
 
-__all__ = ["RosCore", "RosLaunch", "RosCoreError", "filled_message", "free_port", "message_classes"]
+__all__ = ["RosCore", "RosLaunch", "RosCoreError", "filled_message", "free_port", "message_classes", "rosbags_type", "wire_bytes"]

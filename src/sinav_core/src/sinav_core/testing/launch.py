@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import os
-import signal
 import subprocess
 import time
 import xmlrpc.client
 from pathlib import Path
 from types import TracebackType
 
-from sinav_core.testing.roscore import RosCore, RosCoreError
+from sinav_core.testing.roscore import RosCore, RosCoreError, stop_process_group
 
 __all__ = ["RosLaunch"]
 
@@ -49,13 +47,7 @@ class RosLaunch:
             time.sleep(0.1)
 
     def stop(self) -> None:
-        if self.process.poll() is None:
-            os.killpg(self.process.pid, signal.SIGINT)
-            try:
-                self.process.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait()
+        stop_process_group(self.process, timeout_s=15)
         self._log.close()
         master = xmlrpc.client.ServerProxy(self.core.uri)
         if master.hasParam("/sinav_test", "/use_sim_time")[2]:

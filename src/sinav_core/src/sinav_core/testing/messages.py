@@ -9,11 +9,12 @@ import importlib
 import inspect
 import random
 import re
+from io import BytesIO
 
 import genpy
 from genpy.message import get_message_class
 
-__all__ = ["filled_message", "message_classes"]
+__all__ = ["filled_message", "message_classes", "rosbags_type", "wire_bytes"]
 
 _INTS = {"int8": 7, "uint8": 8, "byte": 8, "char": 8, "int16": 15, "uint16": 16, "int32": 31,
          "uint32": 32, "int64": 62, "uint64": 63}
@@ -60,3 +61,16 @@ def message_classes(package: str) -> list[type[genpy.Message]]:
     module = importlib.import_module(f"{package}.msg")
     classes = [cls for _, cls in inspect.getmembers(module, inspect.isclass) if issubclass(cls, genpy.Message)]
     return sorted(classes, key=lambda cls: cls._type)
+
+
+def rosbags_type(genpy_type: str) -> str:
+    """``pkg/Name`` (genpy, rosbag) as rosbags spells it: ``pkg/msg/Name``."""
+    package, name = genpy_type.split("/")
+    return f"{package}/msg/{name}"
+
+
+def wire_bytes(message: genpy.Message) -> bytes:
+    """The ROS1 wire serialization of a genpy message."""
+    buffer = BytesIO()
+    message.serialize(buffer)
+    return buffer.getvalue()

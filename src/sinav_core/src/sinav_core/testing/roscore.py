@@ -15,7 +15,7 @@ import xmlrpc.client
 from pathlib import Path
 from types import TracebackType
 
-__all__ = ["RosCore", "RosCoreError", "free_port"]
+__all__ = ["RosCore", "RosCoreError", "free_port", "stop_process_group"]
 
 
 class RosCoreError(RuntimeError):
@@ -27,6 +27,19 @@ def free_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
         sock.bind(("127.0.0.1", 0))
         return int(sock.getsockname()[1])
+
+
+def stop_process_group(process: subprocess.Popen, timeout_s: float) -> None:
+    """SIGINT the process group (roslaunch then shuts its nodes down cleanly); SIGKILL it if it
+    has not exited after ``timeout_s``."""
+    if process.poll() is not None:
+        return
+    os.killpg(process.pid, signal.SIGINT)
+    try:
+        process.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
 
 
 class RosCore:
@@ -88,14 +101,8 @@ class RosCore:
         return self
 
     def stop(self) -> None:
-        if self._process is not None and self._process.poll() is None:
-            # SIGINT lets roslaunch shut rosmaster and rosout down cleanly; the group kill is the fallback.
-            os.killpg(self._process.pid, signal.SIGINT)
-            try:
-                self._process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                os.killpg(self._process.pid, signal.SIGKILL)
-                self._process.wait()
+        if self._process is not None:
+            stop_process_group(self._process, timeout_s=10)
         self._process = None
         if hasattr(self, "_log"):
             self._log.close()

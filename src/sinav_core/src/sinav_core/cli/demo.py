@@ -1,0 +1,77 @@
+"""``sinav demo``: the most complete job available, end to end in fast mode.
+
+Today: planner-only navigation (no RL, no shared intelligence yet) through a sequence of random
+reachable goals in a world, with a metrics table and a trajectory picture. The shared-intelligence
+demo replaces it when the DDPG and fusion issues land.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import logging
+from pathlib import Path
+
+__all__ = ["register"]
+
+log = logging.getLogger("sinav.demo")
+
+
+def _handle(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from sinav_core.stack import NavStack
+    from sinav_sim.reachability import ReachabilityMap
+    from sinav_sim.render import render_world
+    from sinav_sim.simulator import Simulator
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    sim = Simulator(args.world, seed=args.seed)
+    stack = NavStack(sim)
+    rows, trajectories, goals = [], [], []
+    for index in range(args.goals):
+        start = sim.pose
+        goal = ReachabilityMap(sim.world, start[:2]).sample_goal(start[:2], sim.world.goal, sim.rng, min_distance=1.0)
+        outcome = stack.navigate(goal, timeout=args.timeout)
+        goals.append(goal[:2])
+        trajectories.append((f"goal {index + 1}: {outcome.status.value}", outcome.trajectory[:, 1:]))
+        clearance = sim.scene.clearance(outcome.trajectory[:, 1:])[0] - sim.config.robot.radius
+        rows.append({"goal": index + 1, "x": round(goal.x, 2), "y": round(goal.y, 2), "result": outcome.status.value,
+                     "reason": outcome.reason, "time_s": round(outcome.duration, 2),
+                     "path_m": round(outcome.path_length, 2), "min_clearance_m": round(float(clearance.min()), 3),
+                     "collisions": len(outcome.collisions)})
+    with (out / "demo.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    with (out / "trajectory.csv").open("w", newline="") as handle:
+        handle.write("x,y\n")
+        for _, points in trajectories:
+            np.savetxt(handle, points, fmt="%.4f", delimiter=",")
+    picture = render_world(sim.world, out / "trajectory.png", pose=sim.pose, trajectories=trajectories, goals=goals,
+                           title=f"sinav demo — planner-only navigation in {sim.world.name} (seed {args.seed})")
+    print(f"| goal | x | y | result | time [s] | path [m] | min clearance [m] | collisions |")
+    print(f"|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['goal']} | {r['x']} | {r['y']} | {r['result']} | {r['time_s']} | {r['path_m']} | "
+              f"{r['min_clearance_m']} | {r['collisions']} |")
+    reached = sum(r["result"] == "succeeded" for r in rows)
+    print(f"\n{reached}/{len(rows)} goals reached, {sum(r['collisions'] for r in rows)} collisions; "
+          f"wrote {out / 'demo.csv'}, {picture}")
+    return 0 if reached == len(rows) else 1
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "demo", help="end-to-end demo (today: planner-only navigation through random goals)",
+        description="Drive the simulated TIAGo through a sequence of random reachable goals with the "
+                    "costmap and planner (fast mode), print a Markdown table of the results and write "
+                    "demo.csv, trajectory.csv and trajectory.png. Exits 1 if a goal was not reached. "
+                    "(The shared-intelligence demo with the DDPG policy replaces this once it exists.)")
+    parser.add_argument("--world", default="static_1", help="shipped world name or YAML path")
+    parser.add_argument("--goals", type=int, default=5, help="number of goals in sequence")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per goal")
+    parser.add_argument("--out", default="runs/demo", help="output directory")
+    parser.set_defaults(handler=_handle)
