@@ -1,0 +1,99 @@
+"""Pre-processing on hand-made grids: clusters, closest points, state layout, padding, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from sinav_core.preprocessing import (L_MAX, ClusterParams, PreprocessingError, ProbabilityGrid, build_state,
+                                      find_clusters)
+
+RES = 0.025
+
+
+def grid_with(*rects, size=160, value=100) -> ProbabilityGrid:
+    """A 4 x 4 m grid centred on the origin with rectangles (x0, y0, x1, y1) [m] set to ``value``."""
+    data = np.zeros((size, size), dtype=int)
+    origin = (-size * RES / 2, -size * RES / 2)
+    for x0, y0, x1, y1 in rects:
+        c0, c1 = int((x0 - origin[0]) / RES), int((x1 - origin[0]) / RES)
+        r0, r1 = int((y0 - origin[1]) / RES), int((y1 - origin[1]) / RES)
+        data[r0:r1, c0:c1] = value
+    return ProbabilityGrid.from_occupancy(data.ravel(), size, size, RES, origin)
+
+
+TWO_BOXES = [(1.0, -0.2, 1.4, 0.2), (-1.6, 1.0, -1.0, 1.4)]
+
+
+@pytest.mark.parametrize("algorithm", ["birch", "dbscan", "meanshift"])
+def test_two_boxes_two_clusters_nearest_first(algorithm):
+    clusters = find_clusters(grid_with(*TWO_BOXES), (0.0, 0.0), ClusterParams(algorithm=algorithm))
+    assert len(clusters) == 2
+    near, far = clusters
+    assert near.closest_point[0] == pytest.approx(1.0 + RES / 2, abs=1e-9)
+    assert abs(near.closest_point[1]) <= RES
+    assert near.distance == pytest.approx(1.0125, abs=0.02)
+    assert near.centroid == pytest.approx((1.2, 0.0), abs=0.02)
+    assert near.size == 16 * 16
+    assert far.distance == pytest.approx(math.hypot(1.0, 1.0), abs=0.03)
+
+
+def test_threshold_selects_cells():
+    faint = grid_with((1.0, -0.2, 1.4, 0.2), value=50)
+    assert len(find_clusters(faint, (0, 0), ClusterParams(threshold=0.3))) == 1
+    assert find_clusters(faint, (0, 0), ClusterParams(threshold=0.95)) == []
+
+
+def test_empty_grid_and_padding():
+    empty = grid_with()
+    assert find_clusters(empty, (0, 0)) == []
+    state8 = build_state((0.0, 0.0), (0.5, -0.25), [], size=8)
+    assert state8.tolist() == [0.5, -0.25] + [L_MAX] * 6
+    state14 = build_state((0.0, 0.0), (0.5, -0.25), [], size=14)
+    assert state14.tolist() == [0.5, -0.25] + [L_MAX] * 6 + [0.0] * 6
+
+
+def test_state_layout_8_and_14():
+    clusters = find_clusters(grid_with(*TWO_BOXES), (0.0, 0.0))
+    s8 = build_state((0.0, 0.0), (1.0, 2.0), clusters, size=8)
+    s14 = build_state((0.0, 0.0), (1.0, 2.0), clusters, size=14)
+    assert s8.shape == (8,) and s14.shape == (14,)
+    assert s8[:2].tolist() == [1.0, 2.0]
+    assert s8[2] == pytest.approx(clusters[0].distance) and s8[3] == pytest.approx(clusters[1].distance)
+    assert s14[2] == pytest.approx(clusters[0].closest_point[0]) and s14[8] == pytest.approx(clusters[0].closest_point[1])
+    assert np.all(s8[4:] == L_MAX)
+
+
+def test_far_clusters_are_clipped_to_l_max():
+    clusters = find_clusters(grid_with((1.9, 1.9, 2.0, 2.0)), (0.0, 0.0))
+    state = build_state((0.0, 0.0), (0.0, 0.0), clusters, size=14)
+    assert math.hypot(state[2], state[8]) == pytest.approx(L_MAX, abs=1e-5)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: ProbabilityGrid.from_occupancy([0] * 10, 4, 4, RES, (0, 0)), "data length 10 != width x height"),
+    (lambda: ProbabilityGrid.from_occupancy([0] * 16, 4, 4, 0.0, (0, 0)), "resolution must be > 0, got 0.0"),
+    (lambda: ProbabilityGrid.from_occupancy([0] * 16, 4, 4, RES, (math.nan, 0)), "origin must be finite"),
+    (lambda: build_state((0, 0), (math.nan, 0), [], 14), "must be finite"),
+    (lambda: build_state((0, 0), (0, 0), [], 9), "state size must be 8 or 14"),
+    (lambda: ClusterParams(algorithm="kmeans"), "algorithm must be one of"),
+])
+def test_bad_input_errors_name_the_problem(call, message):
+    with pytest.raises(PreprocessingError, match=message):
+        call()
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1.9, 1.5), st.floats(-1.9, 1.5), st.floats(0.05, 0.4)), max_size=8),
+       st.tuples(st.floats(-2, 2), st.floats(-2, 2)))
+def test_state_invariants(boxes, goal):
+    grid = grid_with(*[(x, y, x + w, y + w) for x, y, w in boxes])
+    clusters = find_clusters(grid, (0.0, 0.0))
+    distances = [c.distance for c in clusters]
+    assert distances == sorted(distances)
+    state = build_state((0.0, 0.0), goal, clusters, size=8)
+    assert np.all(np.isfinite(state))
+    assert np.all((state[2:] >= 0) & (state[2:] <= L_MAX + 1e-6))
