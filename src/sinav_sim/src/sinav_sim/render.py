@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 
 from sinav_sim.robot import Pose2D
-from sinav_sim.simulator import LaserScan, Simulator
+from sinav_sim.simulator import LaserScan
 from sinav_sim.world import Box, Circle, World
 
-__all__ = ["read_trajectory", "render_start", "render_world"]
+__all__ = ["read_trajectory", "render_world"]
 
 
 def read_trajectory(path: str | Path) -> np.ndarray:
@@ -105,9 +105,3 @@ def render_world(world: World, out: str | Path, *, pose: Pose2D | None = None, s
     plt.close(fig)
     return out
 
-
-def render_start(world: World, out: str | Path, seed: int = 0,
-                 trajectories: Sequence[tuple[str, np.ndarray]] = ()) -> Path:
-    """The world with the robot at a start pose sampled with ``seed`` and its laser scan."""
-    sim = Simulator(world, seed=seed)
-    return render_world(world, out, pose=sim.pose, scan=sim.laser_scan(), trajectories=trajectories)
