@@ -44,6 +44,7 @@ class NavParams:
     max_vel_x: float = 0.6               # [m/s]
     min_vel_x: float = 0.0               # [m/s] (no reversing by default)
     escape_vel_x: float = 0.15           # [m/s] speed limit while inside the inscribed radius
+    creep_after: float = 2.0             # [s] standing still before creeping through inscribed cost
     max_vel_theta: float = 1.5           # [rad/s]
     acc_lim_x: float = 1.0               # [m/s^2] (TIAGo's limit)
     acc_lim_theta: float = 2.09          # [rad/s^2]
@@ -97,6 +98,8 @@ class Navigator:
         self._last_plan_time = now
         self._best_remaining = math.inf
         self._progress_time = now
+        self._stuck_since: float | None = None
+        self._now = now
 
     def cancel(self) -> None:
         self.goal, self.plan, self.path_xy = None, None, np.zeros((0, 2))
@@ -192,6 +195,7 @@ class Navigator:
         p = self.params
         if self.status is not NavStatus.ACTIVE:
             return 0.0, 0.0
+        self._now = now
         gx, gy, gyaw = self.goal
         distance = math.hypot(gx - robot[0], gy - robot[1])
         if p.goal_timeout and now - self._goal_time > p.goal_timeout:
@@ -242,7 +246,10 @@ class Navigator:
         p, dt = self.params, 1.0 / self.params.controller_frequency
         v_cap = min(p.max_vel_x, max(0.1, p.approach_gain * distance))
         start_cost = self.costmap.cost_at(robot[0], robot[1])
-        escaping = INSCRIBED <= start_cost < UNKNOWN
+        # Inside the inscribed radius already (an obstacle came into view), or boxed in for a while
+        # (sensor noise can close a narrow passage's free corridor): creep, accepting inscribed cost.
+        escaping = INSCRIBED <= start_cost < UNKNOWN or self._stuck_since is not None and \
+            self._now - self._stuck_since > p.creep_after
         if escaping:
             # Already within the inscribed radius (an obstacle came into view): creep out, do not race.
             v_cap = min(v_cap, p.escape_vel_x)
@@ -285,9 +292,14 @@ class Navigator:
         score = at_end + 0.5 * ahead + p.occdist_scale * met / 252.0
         score[~valid | ~np.isfinite(score)] = np.inf
         best = int(np.argmin(score))
-        if not np.isfinite(score[best]):
-            # Nothing admissible: brake, and turn towards the plan if we can.
-            return self._rotate(0.0, velocity)
+        if not np.isfinite(score[best]) or v[best] < 0.02 and abs(w[best]) < 0.05:
+            if self._stuck_since is None:
+                self._stuck_since = self._now
+            if not np.isfinite(score[best]):
+                # Nothing admissible: brake, and turn towards the plan if we can.
+                return self._rotate(0.0, velocity)
+        else:
+            self._stuck_since = None
         return float(v[best]), float(w[best])
 
     def _lookup_costs(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
