@@ -69,3 +69,29 @@ def test_goal_in_obstacle_is_aborted_with_reason(rospy_node, navigation):
     assert client.wait_for_result(rospy_node.Duration(60))
     assert client.get_state() == GoalStatus.ABORTED
     assert "goal in" in client.get_goal_status_text()
+
+
+def test_preprocessing_node_publishes_clusters_and_state(rospy_node, navigation):
+    rospy = rospy_node
+    from geometry_msgs.msg import PoseStamped
+    from sinav_msgs.msg import ObstacleClusters
+
+    received = []
+    sub = rospy.Subscriber("/sinav/clusters", ObstacleClusters, received.append)
+    goal_pub = rospy.Publisher("/sinav/goal", PoseStamped, queue_size=1, latch=True)
+    goal = PoseStamped()
+    goal.header.frame_id = "map"
+    goal.pose.position.x, goal.pose.position.y = 1.0, 1.0
+    goal.pose.orientation.w = 1.0
+    goal_pub.publish(goal)
+    deadline = time.monotonic() + 30
+    while not any(len(m.state) == 14 for m in received):
+        assert time.monotonic() < deadline, "no /sinav/clusters with a state"
+        time.sleep(0.1)
+    message = next(m for m in received if len(m.state) == 14)
+    assert message.algorithm == "birch" and message.header.frame_id == "odom"
+    assert message.clusters, "static_1 has obstacles around the robot"
+    distances = [c.distance for c in message.clusters]
+    assert distances == sorted(distances) and all(0 <= d <= 2.0 for d in distances)
+    sub.unregister()
+    goal_pub.unregister()

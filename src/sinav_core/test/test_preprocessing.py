@@ -41,6 +41,16 @@ def test_two_boxes_two_clusters_nearest_first(algorithm):
     assert far.distance == pytest.approx(math.hypot(1.0, 1.0), abs=0.03)
 
 
+def test_alpha_shape_closest_point_lies_on_the_outline():
+    grid = grid_with(*TWO_BOXES)
+    cell = find_clusters(grid, (0.0, 0.0), ClusterParams(boundary="closest_point"))[0]
+    outline = find_clusters(grid, (0.0, 0.0), ClusterParams(boundary="alpha_shape"))[0]
+    # The outline runs through the boundary cells' centres: its nearest point is at most as far.
+    assert outline.distance <= cell.distance + 1e-9
+    assert outline.closest_point[0] == pytest.approx(1.0 + RES / 2, abs=1e-6)
+    assert abs(outline.closest_point[1]) <= RES
+
+
 def test_threshold_selects_cells():
     faint = grid_with((1.0, -0.2, 1.4, 0.2), value=50)
     assert len(find_clusters(faint, (0, 0), ClusterParams(threshold=0.3))) == 1
@@ -80,6 +90,8 @@ def test_far_clusters_are_clipped_to_l_max():
     (lambda: build_state((0, 0), (math.nan, 0), [], 14), "must be finite"),
     (lambda: build_state((0, 0), (0, 0), [], 9), "state size must be 8 or 14"),
     (lambda: ClusterParams(algorithm="kmeans"), "algorithm must be one of"),
+    (lambda: ClusterParams(boundary="hull"), "boundary must be one of"),
+    (lambda: find_clusters(grid_with(), (0, 0), ClusterParams(threshold=0.0)), "threshold must be in"),
 ])
 def test_bad_input_errors_name_the_problem(call, message):
     with pytest.raises(PreprocessingError, match=message):

@@ -29,6 +29,27 @@ def _nav(args: argparse.Namespace) -> int:
                             progress=not args.json), args.json)
 
 
+def _clusters(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from sinav_core.benchmarks.clusters import DATASET, bench_clusters, make_dataset
+
+    if args.make_dataset or not DATASET.is_file():
+        make_dataset()
+    result = bench_clusters(Path(args.out), args.repeats, progress=not args.json)
+    if not args.json:
+        print(Path(result["table"]).read_text())
+        print("pictures: " + ", ".join(result["pictures"]))
+        return 0
+    return _print(result, True)
+
+
+def _preprocess(args: argparse.Namespace) -> int:
+    from sinav_core.benchmarks.clusters import bench_preprocess
+
+    return _print(bench_preprocess(args.repeats), args.json)
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("bench", help="benchmarks that print their figures (JSON)",
                                    description="Benchmarks. Each prints its figures; --json prints one JSON "
@@ -57,3 +78,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     nav.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per trial")
     nav.add_argument("--json", action="store_true", help="one JSON object on one line (no progress bar)")
     nav.set_defaults(handler=_nav)
+    clusters = bench_sub.add_parser(
+        "clusters", help="the thesis' clustering pilot: DBSCAN / Mean Shift / BIRCH x thresholds x boundary",
+        description="Redo the thesis' pilot (§5.1) on 18 simulator costmaps (bags/pilot_costmaps.npz): "
+                    "thresholds 0.30 and 0.95, DBSCAN vs Mean Shift vs BIRCH, closest point vs alpha shape. "
+                    "Writes clusters.md/.csv/.json (median and p95 time, clusters, and quality against the "
+                    "simulator's ground truth: merged, split, closest-point error), bar charts of the times "
+                    "and cluster pictures into --out.")
+    clusters.add_argument("--out", default="runs/bench_clusters", help="output directory")
+    clusters.add_argument("--repeats", type=int, default=3, help="timed runs per costmap and combination")
+    clusters.add_argument("--make-dataset", action="store_true", help="regenerate the 18 costmaps first")
+    clusters.add_argument("--json", action="store_true", help="one JSON object on one line")
+    clusters.set_defaults(handler=_clusters)
+    preprocess = bench_sub.add_parser(
+        "preprocess", help="default pre-processing pipeline speed vs plain sklearn BIRCH",
+        description="Time the default pipeline (threshold 0.30 -> BIRCH on pooled cells -> closest points -> "
+                    "14-element state) over the 18 pilot costmaps (median_ms, p95_ms), against plain "
+                    "sklearn BIRCH fit on every occupied cell with the same settings "
+                    "(naive_birch_median_ms), with the quality figures of both.")
+    preprocess.add_argument("--repeats", type=int, default=5)
+    preprocess.add_argument("--json", action="store_true", help="one JSON object on one line")
+    preprocess.set_defaults(handler=_preprocess)

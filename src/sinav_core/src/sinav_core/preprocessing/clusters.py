@@ -7,8 +7,13 @@ Algorithms (scikit-learn), parameters in metres:
 - ``meanshift``: bandwidth ``meanshift_bandwidth`` (bin seeding).
 
 Speed: the occupied cells are first pooled into ``pool`` x ``pool`` blocks (one point per occupied
-block at its cells' mean), which cuts BIRCH's per-sample cost; the closest point of each cluster is
-then taken over the full-resolution cells of its blocks, so pooling never moves a closest point.
+block at its cells' mean): sklearn's BIRCH inserts samples one by one in Python, so this is what
+makes it real-time. The closest point of each cluster is then taken over the full-resolution cells
+of its blocks, so pooling never moves a closest point (it can only merge objects closer than a
+block, which the inflated costmap has merged already).
+
+Boundary: ``closest_point`` takes the cluster's cell nearest to the robot; ``alpha_shape`` (the
+thesis' alternative) the nearest point on the outline of the cluster's alpha shape.
 """
 
 from __future__ import annotations
@@ -19,20 +24,23 @@ import numpy as np
 
 from sinav_core.preprocessing.grid import PreprocessingError, ProbabilityGrid
 
-__all__ = ["ALGORITHMS", "Cluster", "ClusterParams", "find_clusters"]
+__all__ = ["ALGORITHMS", "BOUNDARIES", "Cluster", "ClusterParams", "describe_clusters", "find_clusters", "label_cells"]
 
 ALGORITHMS = ("birch", "dbscan", "meanshift")
+BOUNDARIES = ("closest_point", "alpha_shape")
 
 
 @dataclass(frozen=True)
 class ClusterParams:
     algorithm: str = "birch"
     threshold: float = 0.30             # occupancy probability for "occupied"
-    pool: int = 4                       # cells per block side before clustering (1 = no pooling)
-    birch_threshold: float = 0.15       # [m]
-    merge_distance: float = 0.4         # [m] single-linkage merge of BIRCH subcluster centres
+    boundary: str = "closest_point"     # or "alpha_shape": nearest point of the cluster's alpha-shape outline
+    pool: int = 10                      # cells per block side before clustering (1 = no pooling)
+    birch_threshold: float = 0.25       # [m] BIRCH subcluster radius
+    merge_distance: float = 0.6         # [m] single-linkage merge of BIRCH subcluster centres
                                         # (neighbouring subclusters of one object lie ~2 radii apart)
-    dbscan_eps: float = 0.12            # [m]
+    alpha_radius: float = 0.05          # [m] alpha-shape triangles must have a smaller circumradius
+    dbscan_eps: float = 0.3             # [m] (> the diagonal between neighbouring blocks, 0.28 m)
     dbscan_min_samples: int = 2
     meanshift_bandwidth: float = 0.5    # [m]
 
@@ -41,6 +49,8 @@ class ClusterParams:
             raise PreprocessingError(f"clustering algorithm must be one of {ALGORITHMS}, got {self.algorithm!r}")
         if self.pool < 1:
             raise PreprocessingError(f"pool must be >= 1, got {self.pool}")
+        if self.boundary not in BOUNDARIES:
+            raise PreprocessingError(f"boundary must be one of {BOUNDARIES}, got {self.boundary!r}")
 
 
 @dataclass(frozen=True)
@@ -72,27 +82,85 @@ def _labels(points: np.ndarray, params: ClusterParams) -> np.ndarray:
     return MeanShift(bandwidth=params.meanshift_bandwidth, bin_seeding=True).fit_predict(points)
 
 
-def find_clusters(grid: ProbabilityGrid, robot: tuple[float, float], params: ClusterParams | None = None) -> list[Cluster]:
-    """Clusters of the occupied cells, nearest first."""
-    params = params or ClusterParams()
-    cells = grid.occupied_points(params.threshold)
-    if len(cells) == 0:
-        return []
-    block_size = grid.resolution * params.pool
-    block_key = np.floor((cells - grid.origin) / block_size).astype(int)
-    blocks, cell_block = np.unique(block_key, axis=0, return_inverse=True)
-    cell_block = cell_block.ravel()
+def _alpha_boundary(points: np.ndarray, alpha_radius: float) -> np.ndarray:
+    """Boundary edges (K, 2, 2) of the alpha shape of ``points``: Delaunay triangles with a
+    circumradius below ``alpha_radius`` form the shape; edges used by exactly one are its boundary."""
+    from scipy.spatial import Delaunay, QhullError
+
+    if len(points) < 3:
+        return np.stack([points, np.roll(points, -1, axis=0)], axis=1) if len(points) == 2 else np.zeros((0, 2, 2))
+    try:
+        triangles = Delaunay(points).simplices
+    except QhullError:   # collinear cells: the segment through them is the boundary
+        order = np.argsort(points[:, 0] + points[:, 1])
+        return points[order][[0, -1]][None]
+    a, b, c = (points[triangles[:, i]] for i in range(3))
+    ab, bc, ca = (np.hypot(*(u - v).T) for u, v in ((a, b), (b, c), (c, a)))
+    area2 = np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    circumradius = ab * bc * ca / np.maximum(2.0 * area2, 1e-12)
+    kept = triangles[circumradius < alpha_radius]
+    edges = np.sort(np.concatenate([kept[:, [0, 1]], kept[:, [1, 2]], kept[:, [2, 0]]]), axis=1)
+    unique, counts = np.unique(edges[:, 0] * len(points) + edges[:, 1], return_counts=True)
+    boundary = unique[counts == 1]
+    return np.stack([points[boundary // len(points)], points[boundary % len(points)]], axis=1)
+
+
+def _closest_on_segments(segments: np.ndarray, robot: np.ndarray) -> tuple[np.ndarray, float]:
+    start, direction = segments[:, 0], segments[:, 1] - segments[:, 0]
+    length2 = np.maximum((direction ** 2).sum(axis=1), 1e-12)
+    u = np.clip(((robot - start) * direction).sum(axis=1) / length2, 0.0, 1.0)
+    candidates = start + u[:, None] * direction
+    distance = np.hypot(*(candidates - robot).T)
+    i = int(np.argmin(distance))
+    return candidates[i], float(distance[i])
+
+
+def label_cells(grid: ProbabilityGrid, params: ClusterParams) -> tuple[np.ndarray, np.ndarray]:
+    """The occupied cells' centres (N, 2) and their cluster labels (0 .. K-1)."""
+    if not 0.0 < params.threshold <= 1.0:
+        raise PreprocessingError(f"threshold must be in (0, 1], got {params.threshold}")
+    rows, cols = np.nonzero(grid.p >= params.threshold)
+    cells = np.stack([grid.origin[0] + (cols + 0.5) * grid.resolution,
+                      grid.origin[1] + (rows + 0.5) * grid.resolution], axis=1)
+    if rows.size == 0:
+        return cells, np.zeros(0, dtype=int)
+    # Pool into blocks by integer block id (1-D unique is fast; unique rows are not).
+    blocks_per_row = grid.p.shape[1] // params.pool + 1
+    _, cell_block = np.unique((rows // params.pool) * blocks_per_row + cols // params.pool, return_inverse=True)
     counts = np.bincount(cell_block)
     block_points = np.stack([np.bincount(cell_block, cells[:, 0]), np.bincount(cell_block, cells[:, 1])], axis=1)
     block_points /= counts[:, None]
-    cell_label = _labels(block_points, params)[cell_block]
-    offsets = cells - np.asarray(robot, dtype=float)
-    distance = np.hypot(offsets[:, 0], offsets[:, 1])
+    _, labels = np.unique(_labels(block_points, params)[cell_block], return_inverse=True)
+    return cells, labels.ravel()
+
+
+def describe_clusters(cells: np.ndarray, labels: np.ndarray, robot: tuple[float, float],
+                      params: ClusterParams) -> list[Cluster]:
+    """One Cluster per label, in label order."""
+    robot_xy = np.asarray(robot, dtype=float)
+    distance = np.hypot(cells[:, 0] - robot_xy[0], cells[:, 1] - robot_xy[1])
+    order = np.argsort(labels, kind="stable")
+    bounds = np.flatnonzero(np.r_[True, np.diff(labels[order]) != 0, True])
     clusters = []
-    for label in np.unique(cell_label):
-        members = np.flatnonzero(cell_label == label)
-        nearest = members[np.argmin(distance[members])]
-        clusters.append(Cluster(closest_point=(float(cells[nearest, 0]), float(cells[nearest, 1])),
-                                centroid=tuple(float(v) for v in cells[members].mean(axis=0)),
-                                size=int(members.size), distance=float(distance[nearest])))
-    return sorted(clusters, key=lambda c: c.distance)
+    for begin, end in zip(bounds[:-1], bounds[1:]):
+        members = order[begin:end]
+        if params.boundary == "alpha_shape":
+            outline = (_alpha_boundary(cells[members], params.alpha_radius) if members.size > 1
+                       else np.repeat(cells[members][:, None], 2, axis=1))
+            point, nearest_distance = _closest_on_segments(outline, robot_xy)
+            closest = (float(point[0]), float(point[1]))
+        else:
+            nearest = members[np.argmin(distance[members])]
+            closest, nearest_distance = (float(cells[nearest, 0]), float(cells[nearest, 1])), float(distance[nearest])
+        clusters.append(Cluster(closest_point=closest, centroid=tuple(float(v) for v in cells[members].mean(axis=0)),
+                                size=int(members.size), distance=nearest_distance))
+    return clusters
+
+
+def find_clusters(grid: ProbabilityGrid, robot: tuple[float, float], params: ClusterParams | None = None) -> list[Cluster]:
+    """Clusters of the occupied cells, nearest first."""
+    params = params or ClusterParams()
+    cells, labels = label_cells(grid, params)
+    if labels.size == 0:
+        return []
+    return sorted(describe_clusters(cells, labels, robot, params), key=lambda c: c.distance)

@@ -1,0 +1,94 @@
+"""Pre-processing node: costmap + odom + /sinav/goal -> /sinav/clusters (sinav_msgs/ObstacleClusters).
+
+Parameters (private): ~algorithm ("birch" | "dbscan" | "meanshift"), ~threshold (0.30),
+~boundary ("closest_point" | "alpha_shape"), ~state_size (14 or 8), ~unknown_probability (0.0),
+~odom_frame ("odom").
+
+One message per costmap update, in the costmap's frame: clusters nearest first (closest point,
+centroid, size, distance) and, once a goal is known, the RL state. Malformed costmaps or goals are
+logged and dropped.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import rospy
+import tf2_ros
+from geometry_msgs.msg import Point, PoseStamped
+from nav_msgs.msg import OccupancyGrid, Odometry
+from sinav_msgs.msg import ObstacleCluster, ObstacleClusters
+
+from sinav_core.preprocessing import ClusterParams, PreprocessingError, ProbabilityGrid, build_state, find_clusters
+from sinav_core.ros.conversions import compose, pose_xyyaw, yaw_of
+
+__all__ = ["PreprocessingNode", "main"]
+
+
+class PreprocessingNode:
+    def __init__(self) -> None:
+        self.params = ClusterParams(algorithm=rospy.get_param("~algorithm", "birch"),
+                                    threshold=float(rospy.get_param("~threshold", 0.30)),
+                                    boundary=rospy.get_param("~boundary", "closest_point"))
+        self.state_size = int(rospy.get_param("~state_size", 14))
+        self.unknown_probability = float(rospy.get_param("~unknown_probability", 0.0))
+        self.frame = rospy.get_param("~odom_frame", "odom")
+        self.lock = threading.Lock()
+        self.robot: tuple[float, float] | None = None
+        self.goal: tuple[float, float] | None = None
+        self.tf_buffer = tf2_ros.Buffer(rospy.Duration(10.0))
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        self.publisher = rospy.Publisher("/sinav/clusters", ObstacleClusters, queue_size=5)
+        rospy.Subscriber("/mobile_base_controller/odom", Odometry, self._on_odom, queue_size=1)
+        rospy.Subscriber("/sinav/goal", PoseStamped, self._on_goal, queue_size=1)
+        rospy.Subscriber("/move_base/local_costmap/costmap", OccupancyGrid, self._on_costmap, queue_size=1)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        with self.lock:
+            self.robot = pose_xyyaw(msg.pose.pose)[:2]
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        frame = msg.header.frame_id or self.frame
+        try:
+            t = self.tf_buffer.lookup_transform(self.frame, frame, rospy.Time(0), rospy.Duration(1.0))
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
+            rospy.logwarn(f"preprocessing: dropped /sinav/goal: no transform {frame} -> {self.frame}: {exc}")
+            return
+        x, y, _ = compose((t.transform.translation.x, t.transform.translation.y, yaw_of(t.transform.rotation)),
+                          pose_xyyaw(msg.pose))
+        with self.lock:
+            self.goal = (x, y)
+
+    def _on_costmap(self, msg: OccupancyGrid) -> None:
+        with self.lock:
+            robot, goal = self.robot, self.goal
+        if robot is None:
+            return
+        info = msg.info
+        try:
+            grid = ProbabilityGrid.from_occupancy(msg.data, info.width, info.height, info.resolution,
+                                                  (info.origin.position.x, info.origin.position.y),
+                                                  self.unknown_probability)
+            clusters = find_clusters(grid, robot, self.params)
+            state = build_state(robot, goal, clusters, self.state_size) if goal is not None else []
+        except PreprocessingError as exc:
+            rospy.logwarn_throttle(5.0, f"preprocessing: dropped costmap: {exc}")
+            return
+        out = ObstacleClusters(algorithm=self.params.algorithm, boundary=self.params.boundary,
+                               threshold=self.params.threshold, robot=Point(x=robot[0], y=robot[1]),
+                               state=list(state))
+        out.header = msg.header
+        out.clusters = [ObstacleCluster(closest_point=Point(x=c.closest_point[0], y=c.closest_point[1]),
+                                        centroid=Point(x=c.centroid[0], y=c.centroid[1]), size=c.size,
+                                        distance=min(c.distance, 2.0)) for c in clusters]
+        self.publisher.publish(out)
+
+
+def main() -> None:
+    rospy.init_node("preprocessing")
+    try:
+        PreprocessingNode()
+    except PreprocessingError as exc:
+        rospy.logfatal(f"preprocessing: {exc}")
+        raise SystemExit(1) from exc
+    rospy.spin()
