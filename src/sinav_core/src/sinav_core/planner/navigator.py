@@ -60,7 +60,8 @@ class NavParams:
     approach_gain: float = 1.2           # speed limit near the goal: v <= gain x distance
     planner_patience: float = 2.0        # [s] without a path before aborting
     goal_blocked_patience: float = 3.0   # [s] with the goal inside inscribed/lethal cost before aborting
-    progress_timeout: float = 8.0        # [s] without 5 cm of progress before aborting
+    progress_timeout: float = 8.0        # [s] without 5 cm of progress (along the plan) before aborting
+    route_change: float = 0.3            # [m] a plan this much longer than the best so far restarts the progress clock
     goal_timeout: float = 0.0            # [s] per goal, 0 = none
     window_margin: float = 0.15          # goals beyond the window are pulled this far inside [m]
 
@@ -169,6 +170,10 @@ class Navigator:
             return
         self.plan = plan
         self._plan_origin = self.costmap.origin
+        # The route itself may change (a passage turned out closed): progress counts along the new one.
+        remaining = float(self.potential_at(np.array([robot[0]]), np.array([robot[1]]))[0])
+        if math.isfinite(remaining) and remaining > self._best_remaining + self.params.route_change:
+            self._best_remaining, self._progress_time = remaining, now
         self._last_plan_time = now
         self.path_xy = self._plan_origin + (plan.cells + 0.5) * self.graph.resolution
         self.path_xy[-1] = self.goal[:2]
