@@ -50,6 +50,12 @@ def _preprocess(args: argparse.Namespace) -> int:
     return _print(bench_preprocess(args.repeats), args.json)
 
 
+def _ddpg(args: argparse.Namespace) -> int:
+    from sinav_core.benchmarks.ddpg import bench_ddpg
+
+    return _print(bench_ddpg(args.config, args.updates, args.env_steps, args.seed), args.json)
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("bench", help="benchmarks that print their figures (JSON)",
                                    description="Benchmarks. Each prints its figures; --json prints one JSON "
@@ -99,3 +105,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     preprocess.add_argument("--repeats", type=int, default=5)
     preprocess.add_argument("--json", action="store_true", help="one JSON object on one line")
     preprocess.set_defaults(handler=_preprocess)
+    ddpg = bench_sub.add_parser(
+        "ddpg", help="DDPG updates per second and training-environment steps per second",
+        description="Gradient updates per second for an agent's network sizes at its batch size "
+                    "(updates_per_s), and subgoal actions per second of the fast-mode training environment "
+                    "(episode_steps_per_s, with simulated seconds per step and the real-time factor).")
+    ddpg.add_argument("--config", default="table5_2_agent4", help="agent config name or YAML path")
+    ddpg.add_argument("--updates", type=int, default=300)
+    ddpg.add_argument("--env-steps", type=int, default=60)
+    ddpg.add_argument("--seed", type=int, default=0)
+    ddpg.add_argument("--json", action="store_true", help="one JSON object on one line")
+    ddpg.set_defaults(handler=_ddpg)

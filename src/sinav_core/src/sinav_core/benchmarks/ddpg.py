@@ -1,0 +1,46 @@
+"""DDPG speed: gradient updates per second for an agent's network sizes at its batch size, and
+environment steps (subgoal actions) per second of the fast-mode training environment."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from sinav_core.ddpg import DDPG, ReplayBuffer, load_config
+from sinav_core.ddpg.env import SubgoalEnv
+
+__all__ = ["bench_ddpg"]
+
+
+def bench_ddpg(config_name: str = "table5_2_agent4", updates: int = 300, env_steps: int = 60, seed: int = 0) -> dict:
+    config = load_config(config_name)
+    agent = DDPG(config, seed=seed)
+    buffer = ReplayBuffer(config.buffer_size, config.state_size, 2, seed=seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(5000):
+        buffer.add(rng.normal(size=config.state_size), rng.uniform(-0.25, 0.25, 2), rng.normal(),
+                   rng.normal(size=config.state_size), rng.random() < 0.05)
+    for _ in range(10):
+        agent.update(buffer.sample(config.batch_size))
+    start = time.perf_counter()
+    for _ in range(updates):
+        agent.update(buffer.sample(config.batch_size))
+    updates_per_s = updates / (time.perf_counter() - start)
+
+    env = SubgoalEnv(config, seed=seed)
+    state, _ = env.reset(seed=seed)
+    sim_start, start, episodes = env.sim.time, time.perf_counter(), 1
+    sim_seconds = 0.0
+    for _ in range(env_steps):
+        state, _, terminated, truncated, info = env.step(agent.act(state, explore=True))
+        if terminated or truncated:
+            sim_seconds += env.sim.time - sim_start
+            state, _ = env.reset(seed=seed + episodes)
+            sim_start, episodes = env.sim.time, episodes + 1
+    wall = time.perf_counter() - start
+    sim_seconds += env.sim.time - sim_start
+    return {"config": config.name, "updates_per_s": round(updates_per_s, 1), "batch_size": config.batch_size,
+            "actor_hidden": list(config.actor_hidden), "critic_hidden": list(config.critic_hidden),
+            "batch_norm": config.batch_norm, "episode_steps_per_s": round(env_steps / wall, 2),
+            "sim_seconds_per_step": round(sim_seconds / env_steps, 3), "env_rtf": round(sim_seconds / wall, 1)}

@@ -1,0 +1,68 @@
+"""``sinav train`` and ``sinav plot training``."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+__all__ = ["register"]
+
+log = logging.getLogger("sinav.train")
+
+
+def _train(args: argparse.Namespace) -> int:
+    from sinav_core.ddpg.config import load_config
+    from sinav_core.ddpg.train import TrainArgs, train
+
+    config = load_config(args.config, world=args.world, max_actions=args.max_actions)
+    out = Path(args.out or f"runs/{config.name}_seed{args.seed}")
+    try:
+        checkpoint = train(config, TrainArgs(out=out, seed=args.seed, episodes=args.episodes, resume=args.resume,
+                                             checkpoint_every=args.checkpoint_every,
+                                             tensorboard=not args.no_tensorboard))
+    except KeyboardInterrupt:
+        return 130
+    log.info("done: %s (plot with `sinav plot training %s`)", checkpoint, out)
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from sinav_core.ddpg.plots import plot_training
+
+    for path in plot_training(args.run_dir):
+        log.info("wrote %s", path)
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from sinav_core.ddpg.config import CONFIG_DIR
+
+    train = subparsers.add_parser(
+        "train", help="train a DDPG subgoal agent in fast mode",
+        description="Train the DDPG subgoal policy in the fast-mode environment (simulator + costmap + "
+                    "planner + pre-processing in one process). Writes episodes.csv (reward, mean Q, "
+                    "collision, goal, losses, steps per episode), TensorBoard scalars, config.yaml and an "
+                    "atomic checkpoint.pt (networks, optimizers, noise, replay buffer, counters). Ctrl-C "
+                    f"saves before exiting; --resume continues. Thesis configs: {CONFIG_DIR}.")
+    train.add_argument("--config", required=True,
+                       help="agent YAML file or a shipped name, e.g. table5_2_agent4")
+    train.add_argument("--episodes", type=int, help="number of episodes (default: the config's, 1250)")
+    train.add_argument("--seed", type=int, default=0, help="seeds the agent, noise, buffer and every episode")
+    train.add_argument("--out", help="run directory (default runs/NAME_seedS)")
+    train.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
+    train.add_argument("--world", help="training world (default: the config's, office)")
+    train.add_argument("--max-actions", type=int, help="actions per episode (default: the config's, 70)")
+    train.add_argument("--checkpoint-every", type=int, default=25, help="episodes between checkpoints")
+    train.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard scalars")
+    train.set_defaults(handler=_train)
+
+    plot = subparsers.add_parser("plot", help="plots of runs", description="Plots of training runs.")
+    plot_sub = plot.add_subparsers(title="plots", metavar="PLOT", required=True)
+    training = plot_sub.add_parser(
+        "training", help="reward / Q / collision and goal ratio curves of a training run",
+        description="PNGs like the thesis' Figures 5.3-5.5 from RUN_DIR/episodes.csv: reward.png and q.png "
+                    "(per episode with 200- and 40-episode moving averages) and ratios.png (collision and "
+                    "goal ratios, 40-episode moving averages).")
+    training.add_argument("run_dir", help="a `sinav train` output directory")
+    training.set_defaults(handler=_plot)

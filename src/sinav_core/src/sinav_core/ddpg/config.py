@@ -1,0 +1,78 @@
+"""Agent configuration: one typed dataclass, loadable from YAML (the 13 thesis agents ship as files
+in sinav_core/config/agents/). Field comments document the meaning; DESIGN.md §7 the values."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+__all__ = ["AgentConfig", "ConfigError", "load_config", "CONFIG_DIR"]
+
+CONFIG_DIR = Path(__file__).resolve().parents[3] / "config" / "agents"
+
+
+class ConfigError(ValueError):
+    """A configuration file that cannot be used; names the file and the field."""
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    name: str = "agent"
+    state_size: int = 14                    # 8: goal offset + 6 distances; 14: goal offset + 6 (dx, dy)
+    batch_norm: bool = False                # BatchNorm1d after each hidden Linear
+    actor_hidden: tuple[int, ...] = (400, 400, 400)
+    critic_hidden: tuple[int, ...] = (400, 400, 400)
+    collision_reward: float = -200.0        # terminal reward on collision (or subgoal in inscribed/lethal cost)
+    goal_reward: float = 10.0               # terminal reward when the goal is within goal_tolerance
+    goal_tolerance: float = 0.2             # [m]
+    attraction: float = 100.0               # alpha: attractive gain of the APF reward (eq. 4.14)
+    repulsion: float = 4.0                  # delta ("gamma" in the thesis tables): repulsive gain (eq. 4.16)
+    repulsion_k: float = 0.8                # k in 1 / (k + l_i)
+    action_upper: float = 0.25              # [m] per axis
+    action_lower: float = 0.02              # [m] per axis, magnitude
+    batch_size: int = 64
+    buffer_size: int = 50_000
+    discount: float = 0.99
+    tau: float = 0.001                      # polyak factor of the target networks
+    actor_lr: float = 1e-3
+    critic_lr: float = 1e-3
+    noise: str = "ou"                       # "ou" (Ornstein-Uhlenbeck) or "gaussian" (decaying)
+    noise_sigma: float = 0.008
+    noise_theta: float = 0.15
+    noise_decay: float = 0.998              # gaussian only: sigma factor per episode
+    max_actions: int = 70                   # per episode; reaching it truncates (bootstraps)
+    episodes: int = 1250
+    warmup_steps: int = 64                  # transitions before the first update
+    world: str = "office"                   # training world
+
+
+def load_config(path: str | Path, **overrides) -> AgentConfig:
+    """A YAML file's fields over the defaults (unknown fields are an error), then ``overrides``."""
+    path = Path(path)
+    if not path.is_file() and (CONFIG_DIR / f"{path}.yaml").is_file():
+        path = CONFIG_DIR / f"{path}.yaml"
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(f"{path}: cannot read config: {exc}") from exc
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping of fields, got {type(data).__name__}")
+    known = {f.name: f for f in dataclasses.fields(AgentConfig)}
+    unknown = sorted(set(data) - set(known))
+    if unknown:
+        raise ConfigError(f"{path}: unknown field(s) {unknown}")
+    values = {**data, **{k: v for k, v in overrides.items() if v is not None}}
+    for key in ("actor_hidden", "critic_hidden"):
+        if key in values:
+            if not (isinstance(values[key], (list, tuple)) and values[key] and all(isinstance(n, int) and n > 0
+                                                                                  for n in values[key])):
+                raise ConfigError(f"{path}, field '{key}': expected a list of positive layer sizes, got {values[key]!r}")
+            values[key] = tuple(values[key])
+    if values.get("state_size", 14) not in (8, 14):
+        raise ConfigError(f"{path}, field 'state_size': must be 8 or 14, got {values['state_size']!r}")
+    if values.get("noise", "ou") not in ("ou", "gaussian"):
+        raise ConfigError(f"{path}, field 'noise': must be 'ou' or 'gaussian', got {values['noise']!r}")
+    return AgentConfig(**values)

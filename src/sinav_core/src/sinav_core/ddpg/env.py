@@ -1,0 +1,124 @@
+"""The training environment (Gymnasium API): one action = one subgoal offset for the planner.
+
+Fast mode: simulator + costmap + navigator + pre-processing in one process (DESIGN.md §7).
+An episode starts the robot at a random free pose of the world's start region with a random goal
+reachable inside the local window (0.5..2 m away). Each step sends robot + (dx, dy) (world/odom
+aligned) to the navigator and simulates until the subgoal is reached, the navigator gives up, a
+step time limit passes, or the robot collides.
+
+- terminated: GOAL (goal within goal_tolerance, + goal_reward) or COLLISION (physical contact, or a
+  subgoal inside inscribed/lethal cost; + collision_reward);
+- truncated: max_actions reached (bootstrap from it).
+Reward: APF shaping difference sh_t - sh_{t-1} (sinav_core.ddpg.reward) plus the terminal reward.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+
+from sinav_core.costmap import INSCRIBED, UNKNOWN
+from sinav_core.ddpg.config import AgentConfig
+from sinav_core.ddpg.reward import shaping
+from sinav_core.planner import NavParams, NavStatus
+from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, build_state, find_clusters
+from sinav_core.stack import NavStack
+from sinav_sim.reachability import ReachabilityMap
+from sinav_sim.simulator import Simulator
+
+__all__ = ["SubgoalEnv", "SUBGOAL_NAV"]
+
+#: Navigator settings for subgoals 2..35 cm away: a tolerance below the smallest offset (the lower
+#: bound exists so that the robot always moves), orientation ignored, quick give-up.
+SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, progress_timeout=3.0,
+                        goal_blocked_patience=0.5, planner_patience=1.0)
+
+
+class SubgoalEnv(gym.Env):
+    metadata = {"render_modes": []}
+
+    def __init__(self, config: AgentConfig, world: str | None = None, seed: int = 0,
+                 step_time_limit: float = 4.0, clusters: ClusterParams | None = None) -> None:
+        self.config = config
+        self.sim = Simulator(world or config.world, seed=seed)
+        self.stack = NavStack(self.sim, nav_params=SUBGOAL_NAV)
+        self.clusters = clusters or ClusterParams()
+        self.step_time_limit = step_time_limit
+        # Offsets stay within the reachable window (goal) or l_max (clusters); 10 m bounds them all.
+        self.observation_space = gym.spaces.Box(-10.0, 10.0, (config.state_size,), dtype=np.float32)
+        self.action_space = gym.spaces.Box(-config.action_upper, config.action_upper, (2,), dtype=np.float32)
+        self.goal_map = (0.0, 0.0)
+
+    # --- helpers ---------------------------------------------------------------------------------------
+
+    def _observe(self) -> tuple[np.ndarray, float]:
+        """(state, shaping) from the costmap as the robot perceives it (odom frame)."""
+        costmap = self.stack.costmap
+        grid = ProbabilityGrid.from_occupancy(costmap.occupancy().ravel(), costmap.size, costmap.size,
+                                              costmap.resolution, costmap.origin)
+        robot = self.sim.odom_pose[:2]
+        clusters = find_clusters(grid, robot, self.clusters)
+        state = build_state(robot, self.goal_odom, clusters, self.config.state_size)
+        distances = [c.distance for c in clusters[:6]]
+        value = shaping(self._goal_distance(), distances, self.config.attraction, self.config.repulsion,
+                        self.config.repulsion_k)
+        return state, value
+
+    def _goal_distance(self) -> float:
+        x, y, _ = self.sim.odom_pose
+        return math.hypot(self.goal_odom[0] - x, self.goal_odom[1] - y)
+
+    # --- Gymnasium API ---------------------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        sim_seed = int(self.np_random.integers(2**31))
+        start = self.sim.reset(seed=sim_seed)
+        self.stack.reset_perception()
+        goal = ReachabilityMap(self.sim.world, start[:2]).sample_goal(start[:2], self.sim.world.goal, self.sim.rng,
+                                                                      min_distance=0.5)
+        if (options or {}).get("goal") is not None:
+            goal = (*options["goal"], 0.0)
+        self.goal_map = (float(goal[0]), float(goal[1]))
+        gx, gy, _ = self.stack.goal_in_odom((*self.goal_map, 0.0))
+        self.goal_odom = (gx, gy)
+        self.steps = 0
+        state, self._shaping = self._observe()
+        return state, {"goal": self.goal_map, "start": tuple(start)}
+
+    def step(self, action):
+        config = self.config
+        action = np.clip(np.asarray(action, dtype=float), -config.action_upper, config.action_upper)
+        self.steps += 1
+        x, y, _ = self.sim.odom_pose
+        subgoal = (x + action[0], y + action[1])
+        navigator = self.stack.navigator
+        collided, reason = False, ""
+        cost = self.stack.costmap.cost_at(*subgoal)
+        if INSCRIBED <= cost < UNKNOWN:
+            collided, reason = True, f"subgoal in cost {cost}"
+        else:
+            navigator.set_goal(*subgoal, math.atan2(action[1], action[0]), now=self.sim.time)
+            start = self.sim.time
+            while navigator.status is NavStatus.ACTIVE and self.sim.time - start < self.step_time_limit:
+                tick = self.stack.step()
+                if tick.collisions:
+                    collided, reason = True, f"hit '{tick.collisions[0].obstacle}'"
+                    break
+            navigator.cancel()
+            self.sim.set_command(0.0, 0.0)
+        state, value = self._observe()
+        reward = value - self._shaping
+        self._shaping = value
+        reached = self._goal_distance() <= config.goal_tolerance
+        if collided:
+            reward += config.collision_reward
+        elif reached:
+            reward += config.goal_reward
+        terminated = collided or reached
+        truncated = not terminated and self.steps >= config.max_actions
+        info = {"collision": collided, "goal_reached": reached and not collided, "reason": reason,
+                "steps": self.steps, "sim_time": self.sim.time, "subgoal": subgoal}
+        return state, float(reward), terminated, truncated, info

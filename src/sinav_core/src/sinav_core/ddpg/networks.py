@@ -1,0 +1,65 @@
+"""Actor and critic networks (thesis §4.2.3, DESIGN.md §7).
+
+Hidden layers: Linear (He-normal init, zero bias) -> optional BatchNorm1d -> ReLU. The output layers
+start small (uniform ±3e-3, as in Lillicrap et al. 2016) so that the initial policy and Q are near
+zero. The actor ends in tanh scaled to the action's upper bound; the lower bound (|a| >= 0.02 m per
+axis, so the robot always moves) is applied to the executed action by :func:`executed_action`,
+outside the network, because it is not differentiable.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+
+__all__ = ["Actor", "Critic", "executed_action"]
+
+
+def _mlp(sizes: Sequence[int], batch_norm: bool) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for fan_in, fan_out in zip(sizes, sizes[1:]):
+        linear = nn.Linear(fan_in, fan_out)
+        nn.init.kaiming_normal_(linear.weight, nonlinearity="relu")
+        nn.init.zeros_(linear.bias)
+        layers.append(linear)
+        if batch_norm:
+            layers.append(nn.BatchNorm1d(fan_out))
+        layers.append(nn.ReLU())
+    return nn.Sequential(*layers)
+
+
+def _output(fan_in: int, fan_out: int) -> nn.Linear:
+    layer = nn.Linear(fan_in, fan_out)
+    nn.init.uniform_(layer.weight, -3e-3, 3e-3)
+    nn.init.uniform_(layer.bias, -3e-3, 3e-3)
+    return layer
+
+
+class Actor(nn.Module):
+    def __init__(self, state_dim: int, hidden: Sequence[int], upper_bound: float, action_dim: int = 2,
+                 batch_norm: bool = False) -> None:
+        super().__init__()
+        self.body = _mlp([state_dim, *hidden], batch_norm)
+        self.head = _output(hidden[-1], action_dim)
+        self.upper_bound = upper_bound
+
+    def forward(self, state: torch.Tensor) -> torch.Tensor:
+        return self.upper_bound * torch.tanh(self.head(self.body(state)))
+
+
+class Critic(nn.Module):
+    def __init__(self, state_dim: int, hidden: Sequence[int], action_dim: int = 2, batch_norm: bool = False) -> None:
+        super().__init__()
+        self.body = _mlp([state_dim + action_dim, *hidden], batch_norm)
+        self.head = _output(hidden[-1], 1)
+
+    def forward(self, state: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        return self.head(self.body(torch.cat([state, action], dim=-1))).squeeze(-1)
+
+
+def executed_action(action: torch.Tensor, lower_bound: float) -> torch.Tensor:
+    """Push each component to at least ``lower_bound`` in magnitude, keeping its sign (0 -> +)."""
+    sign = torch.where(action < 0, -1.0, 1.0)
+    return sign * torch.clamp(action.abs(), min=lower_bound)

@@ -1,0 +1,161 @@
+"""DDPG parts: shapes and bounds, batch norm modes, buffer masks, polyak, reward, determinism,
+checkpoint/resume, the Gymnasium environment."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from sinav_core.ddpg import (DDPG, Actor, AgentConfig, ConfigError, Critic, OrnsteinUhlenbeckNoise, ReplayBuffer,
+                             executed_action, load_config, polyak_update, shaping)
+from sinav_core.ddpg.config import CONFIG_DIR
+from sinav_core.ddpg.train import TrainArgs, train
+
+TINY = AgentConfig(name="tiny", actor_hidden=(32, 32), critic_hidden=(32, 32), max_actions=4, warmup_steps=4,
+                   batch_size=4, world="static_1")
+
+
+def test_network_shapes_and_action_bounds():
+    actor = Actor(14, (64, 64), upper_bound=0.25, batch_norm=True)
+    critic = Critic(14, (64, 64), batch_norm=True)
+    states = torch.randn(32, 14) * 10
+    actor.eval()
+    actions = actor(states)
+    assert actions.shape == (32, 2) and actions.abs().max() <= 0.25
+    assert critic(states, actions).shape == (32,)
+    executed = executed_action(torch.tensor([0.0, -0.001, 0.1, -0.3]), 0.02)
+    assert executed.tolist() == pytest.approx([0.02, -0.02, 0.1, -0.3])
+
+
+def test_batch_norm_train_vs_eval():
+    actor = Actor(8, (16,), upper_bound=0.25, batch_norm=True)
+    states = torch.randn(16, 8)
+    actor.train()
+    train_out = actor(states)
+    actor.eval()
+    eval_out = actor(states)
+    assert not torch.allclose(train_out, eval_out), "eval mode must use running statistics"
+    single = actor(states[:1])       # one sample works in eval mode (BN would fail in train mode)
+    assert single.shape == (1, 2)
+
+
+def test_buffer_masks_and_sampling():
+    buffer = ReplayBuffer(4, 3, 2, seed=0)
+    for i in range(6):   # wraps around: the first two are overwritten
+        buffer.add(np.full(3, i), np.zeros(2), float(i), np.full(3, i + 1), terminated=(i == 5))
+    assert len(buffer) == 4
+    batch = buffer.sample(64)
+    assert set(batch.rewards.tolist()) <= {2.0, 3.0, 4.0, 5.0}
+    for reward, not_terminated in zip(batch.rewards.tolist(), batch.not_terminated.tolist()):
+        assert not_terminated == (0.0 if reward == 5.0 else 1.0)
+
+
+def test_terminal_transitions_do_not_bootstrap():
+    agent = DDPG(TINY, seed=0)
+    states = torch.zeros(2, 14)
+    from sinav_core.ddpg import Batch
+
+    batch = Batch(states, torch.zeros(2, 2), torch.tensor([1.0, 1.0]), states, torch.tensor([0.0, 1.0]))
+    with torch.no_grad():
+        next_q = agent.critic_target(states, agent.actor_target(states))
+    target = batch.rewards + TINY.discount * batch.not_terminated * next_q
+    assert target[0] == pytest.approx(1.0) and target[1] == pytest.approx(1.0 + 0.99 * float(next_q[1]))
+
+
+def test_polyak_update():
+    source, target = torch.nn.Linear(2, 2), torch.nn.Linear(2, 2)
+    expected = 0.1 * source.weight.detach() + 0.9 * target.weight.detach()
+    polyak_update(source, target, 0.1)
+    assert torch.allclose(target.weight, expected)
+
+
+def test_apf_reward_hand_computed():
+    # Far from the goal (2 m > d_infl = 1.5 m): beta = delta.
+    far = shaping(2.0, [0.5, 2.0], attraction=100, repulsion=4)
+    assert far == pytest.approx(-200 - 4 * (1 / 1.3 - 1 / 2.8))
+    # Near the goal (1 m): beta = delta / exp(4 * 0.5).
+    near = shaping(1.0, [0.5], attraction=100, repulsion=4)
+    assert near == pytest.approx(-100 - 4 / math.exp(2.0) * (1 / 1.3 - 1 / 2.8))
+    # Clusters at l_max add nothing; moving closer to the goal is rewarded.
+    assert shaping(1.0, [2.0] * 6, 100, 4) == pytest.approx(-100.0)
+    assert shaping(0.9, [], 100, 4) - shaping(1.0, [], 100, 4) == pytest.approx(10.0)
+
+
+def test_ou_noise_is_seeded_and_resumable():
+    a, b = OrnsteinUhlenbeckNoise(2, seed=3), OrnsteinUhlenbeckNoise(2, seed=3)
+    assert np.array_equal(a.sample(), b.sample())
+    state = a.state_dict()
+    after = [a.sample() for _ in range(3)]
+    b.load_state_dict(state)
+    assert np.array_equal(np.array(after), np.array([b.sample() for _ in range(3)]))
+
+
+def test_thirteen_thesis_configs_load():
+    names = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
+    assert len(names) == 13
+    agent4 = load_config("table5_2_agent4")
+    assert (agent4.state_size, agent4.batch_norm, agent4.collision_reward, agent4.repulsion, agent4.attraction) == \
+        (14, True, -200, 18, 70)
+    assert agent4.actor_hidden == (400, 400, 400) and agent4.critic_hidden == (600, 600, 600)
+
+
+def test_bad_config_names_file_and_field(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("state_size: 9\n")
+    with pytest.raises(ConfigError, match=r"bad.yaml, field 'state_size'"):
+        load_config(bad)
+    bad.write_text("colour: red\n")
+    with pytest.raises(ConfigError, match=r"unknown field\(s\) \['colour'\]"):
+        load_config(bad)
+
+
+def test_environment_passes_gymnasium_checker():
+    from gymnasium.utils.env_checker import check_env
+
+    from sinav_core.ddpg.env import SubgoalEnv
+
+    env = SubgoalEnv(TINY, seed=0)
+    check_env(env, skip_render_check=True)
+    state, info = env.reset(seed=5)
+    assert state.shape == (14,) and np.all(np.isfinite(state))
+    _, reward, terminated, truncated, info = env.step(np.array([0.2, 0.0], dtype=np.float32))
+    assert np.isfinite(reward) and {"collision", "goal_reached", "steps"} <= set(info)
+
+
+def _rows(path):
+    return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(path.open())]
+
+
+def test_same_seed_same_training_and_resume_matches(tmp_path):
+    straight = tmp_path / "straight"
+    train(TINY, TrainArgs(out=straight, seed=7, episodes=4, tensorboard=False, progress=False))
+    again = tmp_path / "again"
+    train(TINY, TrainArgs(out=again, seed=7, episodes=4, tensorboard=False, progress=False))
+    assert _rows(straight / "episodes.csv") == _rows(again / "episodes.csv")
+
+    resumed = tmp_path / "resumed"
+    train(TINY, TrainArgs(out=resumed, seed=7, episodes=2, tensorboard=False, progress=False))
+    train(TINY, TrainArgs(out=resumed, seed=7, episodes=4, resume=True, tensorboard=False, progress=False))
+    assert _rows(resumed / "episodes.csv") == _rows(straight / "episodes.csv")
+
+
+def test_bench_ddpg_and_training_cli(tmp_path, capsys):
+    import json
+
+    from sinav_core.cli import main
+
+    assert main(["bench", "ddpg", "--json", "--updates", "5", "--env-steps", "2"]) == 0
+    figures = json.loads(capsys.readouterr().out)
+    assert figures["updates_per_s"] > 0 and figures["episode_steps_per_s"] > 0
+    config = tmp_path / "tiny.yaml"
+    config.write_text("name: tiny\nactor_hidden: [16]\ncritic_hidden: [16]\nmax_actions: 3\nwarmup_steps: 2\n"
+                      "batch_size: 2\nworld: static_1\n")
+    out = tmp_path / "run"
+    assert main(["train", "--config", str(config), "--episodes", "2", "--out", str(out)]) == 0
+    assert (out / "checkpoint.pt").is_file() and (out / "tensorboard").is_dir()
+    assert main(["plot", "training", str(out)]) == 0
+    assert all((out / name).read_bytes().startswith(b"\x89PNG") for name in ("reward.png", "q.png", "ratios.png"))
