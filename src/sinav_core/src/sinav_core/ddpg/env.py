@@ -31,8 +31,10 @@ from sinav_sim.simulator import Simulator
 __all__ = ["SubgoalEnv", "SUBGOAL_NAV"]
 
 #: Navigator settings for subgoals 2..35 cm away: a tolerance below the smallest offset (the lower
-#: bound exists so that the robot always moves), orientation ignored, quick give-up.
-SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, progress_timeout=3.0,
+#: bound exists so that the robot always moves), go-to-point control when the line is free,
+#: orientation ignored, quick give-up.
+SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, progress_timeout=3.0, direct_range=0.45,
+                        max_vel_theta=2.0,
                         goal_blocked_patience=0.5, planner_patience=1.0)
 
 

@@ -54,6 +54,9 @@ class NavParams:
     vth_samples: int = 15
     lookahead: float = 0.3               # [m]
     rotate_to_plan_angle: float = 1.2    # [rad] turn in place first when the plan is further off the heading
+    direct_range: float = 0.0            # [m] go-to-point control for goals this close with a free line (0: off)
+    direct_turn_angle: float = 0.35      # [rad] go-to-point: turn in place first beyond this heading error
+    direct_min_vel: float = 0.05         # [m/s] go-to-point: slowest approach speed
     occdist_scale: float = 0.1           # weight of the highest cost met [m per 252 cost]
     cost_factor: float = 3.0             # planner: how much cost lengthens an edge
     planner_downsample: int = 2          # plan on cells this many costmap cells wide (max-pooled costs)
@@ -143,6 +146,9 @@ class Navigator:
         """Plan from the robot to the goal on the current costmap; abort per the rules above."""
         if self.status is not NavStatus.ACTIVE:
             return
+        if math.hypot(self.goal[0] - robot[0], self.goal[1] - robot[1]) <= self.params.direct_range \
+                and self._segment_free(robot):
+            return   # go-to-point control needs no plan (see _direct)
         goal_cell, beyond_window = self._goal_cell(robot)
         if beyond_window:
             # Only an intermediate target: steer to the passable cell nearest to it.
@@ -222,6 +228,8 @@ class Navigator:
         elif now - self._progress_time > p.progress_timeout:
             self._finish(NavStatus.ABORTED, f"no progress for {p.progress_timeout:.1f} s (blocked)")
             return 0.0, 0.0
+        if distance <= p.direct_range and self._segment_free(robot):
+            return self._direct(robot, velocity, distance)
         if self.plan is None:
             return self._rotate(0.0, velocity)
         # Facing away from the plan, every arc looks alike to the critics (the gradient vanishes at
@@ -230,6 +238,26 @@ class Navigator:
         if abs(heading_error) > p.rotate_to_plan_angle and velocity[0] < 0.15:
             return self._rotate(heading_error, velocity)
         return self._dwa(robot, velocity, distance)
+
+    def _segment_free(self, robot: tuple[float, float, float]) -> bool:
+        """Whether the straight line from the robot to the goal stays below inscribed cost."""
+        t = np.linspace(0.0, 1.0, 12)
+        costs = self._lookup_costs(robot[0] + t * (self.goal[0] - robot[0]), robot[1] + t * (self.goal[1] - robot[1]))
+        return bool(np.all((costs < INSCRIBED) | (costs == UNKNOWN)))
+
+    def _direct(self, robot: tuple[float, float, float], velocity: tuple[float, float],
+                distance: float) -> tuple[float, float]:
+        """Go-to-point for a close goal with a free straight line (a subgoal): turn to it, then drive
+        at a speed proportional to the distance. Sampling rollouts cannot hit a 2 cm tolerance."""
+        p, dt = self.params, 1.0 / self.params.controller_frequency
+        error = float(_wrap(math.atan2(self.goal[1] - robot[1], self.goal[0] - robot[0]) - robot[2]))
+        if abs(error) > p.direct_turn_angle:
+            return self._rotate(error, velocity)
+        v = min(p.max_vel_x, max(p.direct_min_vel, p.approach_gain * distance))
+        v = float(np.clip(v, velocity[0] - p.acc_lim_x * dt, velocity[0] + p.acc_lim_x * dt))
+        w = float(np.clip(2.5 * error, -p.max_vel_theta, p.max_vel_theta))
+        w = float(np.clip(w, velocity[1] - p.acc_lim_theta * dt, velocity[1] + p.acc_lim_theta * dt))
+        return max(v, 0.0), w
 
     def _plan_heading_error(self, robot: tuple[float, float, float]) -> float:
         """Angle from the robot's heading to the plan point ``lookahead`` metres ahead along the plan."""
