@@ -63,6 +63,7 @@ class Observation:
     range_min: float
     range_max: float
     mark: bool = True           # False: only clear (e.g. a sonar cone, whose echo direction is unknown)
+    clear: bool = True          # False: only mark
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.origin[0]) and math.isfinite(self.origin[1]) and math.isfinite(self.angle_min)):
@@ -85,7 +86,7 @@ def sonar_reading(origin: tuple[float, float], heading: float, value: float, fov
         raise ValueError(f"sonar field_of_view must be a positive number, got {fov}")
     ranges = np.full(beams, value)
     return [Observation(origin, heading - fov / 2, fov / (beams - 1), ranges, range_min, range_max, mark=False),
-            Observation(origin, heading, 1.0, ranges[:1], range_min, min(range_max, SONAR_MARK_RANGE))]
+            Observation(origin, heading, 1.0, ranges[:1], range_min, min(range_max, SONAR_MARK_RANGE), clear=False)]
 
 
 def occupancy_from_costs(costs: np.ndarray) -> np.ndarray:
@@ -109,7 +110,7 @@ class Costmap:
         self.costs = np.full((n, n), UNKNOWN, dtype=np.uint8)
         self.origin_cell = (0, 0)   # world cell index of costs[0, 0] (x, y)
         centres = (np.arange(n) + 0.5) * self.resolution
-        self._cx, self._cy = np.meshgrid(centres, centres)   # cell centres relative to the origin
+        self._cx, self._cy = (grid.astype(np.float32) for grid in np.meshgrid(centres, centres))  # relative to the origin
         self._kernel = self._inflation_table()
 
     # --- geometry --------------------------------------------------------------------------------------
@@ -164,7 +165,8 @@ class Costmap:
         """Roll, clear and mark with every observation, then inflate."""
         self.roll_to(*robot_xy)
         for observation in observations:
-            self._clear(observation)
+            if observation.clear:
+                self._clear(observation)
         for observation in observations:
             if observation.mark:
                 self._mark(observation)
@@ -180,8 +182,9 @@ class Costmap:
         if c1 <= c0 or r1 <= r0:
             return
         ox, oy = self.origin
-        rel_x = self._cx[r0:r1, c0:c1] + (ox - obs.origin[0])
-        rel_y = self._cy[r0:r1, c0:c1] + (oy - obs.origin[1])
+        # float32 halves the cost of the per-cell trigonometry; cell geometry needs no more precision.
+        rel_x = self._cx[r0:r1, c0:c1] + np.float32(ox - obs.origin[0])
+        rel_y = self._cy[r0:r1, c0:c1] + np.float32(oy - obs.origin[1])
         distance = np.hypot(rel_x, rel_y)
         count = len(obs.ranges)
         beam = np.rint(((np.arctan2(rel_y, rel_x) - obs.angle_min + math.pi) % (2 * math.pi) - math.pi)

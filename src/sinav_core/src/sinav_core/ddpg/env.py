@@ -21,7 +21,7 @@ import numpy as np
 
 from sinav_core.costmap import INSCRIBED, UNKNOWN
 from sinav_core.ddpg.config import AgentConfig
-from sinav_core.ddpg.reward import shaping
+from sinav_core.ddpg.episode import outcome, state_shaping
 from sinav_core.planner import NavParams, NavStatus
 from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, build_state, find_clusters
 from sinav_core.stack import NavStack
@@ -63,10 +63,7 @@ class SubgoalEnv(gym.Env):
         robot = self.sim.odom_pose[:2]
         clusters = find_clusters(grid, robot, self.clusters)
         state = build_state(robot, self.goal_odom, clusters, self.config.state_size)
-        distances = [c.distance for c in clusters[:6]]
-        value = shaping(self._goal_distance(), distances, self.config.attraction, self.config.repulsion,
-                        self.config.repulsion_k)
-        return state, value
+        return state, state_shaping(self.config, self._goal_distance(), [c.distance for c in clusters])
 
     def _goal_distance(self) -> float:
         x, y, _ = self.sim.odom_pose
@@ -112,15 +109,8 @@ class SubgoalEnv(gym.Env):
             navigator.cancel()
             self.sim.set_command(0.0, 0.0)
         state, value = self._observe()
-        reward = value - self._shaping
+        result = outcome(config, self._shaping, value, self._goal_distance(), collided, self.steps)
         self._shaping = value
-        reached = self._goal_distance() <= config.goal_tolerance
-        if collided:
-            reward += config.collision_reward
-        elif reached:
-            reward += config.goal_reward
-        terminated = collided or reached
-        truncated = not terminated and self.steps >= config.max_actions
-        info = {"collision": collided, "goal_reached": reached and not collided, "reason": reason,
+        info = {"collision": collided, "goal_reached": result.goal_reached, "reason": reason,
                 "steps": self.steps, "sim_time": self.sim.time, "subgoal": subgoal}
-        return state, float(reward), terminated, truncated, info
+        return state, result.reward, result.terminated, result.truncated, info

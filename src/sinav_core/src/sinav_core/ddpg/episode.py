@@ -1,0 +1,36 @@
+"""Episode rules shared by the fast-mode environment and the live ROS node (DESIGN.md §7)."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from sinav_core.ddpg.config import AgentConfig
+from sinav_core.ddpg.reward import shaping
+
+__all__ = ["Outcome", "outcome", "state_shaping"]
+
+
+class Outcome(NamedTuple):
+    reward: float
+    terminated: bool
+    truncated: bool
+    goal_reached: bool
+
+
+def state_shaping(config: AgentConfig, goal_distance: float, cluster_distances) -> float:
+    """sh_t of the state (eqs. 4.14-4.18) with the config's gains."""
+    return shaping(goal_distance, list(cluster_distances)[:6], config.attraction, config.repulsion, config.repulsion_k)
+
+
+def outcome(config: AgentConfig, previous_shaping: float, shaping_now: float, goal_distance: float,
+            collided: bool, steps: int) -> Outcome:
+    """Reward sh_t - sh_{t-1} plus the terminal reward; goal and collision terminate, the action
+    limit truncates."""
+    reached = goal_distance <= config.goal_tolerance and not collided
+    reward = shaping_now - previous_shaping
+    if collided:
+        reward += config.collision_reward
+    elif reached:
+        reward += config.goal_reward
+    terminated = collided or reached
+    return Outcome(float(reward), terminated, not terminated and steps >= config.max_actions, reached)

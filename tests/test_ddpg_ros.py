@@ -1,0 +1,32 @@
+"""The live DDPG node trains against the ROS graph (sim, costmap, pre-processing, move_base) on a
+real roscore, publishing /sinav/decision, and writes its episodes and checkpoint."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from sinav_core.testing import RosLaunch
+
+pytestmark = pytest.mark.ros
+
+
+def test_ddpg_node_trains_live(rospy_node, roscore, tmp_path):
+    from sinav_msgs.msg import Decision
+
+    config = tmp_path / "tiny.yaml"
+    config.write_text("name: tiny\nactor_hidden: [16]\ncritic_hidden: [16]\nwarmup_steps: 2\nbatch_size: 2\n")
+    decisions = []
+    sub = rospy_node.Subscriber("/sinav/decision", Decision, decisions.append)
+    out = tmp_path / "run"
+    with RosLaunch(roscore, "sinav_core", "ddpg_sim.launch", tmp_path / "launch.log", world="static_1", rate=4,
+                   config=config, mode="train", episodes=2, max_actions=3, out=out) as launch:
+        launch.process.wait(timeout=240)
+    sub.unregister()
+    rows = list(csv.DictReader((out / "episodes.csv").open()))
+    assert len(rows) == 2, launch.output()[-3000:]
+    assert all(1 <= int(r["steps"]) <= 3 for r in rows)
+    assert (out / "checkpoint.pt").is_file()
+    assert decisions and decisions[0].source == "rl" and len(decisions[0].state) == 14
+    assert all(0.02 - 1e-6 <= abs(a) <= 0.25 + 1e-6 for d in decisions for a in d.action)
