@@ -1,0 +1,7 @@
+"""Evaluation (thesis §5.3, DESIGN.md §10): trial records, the GA/SA/APL/MD/AT metrics and the
+weighted summary of Table 5.8."""
+
+from sinav_core.evaluation.metrics import (DYNAMIC_WEIGHT, STATIC_WEIGHT, TrialRecord, WorldMetrics, world_metrics,
+                                           weighted_summary)
+
+__all__ = ["DYNAMIC_WEIGHT", "STATIC_WEIGHT", "TrialRecord", "WorldMetrics", "weighted_summary", "world_metrics"]

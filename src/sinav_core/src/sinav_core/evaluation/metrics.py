@@ -1,0 +1,85 @@
+"""The thesis' metrics, defined once (DESIGN.md §10):
+
+- GA  (goal achievement)  = trials whose goal was reached / trials            [%]
+  (also over feasible goals only: test goals may lie on obstacles on purpose)
+- SA  (safety)            = trials without collision / trials                 [%]
+- APL (average path length) = mean length of the robot's path per trial       [m]
+- MD  (mean distance)     = mean over trials of the mean distance between the robot's footprint and
+                            the nearest obstacle along its path (simulator ground truth) [m]
+- AT  (average time)      = mean time of the trials that reached their goal   [s]
+Summary (Table 5.8): the mean over worlds weighted 1 for static and 1.5 for dynamic worlds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["STATIC_WEIGHT", "DYNAMIC_WEIGHT", "TrialRecord", "WorldMetrics", "world_metrics", "weighted_summary"]
+
+STATIC_WEIGHT = 1.0
+DYNAMIC_WEIGHT = 1.5
+
+
+@dataclass(frozen=True)
+class TrialRecord:
+    world: str
+    trial: int
+    goal: tuple[float, float]
+    feasible: bool                 # reachable by ground truth (footprint clear of static obstacles)
+    reached: bool
+    collided: bool
+    duration: float                # [s] simulated
+    trajectory: np.ndarray         # (N, 2) ground-truth x, y
+    clearance: np.ndarray          # (N,) footprint-to-obstacle distance at each trajectory point [m]
+
+    @property
+    def path_length(self) -> float:
+        steps = np.diff(np.asarray(self.trajectory, dtype=float).reshape(-1, 2), axis=0)
+        return float(np.hypot(steps[:, 0], steps[:, 1]).sum())
+
+
+@dataclass(frozen=True)
+class WorldMetrics:
+    world: str
+    trials: int
+    ga: float                      # [%]
+    ga_feasible: float | None      # [%] over feasible goals (None if there were none)
+    sa: float                      # [%]
+    apl: float                     # [m]
+    md: float                      # [m]
+    at: float | None               # [s] (None if no goal was reached)
+    infeasible_goals: int
+
+
+def world_metrics(records: Sequence[TrialRecord]) -> WorldMetrics:
+    if not records:
+        raise ValueError("world_metrics needs at least one trial")
+    worlds = {r.world for r in records}
+    if len(worlds) != 1:
+        raise ValueError(f"records of one world expected, got {sorted(worlds)}")
+    feasible = [r for r in records if r.feasible]
+    reached = [r for r in records if r.reached]
+    return WorldMetrics(
+        world=records[0].world, trials=len(records),
+        ga=100.0 * len(reached) / len(records),
+        ga_feasible=100.0 * sum(r.reached for r in feasible) / len(feasible) if feasible else None,
+        sa=100.0 * sum(not r.collided for r in records) / len(records),
+        apl=float(np.mean([r.path_length for r in records])),
+        md=float(np.mean([np.mean(r.clearance) for r in records if len(r.clearance)] or [0.0])),
+        at=float(np.mean([r.duration for r in reached])) if reached else None,
+        infeasible_goals=len(records) - len(feasible))
+
+
+def weighted_summary(per_world: Sequence[WorldMetrics], dynamic: Sequence[str]) -> dict[str, float | None]:
+    """Table 5.8: each metric's mean over worlds, weight 1.5 for the worlds in ``dynamic``, else 1.
+    AT averages only the worlds where some goal was reached."""
+    weights = np.array([DYNAMIC_WEIGHT if m.world in dynamic else STATIC_WEIGHT for m in per_world])
+    summary: dict[str, float | None] = {}
+    for key in ("ga", "sa", "apl", "md", "at", "ga_feasible"):
+        values = np.array([np.nan if getattr(m, key) is None else getattr(m, key) for m in per_world], dtype=float)
+        known = ~np.isnan(values)
+        summary[key] = float(np.average(values[known], weights=weights[known])) if known.any() else None
+    return summary
