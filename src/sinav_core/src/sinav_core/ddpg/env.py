@@ -72,18 +72,23 @@ class SubgoalEnv(gym.Env):
     # --- Gymnasium API ---------------------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Options: ``sim_seed`` (the simulator's reset seed, default drawn from ``seed``) and
+        ``goal`` ((x, y) in the map frame; default a random reachable goal in the local window)."""
         super().reset(seed=seed)
-        sim_seed = int(self.np_random.integers(2**31))
+        options = options or {}
+        sim_seed = options.get("sim_seed", int(self.np_random.integers(2**31)))
         start = self.sim.reset(seed=sim_seed)
         self.stack.reset_perception()
-        goal = ReachabilityMap(self.sim.world, start[:2]).sample_goal(start[:2], self.sim.world.goal, self.sim.rng,
-                                                                      min_distance=0.5)
-        if (options or {}).get("goal") is not None:
+        if options.get("goal") is not None:
             goal = (*options["goal"], 0.0)
+        else:
+            goal = ReachabilityMap(self.sim.world, start[:2]).sample_goal(start[:2], self.sim.world.goal,
+                                                                          self.sim.rng, min_distance=0.5)
         self.goal_map = (float(goal[0]), float(goal[1]))
         gx, gy, _ = self.stack.goal_in_odom((*self.goal_map, 0.0))
         self.goal_odom = (gx, gy)
         self.steps = 0
+        self.trajectory = [(self.sim.time, *self.sim.pose[:2])]   # ground truth t, x, y (for evaluation)
         state, self._shaping = self._observe()
         return state, {"goal": self.goal_map, "start": tuple(start)}
 
@@ -103,6 +108,7 @@ class SubgoalEnv(gym.Env):
             start = self.sim.time
             while navigator.status is NavStatus.ACTIVE and self.sim.time - start < self.step_time_limit:
                 tick = self.stack.step()
+                self.trajectory.append((self.sim.time, *self.sim.pose[:2]))
                 if tick.collisions:
                     collided, reason = True, f"hit '{tick.collisions[0].obstacle}'"
                     break

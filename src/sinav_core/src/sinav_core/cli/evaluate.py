@@ -1,0 +1,57 @@
+"""``sinav eval``: evaluate agents and baselines in test worlds (thesis Tables 5.3-5.8)."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+__all__ = ["register"]
+
+log = logging.getLogger("sinav.eval")
+
+
+def _handle(args: argparse.Namespace) -> int:
+    from sinav_core.benchmarks.nav import DYNAMIC_WORLDS
+    from sinav_core.evaluation.report import write_report
+    from sinav_core.evaluation.runner import AgentSpec, TrialSpec, run_trials
+    from sinav_sim.world import load_world
+
+    agents = [AgentSpec(name, name) for name in args.baselines.split(",") if name]
+    for path in args.checkpoint:
+        if not Path(path).is_file():
+            raise SystemExit(f"checkpoint {path} not found")
+        agents.append(AgentSpec(Path(path).parent.name or Path(path).stem, "ddpg", str(path)))
+    worlds = [load_world(w).name if not Path(w).suffix else w for w in args.worlds.split(",")]
+    dynamic = tuple(w for w in worlds if w in DYNAMIC_WORLDS or load_world(w).is_dynamic)
+    specs = [TrialSpec(agent, world, trial, args.seed, args.max_actions)
+             for agent in agents for world in worlds for trial in range(args.trials)]
+    out = Path(args.out)
+    by_agent = run_trials(specs, out / "trials.jsonl", workers=args.workers)
+    write_report(by_agent, worlds, dynamic, out, pictures=not args.no_pictures)
+    print((out / "evaluation.md").read_text())
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "eval", help="evaluate agents and baselines in test worlds (GA, SA, APL, MD, AT)",
+        description="Run every agent (DDPG checkpoints and the baselines) for --trials trials in each world, "
+                    "with the same start and goal per (world, trial) for all agents. Goals are drawn in the "
+                    "world's goal region and may lie on obstacles (as in the thesis); feasibility by ground "
+                    "truth is reported. Writes evaluation.md/.csv/.json (one table per world, rows = agents, "
+                    "and the weighted summary of Table 5.8), trajectory PNGs and trials.jsonl (an interrupted "
+                    "run resumes without redoing finished trials). Results do not depend on --workers.")
+    parser.add_argument("--checkpoint", action="append", default=[], help="a `sinav train` checkpoint.pt (repeatable)")
+    parser.add_argument("--baselines", default="planner,random",
+                        help="comma-separated: planner (navigator straight to the goal), random (random subgoals); "
+                             "empty for none")
+    parser.add_argument("--worlds", default="static_1,static_2,static_3,dynamic_1,dynamic_2",
+                        help="comma-separated world names or YAML paths (held-out worlds work)")
+    parser.add_argument("--trials", type=int, default=25, help="trials per world and agent")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--max-actions", type=int, default=70, help="subgoal actions per trial (RL and random)")
+    parser.add_argument("--workers", type=int, default=1, help="processes running trials in parallel")
+    parser.add_argument("--out", default="runs/eval", help="output directory")
+    parser.add_argument("--no-pictures", action="store_true", help="skip the trajectory PNGs")
+    parser.set_defaults(handler=_handle)

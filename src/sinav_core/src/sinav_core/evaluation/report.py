@@ -1,0 +1,70 @@
+"""Evaluation tables (thesis Tables 5.3-5.8 layout) as Markdown, CSV and JSON, and trajectory PNGs."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+from sinav_core.evaluation.metrics import TrialRecord, WorldMetrics, weighted_summary, world_metrics
+
+__all__ = ["DEFINITIONS", "write_report"]
+
+DEFINITIONS = """Metrics (per world, over its trials; sinav_core/evaluation/metrics.py):
+GA = goals reached / trials [%] (GA_f: over the goals feasible by ground truth); SA = trials without
+collision / trials [%]; APL = mean path length [m]; MD = mean distance between the robot's footprint
+and the nearest obstacle along the path [m]; AT = mean time of the trials that reached the goal [s].
+Summary = weighted mean over worlds (1 static, 1.5 dynamic; thesis Table 5.8)."""
+
+_COLUMNS = [("GA %", "ga"), ("GA_f %", "ga_feasible"), ("SA %", "sa"), ("APL m", "apl"), ("MD m", "md"), ("AT s", "at")]
+
+
+def _fmt(value) -> str:
+    return "–" if value is None else f"{value:.2f}" if isinstance(value, float) else str(value)
+
+
+def write_report(by_agent: dict[str, list[tuple[str, TrialRecord]]], worlds: list[str], dynamic: tuple[str, ...],
+                 out: Path, pictures: bool = True) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    metrics: dict[str, dict[str, WorldMetrics]] = {
+        agent: {w: world_metrics([r for world, r in records if world == w]) for w in worlds}
+        for agent, records in by_agent.items()}
+    summary = {agent: weighted_summary(list(per_world.values()), dynamic) for agent, per_world in metrics.items()}
+    lines = ["# Evaluation", "", DEFINITIONS, ""]
+    rows = []
+    for w in worlds:
+        infeasible = next(iter(metrics.values()))[w].infeasible_goals
+        lines += [f"## {w}{' (dynamic)' if w in dynamic else ''} — {next(iter(metrics.values()))[w].trials} trials, "
+                  f"{infeasible} goals infeasible by ground truth", "",
+                  "| agent | " + " | ".join(c for c, _ in _COLUMNS) + " |", "|---|" + "---|" * len(_COLUMNS)]
+        for agent in metrics:
+            m = metrics[agent][w]
+            lines.append(f"| {agent} | " + " | ".join(_fmt(getattr(m, key)) for _, key in _COLUMNS) + " |")
+            rows.append({"agent": agent, **asdict(m)})
+        lines.append("")
+    lines += ["## Weighted summary (Table 5.8 layout)", "", "| agent | " + " | ".join(c for c, _ in _COLUMNS) + " |",
+              "|---|" + "---|" * len(_COLUMNS)]
+    for agent, values in summary.items():
+        lines.append(f"| {agent} | " + " | ".join(_fmt(values[key]) for _, key in _COLUMNS) + " |")
+    (out / "evaluation.md").write_text("\n".join(lines) + "\n")
+    with (out / "evaluation.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    result = {"worlds": {agent: {w: asdict(m) for w, m in per.items()} for agent, per in metrics.items()},
+              "summary": summary, "dynamic": list(dynamic)}
+    (out / "evaluation.json").write_text(json.dumps(result, indent=2))
+    if pictures:
+        from sinav_sim.render import render_world
+        from sinav_sim.world import load_world
+
+        for w in worlds:
+            world = load_world(w)
+            for agent, records in by_agent.items():
+                trials = [r for world_name, r in records if world_name == w]
+                render_world(world, out / f"trajectories_{world.name}_{agent}.png",
+                             trajectories=[(f"{r.trial}: {'goal' if r.reached else 'collision' if r.collided else 'no goal'}",
+                                            r.trajectory) for r in trials],
+                             goals=[r.goal for r in trials], title=f"{agent} in {world.name}")
+    return result

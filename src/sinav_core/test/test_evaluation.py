@@ -1,0 +1,40 @@
+"""A tiny end-to-end evaluation: well-formed tables, same results with 1 and 2 workers, resume."""
+
+from __future__ import annotations
+
+import json
+
+from sinav_core.evaluation.report import write_report
+from sinav_core.evaluation.runner import AgentSpec, TrialSpec, run_trials
+
+AGENTS = [AgentSpec("planner", "planner"), AgentSpec("random", "random")]
+
+
+def specs(trials=2):
+    return [TrialSpec(a, "static_1", t, seed=3, max_actions=4) for a in AGENTS for t in range(trials)]
+
+
+def test_tables_and_worker_independence(tmp_path):
+    one = run_trials(specs(), tmp_path / "one" / "trials.jsonl", workers=1, progress=False)
+    two = run_trials(specs(), tmp_path / "two" / "trials.jsonl", workers=2, progress=False)
+    for agent in one:
+        for (wa, a), (wb, b) in zip(one[agent], two[agent]):
+            assert (wa, a.trial, a.goal, a.reached, a.collided, a.duration) == (wb, b.trial, b.goal, b.reached,
+                                                                                b.collided, b.duration)
+            assert (a.trajectory == b.trajectory).all()
+    result = write_report(one, ["static_1"], (), tmp_path / "one", pictures=True)
+    table = (tmp_path / "one" / "evaluation.md").read_text()
+    assert "| planner |" in table and "| random |" in table and "Weighted summary" in table
+    assert set(result["summary"]) == {"planner", "random"}
+    assert 0 <= result["summary"]["planner"]["sa"] <= 100
+    assert (tmp_path / "one" / "trajectories_static_1_planner.png").read_bytes().startswith(b"\x89PNG")
+    assert json.loads((tmp_path / "one" / "evaluation.json").read_text())["worlds"]["random"]["static_1"]["trials"] == 2
+
+
+def test_resume_skips_finished_trials(tmp_path):
+    results = tmp_path / "trials.jsonl"
+    run_trials(specs(1), results, progress=False)
+    assert len(results.read_text().splitlines()) == 2
+    again = run_trials(specs(2), results, progress=False)
+    assert len(results.read_text().splitlines()) == 4        # only the 2 new trials were run
+    assert [r.trial for _, r in again["planner"]] == [0, 1]
