@@ -12,7 +12,8 @@ def test_dataset_is_repeatable(tmp_path):
     fresh = make_dataset(tmp_path / "pilot.npz")
     shipped, remade = np.load(DATASET), np.load(fresh)
     assert len(shipped["world"]) == 18
-    assert np.array_equal(shipped["occupancy"], remade["occupancy"])
+    assert np.array_equal(shipped["occupancy"], remade["occupancy"]), \
+        "the simulator/costmap changed: regenerate bags/pilot_costmaps.npz with `sinav bench clusters --make-dataset`"
     assert np.array_equal(shipped["robot"], remade["robot"])
 
 
