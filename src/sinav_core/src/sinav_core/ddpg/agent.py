@@ -28,12 +28,14 @@ class UpdateInfo(NamedTuple):
 
 
 def polyak_update(source: nn.Module, target: nn.Module, tau: float) -> None:
-    """target <- tau * source + (1 - tau) * target, for parameters and BatchNorm running statistics."""
+    """target <- tau * source + (1 - tau) * target, for parameters and BatchNorm running statistics
+    (one fused lerp over all floating tensors; integer counters are copied)."""
     with torch.no_grad():
-        for s, t in zip(source.state_dict().values(), target.state_dict().values()):
-            if t.dtype.is_floating_point:
-                t.mul_(1.0 - tau).add_(s, alpha=tau)
-            else:
+        pairs = list(zip(source.state_dict().values(), target.state_dict().values()))
+        floats = [(s, t) for s, t in pairs if t.dtype.is_floating_point]
+        torch._foreach_lerp_([t for _, t in floats], [s for s, _ in floats], tau)
+        for s, t in pairs:
+            if not t.dtype.is_floating_point:
                 t.copy_(s)
 
 
