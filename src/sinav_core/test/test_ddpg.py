@@ -158,4 +158,10 @@ def test_bench_ddpg_and_training_cli(tmp_path, capsys):
     assert main(["train", "--config", str(config), "--episodes", "2", "--out", str(out)]) == 0
     assert (out / "checkpoint.pt").is_file() and (out / "tensorboard").is_dir()
     assert main(["plot", "training", str(out)]) == 0
+    from sinav_core.ddpg.policy import load_agent
+
+    assert main(["export", str(out), "--out", str(tmp_path / "policy.pt")]) == 0
+    state = np.linspace(-1, 1, 14).astype(np.float32)
+    exported, trained = load_agent(tmp_path / "policy.pt"), load_agent(out / "checkpoint.pt")
+    assert np.array_equal(exported.act(state, explore=False), trained.act(state, explore=False))
     assert all((out / name).read_bytes().startswith(b"\x89PNG") for name in ("reward.png", "q.png", "ratios.png"))

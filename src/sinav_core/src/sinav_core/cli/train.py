@@ -35,6 +35,13 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export(args: argparse.Namespace) -> int:
+    from sinav_core.ddpg.policy import export_policy
+
+    log.info("wrote %s", export_policy(args.run_dir, args.out))
+    return 0
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     from sinav_core.ddpg.config import CONFIG_DIR
 
@@ -66,3 +73,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "goal ratios, 40-episode moving averages).")
     training.add_argument("run_dir", help="a `sinav train` output directory")
     training.set_defaults(handler=_plot)
+
+    export = subparsers.add_parser(
+        "export", help="export a trained policy (actor + config) from a training run",
+        description="Write a small policy file (actor weights and agent config, no critic, optimizers or "
+                    "replay buffer) from RUN_DIR/checkpoint.pt; `sinav eval --checkpoint` and the DDPG node "
+                    "load it like a checkpoint.")
+    export.add_argument("run_dir", help="a `sinav train` output directory")
+    export.add_argument("--out", required=True, help="policy file to write (e.g. models/NAME.pt)")
+    export.set_defaults(handler=_export)

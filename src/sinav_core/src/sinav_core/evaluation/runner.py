@@ -77,8 +77,9 @@ def _clearance(sim, trajectory: np.ndarray) -> np.ndarray:
 
 
 def run_trial(spec: TrialSpec) -> TrialRecord:
-    from sinav_core.ddpg import DDPG, AgentConfig, load_config
+    from sinav_core.ddpg import AgentConfig
     from sinav_core.ddpg.env import SubgoalEnv
+    from sinav_core.ddpg.policy import load_agent
     from sinav_core.stack import NavStack
     from sinav_sim.simulator import Simulator
 
@@ -93,12 +94,8 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
         collided = bool(outcome.collisions)
     else:
         if spec.agent.kind == "ddpg":
-            import torch
-
-            state = torch.load(spec.agent.checkpoint, weights_only=False)
-            config = load_config(Path(spec.agent.checkpoint).parent / "config.yaml", max_actions=spec.max_actions)
-            agent = DDPG(config)
-            agent.load_state_dict(state["agent"])
+            agent = load_agent(spec.agent.checkpoint, max_actions=spec.max_actions)
+            config = agent.config
         elif spec.agent.kind == "random":
             config, agent = AgentConfig(max_actions=spec.max_actions), None
         else:

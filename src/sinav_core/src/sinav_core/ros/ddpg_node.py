@@ -3,7 +3,7 @@ pre-processing and move_base nodes), inferring or training with the same agent, 
 rules as fast mode (sinav_core.ddpg).
 
 Parameters (private): ~config ("table5_2_agent4" or a YAML path), ~checkpoint ("": fresh networks;
-a `sinav train` checkpoint.pt), ~mode ("infer" | "train"), ~episodes (10), ~seed (0), ~world
+a `sinav train` checkpoint.pt or an exported policy .pt, whose config then applies), ~mode ("infer" | "train"), ~episodes (10), ~seed (0), ~world
 (the simulator's world, for goal sampling), ~max_actions (config's), ~step_timeout (6.0 s),
 ~out ("": no files; else episodes.csv and, when training, checkpoint.pt there).
 
@@ -33,6 +33,7 @@ from sinav_msgs.srv import Reset
 from sinav_core.costmap import INSCRIBED, UNKNOWN, Costmap
 from sinav_core.ddpg import DDPG, ReplayBuffer, load_config
 from sinav_core.ddpg.episode import outcome, state_shaping
+from sinav_core.ddpg.policy import load_agent
 from sinav_core.ddpg.train import CSV_FIELDS, save_checkpoint
 from sinav_core.ros.conversions import costmap_from_msg, pose_xyyaw, quaternion_of
 from sinav_sim.reachability import ReachabilityMap
@@ -53,13 +54,11 @@ class DDPGNode:
         self.step_timeout = float(rospy.get_param("~step_timeout", 6.0))
         self.world = load_world(rospy.get_param("~world", self.config.world))
         self.out = Path(rospy.get_param("~out", "")) if rospy.get_param("~out", "") else None
-        self.agent = DDPG(self.config, seed=self.seed)
-        self.buffer = ReplayBuffer(self.config.buffer_size, self.config.state_size, 2, seed=self.seed)
         checkpoint = rospy.get_param("~checkpoint", "")
+        self.agent = load_agent(checkpoint, **overrides) if checkpoint else DDPG(self.config, seed=self.seed)
         if checkpoint:
-            import torch
-
-            self.agent.load_state_dict(torch.load(checkpoint, weights_only=False)["agent"])
+            self.config = self.agent.config
+        self.buffer = ReplayBuffer(self.config.buffer_size, self.config.state_size, 2, seed=self.seed)
         self.rng = np.random.default_rng(self.seed)
         self.lock = threading.Lock()
         self.costmap = Costmap()

@@ -1,0 +1,46 @@
+"""Trained policies as small files: the actor's weights and the agent config, without the critic,
+optimizers or replay buffer of a training checkpoint (what ships in models/)."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+
+import torch
+import yaml
+
+from sinav_core.ddpg.agent import DDPG
+from sinav_core.ddpg.config import AgentConfig, load_config
+
+__all__ = ["export_policy", "load_agent"]
+
+
+def export_policy(run_dir: str | Path, out: str | Path) -> Path:
+    """Write ``out`` (actor weights + config) from a `sinav train` run directory."""
+    run_dir, out = Path(run_dir), Path(out)
+    config = load_config(run_dir / "config.yaml")
+    state = torch.load(run_dir / "checkpoint.pt", weights_only=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".tmp")
+    torch.save({"actor": state["agent"]["actor"], "episodes": state["episode"],
+                "config": {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(config).items()}}, tmp)
+    os.replace(tmp, out)
+    return out
+
+
+def load_agent(path: str | Path, **overrides) -> DDPG:
+    """A DDPG agent from a policy file or a training checkpoint (for inference)."""
+    path = Path(path)
+    state = torch.load(path, weights_only=False)
+    if "actor" in state:
+        values = {**state["config"], **{k: v for k, v in overrides.items() if v is not None}}
+        for key in ("actor_hidden", "critic_hidden"):
+            values[key] = tuple(values[key])
+        agent = DDPG(AgentConfig(**values))
+        agent.actor.load_state_dict(state["actor"])
+        return agent
+    config = load_config(path.parent / "config.yaml", **overrides)
+    agent = DDPG(config)
+    agent.load_state_dict(state["agent"])
+    return agent
