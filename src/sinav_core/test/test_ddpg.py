@@ -164,4 +164,7 @@ def test_bench_ddpg_and_training_cli(tmp_path, capsys):
     state = np.linspace(-1, 1, 14).astype(np.float32)
     exported, trained = load_agent(tmp_path / "policy.pt"), load_agent(out / "checkpoint.pt")
     assert np.array_equal(exported.act(state, explore=False), trained.act(state, explore=False))
+    demo = tmp_path / "demo"
+    assert main(["demo", "--policy", str(tmp_path / "policy.pt"), "--goals", "1", "--out", str(demo)]) in (0, 1)
+    assert (demo / "trajectory.png").is_file() and (demo / "demo.csv").read_text().count("\n") == 2
     assert all((out / name).read_bytes().startswith(b"\x89PNG") for name in ("reward.png", "q.png", "ratios.png"))

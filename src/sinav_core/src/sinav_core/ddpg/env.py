@@ -72,13 +72,16 @@ class SubgoalEnv(gym.Env):
     # --- Gymnasium API ---------------------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Options: ``sim_seed`` (the simulator's reset seed, default drawn from ``seed``) and
-        ``goal`` ((x, y) in the map frame; default a random reachable goal in the local window)."""
+        """Options: ``sim_seed`` (the simulator's reset seed, default drawn from ``seed``), ``goal``
+        ((x, y) in the map frame; default a random reachable goal in the local window) and
+        ``continue`` (keep the robot where it is — a new goal for the same run, e.g. a goal sequence)."""
         super().reset(seed=seed)
         options = options or {}
-        sim_seed = options.get("sim_seed", int(self.np_random.integers(2**31)))
-        start = self.sim.reset(seed=sim_seed)
-        self.stack.reset_perception()
+        if options.get("continue"):
+            start = self.sim.pose
+        else:
+            start = self.sim.reset(seed=options.get("sim_seed", int(self.np_random.integers(2**31))))
+            self.stack.reset_perception()
         if options.get("goal") is not None:
             goal = (*options["goal"], 0.0)
         else:
