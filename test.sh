@@ -5,7 +5,10 @@
 set -eo pipefail
 root="$(cd "$(dirname "$(readlink -f "${BASH_SOURCE[0]}")")" && pwd)"
 "$root/setup.sh"
+# setup.bash parses its own arguments (--help among them): source it without ours.
+args=("$@")
+set --
 # shellcheck disable=SC1091
 source "$root/devel/setup.bash"
 cd "$root"
-exec "$root/.venv/bin/python" -m pytest "$@"
+exec "$root/.venv/bin/python" -m pytest "${args[@]}"

@@ -45,6 +45,14 @@ def test_wrapper_doctor_json():
     assert all(c["ok"] for c in checks)
 
 
+@pytest.mark.parametrize("argv", [["--help"], ["bench", "nav", "--help"], ["train", "--help"]])
+def test_wrapper_help(argv):
+    # The wrapper sources devel/setup.bash, which must not see the user's arguments.
+    result = subprocess.run([str(WORKSPACE_ROOT / "sinav"), *argv], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "usage: sinav" in result.stdout
+
+
 def test_setup_second_run_is_quiet():
     result = subprocess.run([str(WORKSPACE_ROOT / "setup.sh"), "--quiet"], capture_output=True, text=True,
                             timeout=120)

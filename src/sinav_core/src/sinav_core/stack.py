@@ -85,15 +85,20 @@ class NavStack:
         self.navigator.cancel()
         self._ticks = 0
         # Look once before moving, as a robot that was just placed would.
-        odom = self.sim.odom_pose
-        self._laser = laser_observation(self.sim.laser_scan(), odom, self.sim.config.laser.mount_x)
-        sonar = self.sim.config.sonar
-        self._sonars = sonar_observations(self.sim.sonar_scan(), odom, sonar.yaws, sonar.mount_radius, sonar.fov,
-                                          sonar.range_min, sonar.range_max)
+        self._sense(self.sim.laser_scan(), self.sim.sonar_scan())
         self.update_costmap()
 
     def goal_in_odom(self, goal_map: tuple[float, float, float]) -> tuple[float, float, float]:
         return _to_frame(self.sim.odom_origin, *goal_map)
+
+    def _sense(self, scan: LaserScan | None, sonar: SonarScan | None) -> None:
+        """Turn fresh sensor data into costmap observations, posed at the current odometry."""
+        odom, config = self.sim.odom_pose, self.sim.config
+        if scan is not None:
+            self._laser = laser_observation(scan, odom, config.laser.mount_x)
+        if sonar is not None:
+            s = config.sonar
+            self._sonars = sonar_observations(sonar, odom, s.yaws, s.mount_radius, s.fov, s.range_min, s.range_max)
 
     def _timed(self, name: str, function, *args) -> None:
         if self.timings is None:
@@ -115,12 +120,7 @@ class NavStack:
         tick = sim.step()
         self._ticks += 1
         odom = sim.odom_pose
-        if tick.scan is not None:
-            self._laser = laser_observation(tick.scan, odom, sim.config.laser.mount_x)
-        if tick.sonar is not None:
-            sonar = sim.config.sonar
-            self._sonars = sonar_observations(tick.sonar, odom, sonar.yaws, sonar.mount_radius, sonar.fov,
-                                              sonar.range_min, sonar.range_max)
+        self._sense(tick.scan, tick.sonar)
         if self._ticks % self._costmap_every == 0:
             self.update_costmap()
         if self._ticks % self._plan_every == 0:

@@ -9,11 +9,16 @@ __all__ = ["register"]
 
 
 def _print(result: dict, as_json: bool) -> int:
-    if as_json:
-        print(json.dumps(result))
-    else:
-        print(json.dumps(result, indent=2))
+    print(json.dumps(result, indent=None if as_json else 2))
     return 0
+
+
+def _bench(bench_sub, name: str, handler, help: str, description: str, json_help: str = "one JSON object on one line"):
+    """A benchmark's parser with the --json flag every benchmark has."""
+    parser = bench_sub.add_parser(name, help=help, description=description)
+    parser.add_argument("--json", action="store_true", help=json_help)
+    parser.set_defaults(handler=handler)
+    return parser
 
 
 def _sim(args: argparse.Namespace) -> int:
@@ -61,18 +66,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                    description="Benchmarks. Each prints its figures; --json prints one JSON "
                                                "object on one line for scripts.")
     bench_sub = parser.add_subparsers(title="benchmarks", metavar="BENCH", required=True)
-    sim = bench_sub.add_parser(
-        "sim", help="simulator real-time factor (physics only; physics + laser + sonars)",
+    sim = _bench(
+        bench_sub, "sim", _sim,
+        help="simulator real-time factor (physics only; physics + laser + sonars)",
         description="Real-time factor of the simulator in one process: simulated seconds per wall second, "
                     "with physics only (rtf_physics) and with the laser and sonars at their rates "
                     "(rtf_sensors). Top-level figures are the minimum over the worlds.")
     sim.add_argument("--worlds", default="office,dynamic_1", help="comma-separated world names or paths")
     sim.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per run")
     sim.add_argument("--seed", type=int, default=0)
-    sim.add_argument("--json", action="store_true", help="one JSON object on one line")
-    sim.set_defaults(handler=_sim)
-    nav = bench_sub.add_parser(
-        "nav", help="costmap/planner speed and planner-only success in the test worlds",
+    nav = _bench(
+        bench_sub, "nav", _nav, json_help="one JSON object on one line (no progress bar)",
+        help="costmap/planner speed and planner-only success in the test worlds",
         description="Costmap update and global planning times (median, p95), and point-to-point "
                     "navigation with random reachable goals (planner only, no RL): success rate and trials "
                     "with a collision, pooled over the static worlds (success_rate, collisions) and the "
@@ -82,10 +87,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     nav.add_argument("--trials", type=int, default=20, help="trials per world")
     nav.add_argument("--seed", type=int, default=0)
     nav.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per trial")
-    nav.add_argument("--json", action="store_true", help="one JSON object on one line (no progress bar)")
-    nav.set_defaults(handler=_nav)
-    clusters = bench_sub.add_parser(
-        "clusters", help="the thesis' clustering pilot: DBSCAN / Mean Shift / BIRCH x thresholds x boundary",
+    clusters = _bench(
+        bench_sub, "clusters", _clusters,
+        help="the thesis' clustering pilot: DBSCAN / Mean Shift / BIRCH x thresholds x boundary",
         description="Redo the thesis' pilot (§5.1) on 18 simulator costmaps (bags/pilot_costmaps.npz): "
                     "thresholds 0.30 and 0.95, DBSCAN vs Mean Shift vs BIRCH, closest point vs alpha shape. "
                     "Writes clusters.md/.csv/.json (median and p95 time, clusters, and quality against the "
@@ -94,19 +98,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     clusters.add_argument("--out", default="runs/bench_clusters", help="output directory")
     clusters.add_argument("--repeats", type=int, default=3, help="timed runs per costmap and combination")
     clusters.add_argument("--make-dataset", action="store_true", help="regenerate the 18 costmaps first")
-    clusters.add_argument("--json", action="store_true", help="one JSON object on one line")
-    clusters.set_defaults(handler=_clusters)
-    preprocess = bench_sub.add_parser(
-        "preprocess", help="default pre-processing pipeline speed vs plain sklearn BIRCH",
+    preprocess = _bench(
+        bench_sub, "preprocess", _preprocess,
+        help="default pre-processing pipeline speed vs plain sklearn BIRCH",
         description="Time the default pipeline (threshold 0.30 -> BIRCH on pooled cells -> closest points -> "
                     "14-element state) over the 18 pilot costmaps (median_ms, p95_ms), against plain "
                     "sklearn BIRCH fit on every occupied cell with the same settings "
                     "(naive_birch_median_ms), with the quality figures of both.")
     preprocess.add_argument("--repeats", type=int, default=5)
-    preprocess.add_argument("--json", action="store_true", help="one JSON object on one line")
-    preprocess.set_defaults(handler=_preprocess)
-    ddpg = bench_sub.add_parser(
-        "ddpg", help="DDPG updates per second and training-environment steps per second",
+    ddpg = _bench(
+        bench_sub, "ddpg", _ddpg,
+        help="DDPG updates per second and training-environment steps per second",
         description="Gradient updates per second for an agent's network sizes at its batch size "
                     "(updates_per_s), and subgoal actions per second of the fast-mode training environment "
                     "(episode_steps_per_s, with simulated seconds per step and the real-time factor).")
@@ -114,5 +116,3 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ddpg.add_argument("--updates", type=int, default=300)
     ddpg.add_argument("--env-steps", type=int, default=60)
     ddpg.add_argument("--seed", type=int, default=0)
-    ddpg.add_argument("--json", action="store_true", help="one JSON object on one line")
-    ddpg.set_defaults(handler=_ddpg)
