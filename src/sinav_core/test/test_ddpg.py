@@ -4,6 +4,7 @@ checkpoint/resume, the Gymnasium environment."""
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 
 import numpy as np
@@ -14,6 +15,8 @@ from sinav_core.ddpg import (DDPG, Actor, AgentConfig, ConfigError, Critic, Orns
                              executed_action, load_config, polyak_update, shaping)
 from sinav_core.ddpg.config import CONFIG_DIR
 from sinav_core.ddpg.train import TrainArgs, train
+
+EASY_EPISODES = 30
 
 TINY = AgentConfig(name="tiny", actor_hidden=(32, 32), critic_hidden=(32, 32), max_actions=4, warmup_steps=4,
                    batch_size=4, world="static_1")
@@ -66,6 +69,34 @@ def test_terminal_transitions_do_not_bootstrap():
     assert target[0] == pytest.approx(1.0) and target[1] == pytest.approx(1.0 + 0.99 * float(next_q[1]))
 
 
+def test_td3_twin_critic_target_is_the_minimum_and_actor_is_delayed():
+    config = AgentConfig(name="td3", actor_hidden=(16,), critic_hidden=(16,), twin_critics=True, policy_delay=2,
+                         target_noise=0.02, target_noise_clip=0.05, grad_clip=1.0)
+    agent = DDPG(config, seed=0)
+    assert agent.critic_twin is not None
+    rng = np.random.default_rng(0)
+    buffer = ReplayBuffer(100, 14, 2, seed=0)
+    for _ in range(100):
+        buffer.add(rng.normal(size=14), rng.uniform(-0.25, 0.25, 2), rng.normal(), rng.normal(size=14), False)
+    actor_before = [p.detach().clone() for p in agent.actor.parameters()]
+    agent.update(buffer.sample(8))
+    assert all(torch.equal(a, b) for a, b in zip(actor_before, agent.actor.parameters())), \
+        "the actor must wait for the second critic update"
+    agent.update(buffer.sample(8))
+    assert not all(torch.equal(a, b) for a, b in zip(actor_before, agent.actor.parameters()))
+    # Target smoothing stays within the clip and the action bounds.
+    states = torch.randn(256, 14)
+    with torch.no_grad():
+        smoothed = agent._target_action(states)
+        offset = smoothed - agent.actor_target(states)
+    assert offset.abs().max() <= 0.05 + 1e-6 and smoothed.abs().max() <= 0.25 + 1e-6
+    # A checkpoint round trip keeps both critics.
+    clone = DDPG(config, seed=1)
+    clone.load_state_dict(agent.state_dict())
+    for a, b in zip(agent.critic_twin.parameters(), clone.critic_twin.parameters()):
+        assert torch.equal(a, b)
+
+
 def test_polyak_update():
     source, target = torch.nn.Linear(2, 2), torch.nn.Linear(2, 2)
     expected = 0.1 * source.weight.detach() + 0.9 * target.weight.detach()
@@ -95,8 +126,11 @@ def test_ou_noise_is_seeded_and_resumable():
 
 
 def test_thirteen_thesis_configs_load():
-    names = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
+    names = sorted(p.stem for p in CONFIG_DIR.glob("table5_*.yaml"))
     assert len(names) == 13
+    for name in names:   # the thesis' agents are plain DDPG
+        config = load_config(name)
+        assert not config.twin_critics and config.policy_delay == 1 and config.target_noise == 0
     agent4 = load_config("table5_2_agent4")
     assert (agent4.state_size, agent4.batch_norm, agent4.collision_reward, agent4.repulsion, agent4.attraction) == \
         (14, True, -200, 18, 70)
@@ -168,3 +202,27 @@ def test_bench_ddpg_and_training_cli(tmp_path, capsys):
     assert main(["demo", "--policy", str(tmp_path / "policy.pt"), "--goals", "1", "--out", str(demo)]) in (0, 1)
     assert (demo / "trajectory.png").is_file() and (demo / "demo.csv").read_text().count("\n") == 2
     assert all((out / name).read_bytes().startswith(b"\x89PNG") for name in ("reward.png", "q.png", "ratios.png"))
+
+
+def test_short_training_beats_random_policy(tmp_path):
+    """A short TD3 training with small networks in an easy world (an empty room) reaches clearly
+    more goals than uniform random subgoals on the same evaluation episodes."""
+    from sinav_core.ddpg.env import SubgoalEnv
+    from sinav_core.ddpg.policy import load_agent
+    from sinav_core.ddpg.rollout import RandomPolicy, run_episodes
+
+    world = tmp_path / "empty_room.yaml"
+    world.write_text("name: empty_room\nwalls:\n"
+                     "  - {name: south, from: [-5, -5], to: [5, -5]}\n  - {name: north, from: [-5, 5], to: [5, 5]}\n"
+                     "  - {name: west, from: [-5, -5], to: [-5, 5]}\n  - {name: east, from: [5, -5], to: [5, 5]}\n"
+                     "start: {center: [0, 0], size: [1, 1]}\ngoal: {center: [0, 0], size: [5, 5]}\n")
+    config = dataclasses.replace(load_config("sinav_agent4"), name="easy", actor_hidden=(64, 64),
+                                 critic_hidden=(64, 64), actor_lr=1e-3, max_actions=20, world=str(world),
+                                 noise_decay=0.95, warmup_steps=64, updates_per_step=4)
+    out = tmp_path / "easy"
+    train(config, TrainArgs(out=out, seed=0, episodes=EASY_EPISODES, eval_every=0, tensorboard=False,
+                            progress=False))
+    env = SubgoalEnv(config, seed=0)
+    trained = run_episodes(load_agent(out / "checkpoint.pt"), env, 10)
+    random = run_episodes(RandomPolicy(config, seed=0), env, 10)
+    assert trained.goal_rate >= random.goal_rate + 0.5, (trained, random)

@@ -20,6 +20,7 @@ def _train(args: argparse.Namespace) -> int:
     try:
         checkpoint = train(config, TrainArgs(out=out, seed=args.seed, episodes=args.episodes, resume=args.resume,
                                              checkpoint_every=args.checkpoint_every,
+                                             eval_every=args.eval_every, eval_episodes=args.eval_episodes,
                                              tensorboard=not args.no_tensorboard))
     except KeyboardInterrupt:
         return 130
@@ -38,7 +39,26 @@ def _plot(args: argparse.Namespace) -> int:
 def _export(args: argparse.Namespace) -> int:
     from sinav_core.ddpg.policy import export_policy
 
-    log.info("wrote %s", export_policy(args.run_dir, args.out))
+    log.info("wrote %s", export_policy(args.run_dir, args.out, best=args.best))
+    return 0
+
+
+def _eval_policy(args: argparse.Namespace) -> int:
+    import json
+
+    from tqdm import tqdm
+
+    from sinav_core.ddpg.env import SubgoalEnv
+    from sinav_core.ddpg.policy import load_agent
+    from sinav_core.ddpg.rollout import EVAL_SEED_BASE, run_episodes
+
+    agent = load_agent(args.policy)
+    env = SubgoalEnv(agent.config, world=args.world, seed=args.seed)
+    with tqdm(total=args.episodes, desc="episodes", unit="ep") as bar:
+        stats = run_episodes(agent, env, args.episodes, seed_base=EVAL_SEED_BASE + args.seed * 100_003, progress=bar)
+    result = {"policy": str(args.policy), "world": args.world or agent.config.world, "seed": args.seed,
+              **stats.as_dict()}
+    print(json.dumps(result))
     return 0
 
 
@@ -61,6 +81,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--world", help="training world (default: the config's, office)")
     train.add_argument("--max-actions", type=int, help="actions per episode (default: the config's, 70)")
     train.add_argument("--checkpoint-every", type=int, default=25, help="episodes between checkpoints")
+    train.add_argument("--eval-every", type=int, default=50,
+                       help="episodes between noise-free evaluations that keep the best actor in "
+                            "OUT/best_actor.pt and log OUT/evaluations.csv (0: none)")
+    train.add_argument("--eval-episodes", type=int, default=20, help="episodes per evaluation")
     train.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard scalars")
     train.set_defaults(handler=_train)
 
@@ -81,4 +105,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "load it like a checkpoint.")
     export.add_argument("run_dir", help="a `sinav train` output directory")
     export.add_argument("--out", required=True, help="policy file to write (e.g. models/NAME.pt)")
+    export.add_argument("--best", action="store_true",
+                        help="export the best-evaluated actor (RUN_DIR/best_actor.pt) instead of the last one")
     export.set_defaults(handler=_export)
+
+    score = subparsers.add_parser(
+        "eval-policy", help="goal and collision rates of a policy over random-goal episodes",
+        description="Run EPISODES noise-free training-style episodes (random start, random reachable goal "
+                    "0.5-2 m away, up to the config's action limit) and print one JSON object: goal_rate, "
+                    "collision_free_rate, mean_steps, mean_reward. The episodes depend only on --seed, "
+                    "not on the policy, so policies compare on the same goals.")
+    score.add_argument("policy", help="policy file (sinav export) or training checkpoint")
+    score.add_argument("--world", help="world name or file (default: the policy's training world)")
+    score.add_argument("--episodes", type=int, default=100, help="number of episodes")
+    score.add_argument("--seed", type=int, default=0, help="selects the episodes")
+    score.set_defaults(handler=_eval_policy)

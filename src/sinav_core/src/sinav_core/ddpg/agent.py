@@ -1,7 +1,12 @@
-"""DDPG (Lillicrap et al. 2016) for the subgoal policy.
+"""DDPG (Lillicrap et al. 2016) for the subgoal policy, with TD3's refinements as options.
 
 Critic: minimise (Q(s, a) - y)^2 with y = r + gamma * (1 - terminated) * Q'(s', mu'(s')).
 Actor: maximise Q(s, mu(s)).  Targets: theta' <- tau theta + (1 - tau) theta'  (polyak).
+
+TD3 (Fujimoto et al. 2018), each switched on by a config field: twin critics with
+y = r + gamma (1 - terminated) min_i Q'_i(s', a'), target smoothing a' = clip(mu'(s') + clip(eps)),
+and actor / target updates every ``policy_delay`` critic updates. They counter the overestimation
+that made plain DDPG diverge here (docs/training.md).
 """
 
 from __future__ import annotations
@@ -46,19 +51,36 @@ class DDPG:
         dim = config.state_size
         self.actor = Actor(dim, config.actor_hidden, config.action_upper, batch_norm=config.batch_norm)
         self.critic = Critic(dim, config.critic_hidden, batch_norm=config.batch_norm)
+        self.critic_twin = Critic(dim, config.critic_hidden, batch_norm=config.batch_norm) if config.twin_critics else None
         self.actor_target = copy.deepcopy(self.actor)
         self.critic_target = copy.deepcopy(self.critic)
-        for target in (self.actor_target, self.critic_target):
-            target.eval()
-            target.requires_grad_(False)
+        self.critic_twin_target = copy.deepcopy(self.critic_twin)
+        for target in (self.actor_target, self.critic_target, self.critic_twin_target):
+            if target is not None:
+                target.eval()
+                target.requires_grad_(False)
         # The fused (single-kernel) Adam is the fastest on the CPU; same arithmetic as the default.
         self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr, fused=True)
-        self.critic_optimizer = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr, fused=True)
+        self.critic_optimizer = torch.optim.Adam(self._critic_parameters(), lr=config.critic_lr, fused=True)
         if config.noise == "ou":
             self.noise = OrnsteinUhlenbeckNoise(2, config.noise_sigma, config.noise_theta, seed=seed + 1)
         else:
-            self.noise = GaussianNoise(2, config.noise_sigma, config.noise_decay, seed=seed + 1)
+            self.noise = GaussianNoise(2, config.noise_sigma, config.noise_decay, config.noise_min_sigma, seed=seed + 1)
         self.updates = 0
+        self._last_actor_loss = 0.0
+
+    def _critic_parameters(self) -> list[nn.Parameter]:
+        critics = [self.critic] if self.critic_twin is None else [self.critic, self.critic_twin]
+        return [p for critic in critics for p in critic.parameters()]
+
+    def _target_action(self, next_states: torch.Tensor) -> torch.Tensor:
+        action = self.actor_target(next_states)
+        config = self.config
+        if config.target_noise > 0:
+            noise = (torch.randn_like(action) * config.target_noise).clamp(-config.target_noise_clip,
+                                                                          config.target_noise_clip)
+            action = (action + noise).clamp(-config.action_upper, config.action_upper)
+        return action
 
     @torch.no_grad()
     def act(self, state: np.ndarray, explore: bool) -> np.ndarray:
@@ -78,38 +100,58 @@ class DDPG:
                                  torch.as_tensor(action, dtype=torch.float32)[None])[0])
 
     def update(self, batch: Batch) -> UpdateInfo:
+        """One critic step; the actor and the targets step every ``policy_delay`` calls (the
+        reported actor loss is the latest one)."""
+        config = self.config
         self.actor.train()
         self.critic.train()
         with torch.no_grad():
-            next_q = self.critic_target(batch.next_states, self.actor_target(batch.next_states))
-            target = batch.rewards + self.config.discount * batch.not_terminated * next_q
+            next_action = self._target_action(batch.next_states)
+            next_q = self.critic_target(batch.next_states, next_action)
+            if self.critic_twin is not None:
+                next_q = torch.minimum(next_q, self.critic_twin_target(batch.next_states, next_action))
+            target = batch.rewards + config.discount * batch.not_terminated * next_q
         q = self.critic(batch.states, batch.actions)
         critic_loss = nn.functional.mse_loss(q, target)
+        if self.critic_twin is not None:
+            self.critic_twin.train()
+            critic_loss = critic_loss + nn.functional.mse_loss(self.critic_twin(batch.states, batch.actions), target)
         self.critic_optimizer.zero_grad()
         critic_loss.backward()
+        if config.grad_clip > 0:
+            nn.utils.clip_grad_norm_(self._critic_parameters(), config.grad_clip)
         self.critic_optimizer.step()
-
-        # The actor's gradient flows through the critic, but the critic's weights need none here.
-        self.critic.requires_grad_(False)
-        actor_loss = -self.critic(batch.states, self.actor(batch.states)).mean()
-        self.actor_optimizer.zero_grad()
-        actor_loss.backward()
-        self.actor_optimizer.step()
-        self.critic.requires_grad_(True)
-
-        polyak_update(self.actor, self.actor_target, self.config.tau)
-        polyak_update(self.critic, self.critic_target, self.config.tau)
         self.updates += 1
-        return UpdateInfo(critic_loss.item(), actor_loss.item(), q.detach().mean().item())
+
+        if self.updates % config.policy_delay == 0:
+            # The actor's gradient flows through the critic, but the critic's weights need none here.
+            self.critic.requires_grad_(False)
+            actor_loss = -self.critic(batch.states, self.actor(batch.states)).mean()
+            self.actor_optimizer.zero_grad()
+            actor_loss.backward()
+            if config.grad_clip > 0:
+                nn.utils.clip_grad_norm_(self.actor.parameters(), config.grad_clip)
+            self.actor_optimizer.step()
+            self.critic.requires_grad_(True)
+            self._last_actor_loss = actor_loss.item()
+
+            polyak_update(self.actor, self.actor_target, config.tau)
+            polyak_update(self.critic, self.critic_target, config.tau)
+            if self.critic_twin is not None:
+                polyak_update(self.critic_twin, self.critic_twin_target, config.tau)
+        return UpdateInfo(critic_loss.item(), self._last_actor_loss, q.detach().mean().item())
+
+    _STATEFUL = ("actor", "critic", "critic_twin", "actor_target", "critic_target", "critic_twin_target",
+                 "actor_optimizer", "critic_optimizer", "noise")
 
     def state_dict(self) -> dict:
-        return {name: getattr(self, name).state_dict() for name in
-                ("actor", "critic", "actor_target", "critic_target", "actor_optimizer", "critic_optimizer", "noise")} \
-            | {"updates": self.updates, "torch_rng": torch.get_rng_state()}
+        return {name: getattr(self, name).state_dict() for name in self._STATEFUL if getattr(self, name) is not None} \
+            | {"updates": self.updates, "last_actor_loss": self._last_actor_loss, "torch_rng": torch.get_rng_state()}
 
     def load_state_dict(self, state: dict) -> None:
-        for name in ("actor", "critic", "actor_target", "critic_target", "actor_optimizer", "critic_optimizer",
-                     "noise"):
-            getattr(self, name).load_state_dict(state[name])
+        for name in self._STATEFUL:
+            if getattr(self, name) is not None:
+                getattr(self, name).load_state_dict(state[name])
         self.updates = state["updates"]
+        self._last_actor_loss = state.get("last_actor_loss", 0.0)
         torch.set_rng_state(state["torch_rng"])

@@ -43,9 +43,17 @@ class AgentConfig:
     noise_sigma: float = 0.008
     noise_theta: float = 0.15
     noise_decay: float = 0.998              # gaussian only: sigma factor per episode
+    noise_min_sigma: float = 0.005          # gaussian only: the decay stops here
+    # TD3 (Fujimoto et al. 2018) refinements; the defaults give the thesis' plain DDPG.
+    twin_critics: bool = False              # two critics, the target takes their minimum (less overestimation)
+    policy_delay: int = 1                   # actor and target-network updates every N critic updates
+    target_noise: float = 0.0               # [m] std of the Gaussian added to the target action (smoothing)
+    target_noise_clip: float = 0.0          # [m] bound of that noise
+    grad_clip: float = 0.0                  # max global gradient norm of each network (0: no clipping)
     max_actions: int = 70                   # per episode; reaching it truncates (bootstraps)
     episodes: int = 1250
     warmup_steps: int = 64                  # transitions before the first update
+    updates_per_step: int = 1               # gradient updates per environment step (the thesis: 1)
     world: str = "office"                   # training world
 
 
@@ -75,4 +83,7 @@ def load_config(path: str | Path, **overrides) -> AgentConfig:
         raise ConfigError(f"{path}, field 'state_size': must be 8 or 14, got {values['state_size']!r}")
     if values.get("noise", "ou") not in ("ou", "gaussian"):
         raise ConfigError(f"{path}, field 'noise': must be 'ou' or 'gaussian', got {values['noise']!r}")
+    for key in ("policy_delay", "updates_per_step"):
+        if not (isinstance(values.get(key, 1), int) and values.get(key, 1) >= 1):
+            raise ConfigError(f"{path}, field '{key}': must be an integer >= 1, got {values[key]!r}")
     return AgentConfig(**values)

@@ -16,14 +16,20 @@ from sinav_core.ddpg.config import AgentConfig, load_config
 __all__ = ["export_policy", "load_agent"]
 
 
-def export_policy(run_dir: str | Path, out: str | Path) -> Path:
-    """Write ``out`` (actor weights + config) from a `sinav train` run directory."""
+def export_policy(run_dir: str | Path, out: str | Path, best: bool = False) -> Path:
+    """Write ``out`` (actor weights + config) from a `sinav train` run directory: the last actor of
+    checkpoint.pt, or with ``best`` the best-evaluated one (best_actor.pt)."""
     run_dir, out = Path(run_dir), Path(out)
     config = load_config(run_dir / "config.yaml")
-    state = torch.load(run_dir / "checkpoint.pt", weights_only=False)
+    if best:
+        source = torch.load(run_dir / "best_actor.pt", weights_only=False)
+        actor, episodes, stats = source["actor"], source["episode"], source["stats"]
+    else:
+        source = torch.load(run_dir / "checkpoint.pt", weights_only=False)
+        actor, episodes, stats = source["agent"]["actor"], source["episode"], None
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(".tmp")
-    torch.save({"actor": state["agent"]["actor"], "episodes": state["episode"],
+    torch.save({"actor": actor, "episodes": episodes, "training_eval": stats,
                 "config": {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(config).items()}}, tmp)
     os.replace(tmp, out)
     return out

@@ -5,6 +5,10 @@ the same episodes — act with exploration noise, store transitions, update once
 warm-up. Logs one CSV row and TensorBoard scalars per episode; checkpoints (networks, optimizers,
 noise, replay buffer, counters, RNG) are written atomically every ``checkpoint_every`` episodes, at
 the end, and on Ctrl-C; ``resume`` continues from the checkpoint in ``out``.
+
+Every ``eval_every`` episodes the policy runs ``eval_episodes`` noise-free episodes (always the same
+ones, in a separate environment so training is unaffected); the best actor so far is kept in
+``best_actor.pt`` — DDPG's returns oscillate, and the last actor is rarely the best one.
 """
 
 from __future__ import annotations
@@ -25,13 +29,15 @@ from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.buffer import ReplayBuffer
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
+from sinav_core.ddpg.rollout import EpisodeStats, run_episodes
 
-__all__ = ["TrainArgs", "CSV_FIELDS", "train", "save_checkpoint", "load_checkpoint"]
+__all__ = ["TrainArgs", "CSV_FIELDS", "EVAL_FIELDS", "train", "save_checkpoint", "load_checkpoint"]
 
 log = logging.getLogger("sinav.train")
 
 CSV_FIELDS = ["episode", "reward", "mean_q", "collision", "goal", "critic_loss", "actor_loss", "steps",
               "sim_time", "wall_time"]
+EVAL_FIELDS = ["episode", *EpisodeStats._fields]
 
 
 @dataclass(frozen=True)
@@ -41,22 +47,45 @@ class TrainArgs:
     episodes: int | None = None    # overrides config.episodes
     resume: bool = False           # continue from out/checkpoint.pt
     checkpoint_every: int = 25     # episodes between checkpoints
+    eval_every: int = 50           # episodes between noise-free evaluations (0: none)
+    eval_episodes: int = 20        # episodes per evaluation
     tensorboard: bool = True
     progress: bool = True
 
 
-def save_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer, episode: int) -> None:
-    """Atomic: written to a temporary file, then renamed over the old checkpoint."""
+def _atomic_save(value: dict, path: Path) -> None:
+    """Written to a temporary file, then renamed over the old one: a crash never leaves half a file."""
     tmp = path.with_suffix(".tmp")
-    torch.save({"agent": agent.state_dict(), "buffer": buffer.state_dict(), "episode": episode}, tmp)
+    torch.save(value, tmp)
     os.replace(tmp, path)
 
 
-def load_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer) -> int:
+def save_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer, episode: int,
+                    best: dict | None = None) -> None:
+    _atomic_save({"agent": agent.state_dict(), "buffer": buffer.state_dict(), "episode": episode, "best": best},
+                 path)
+
+
+def load_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer) -> tuple[int, dict | None]:
+    """(episode, best evaluation so far) and the agent and buffer restored."""
     state = torch.load(path, weights_only=False)
     agent.load_state_dict(state["agent"])
     buffer.load_state_dict(state["buffer"])
-    return int(state["episode"])
+    return int(state["episode"]), state.get("best")
+
+
+def _truncate_csv(path: Path, fields: list[str], start: int) -> None:
+    """Start ``path`` afresh, keeping (on resume) the rows of episodes before ``start``."""
+    rows = list(csv.DictReader(path.open())) if path.is_file() and start > 0 else []
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(r for r in rows if int(r["episode"]) < start)
+
+
+def _append_csv(path: Path, fields: list[str], row: dict) -> None:
+    with path.open("a", newline="") as handle:
+        csv.DictWriter(handle, fieldnames=fields).writerow(row)
 
 
 def train(config: AgentConfig, args: TrainArgs) -> Path:
@@ -68,20 +97,16 @@ def train(config: AgentConfig, args: TrainArgs) -> Path:
     env = SubgoalEnv(config, seed=args.seed)
     agent = DDPG(config, seed=args.seed)
     buffer = ReplayBuffer(config.buffer_size, config.state_size, 2, seed=args.seed)
+    eval_env = SubgoalEnv(config, seed=args.seed + 1) if args.eval_every > 0 else None
     checkpoint = out / "checkpoint.pt"
-    csv_path = out / "episodes.csv"
-    start = 0
+    csv_path, eval_path = out / "episodes.csv", out / "evaluations.csv"
+    start, best = 0, None
     if args.resume and checkpoint.is_file():
-        start = load_checkpoint(checkpoint, agent, buffer)
+        start, best = load_checkpoint(checkpoint, agent, buffer)
         log.info("resumed %s at episode %d", checkpoint, start)
-        rows = list(csv.DictReader(csv_path.open())) if csv_path.is_file() else []
-        with csv_path.open("w", newline="") as handle:   # drop rows logged after the checkpoint
-            writer = csv.DictWriter(handle, fieldnames=CSV_FIELDS)
-            writer.writeheader()
-            writer.writerows(r for r in rows if int(r["episode"]) < start)
-    else:
-        with csv_path.open("w", newline="") as handle:
-            csv.DictWriter(handle, fieldnames=CSV_FIELDS).writeheader()
+    # Rows logged after the checkpoint are dropped: the resumed run logs them again.
+    _truncate_csv(csv_path, CSV_FIELDS, start)
+    _truncate_csv(eval_path, EVAL_FIELDS, start + 1)
     writer_tb = None
     if args.tensorboard:
         from torch.utils.tensorboard import SummaryWriter
@@ -104,7 +129,8 @@ def train(config: AgentConfig, args: TrainArgs) -> Path:
                 next_state, reward, terminated, truncated, info = env.step(action)
                 buffer.add(state, action, reward, next_state, terminated)
                 if len(buffer) >= max(config.warmup_steps, config.batch_size):
-                    losses.append(agent.update(buffer.sample(config.batch_size)))
+                    for _ in range(config.updates_per_step):
+                        losses.append(agent.update(buffer.sample(config.batch_size)))
                 state, total, done = next_state, total + reward, terminated or truncated
             agent.noise.end_episode()
             row = {"episode": episode, "reward": round(total, 4), "mean_q": round(float(np.mean(qs)), 4),
@@ -113,8 +139,7 @@ def train(config: AgentConfig, args: TrainArgs) -> Path:
                    "actor_loss": round(float(np.mean([l.actor_loss for l in losses])), 6) if losses else "",
                    "steps": info["steps"], "sim_time": round(info["sim_time"], 2),
                    "wall_time": round(time.perf_counter() - wall, 3)}
-            with csv_path.open("a", newline="") as handle:
-                csv.DictWriter(handle, fieldnames=CSV_FIELDS).writerow(row)
+            _append_csv(csv_path, CSV_FIELDS, row)
             if writer_tb is not None:
                 for key in ("reward", "mean_q", "collision", "goal", "steps"):
                     writer_tb.add_scalar(f"episode/{key}", row[key], episode)
@@ -125,12 +150,22 @@ def train(config: AgentConfig, args: TrainArgs) -> Path:
             collisions.append(row["collision"])
             bar.set_postfix(reward=f"{total:.1f}", goal=f"{np.mean(goals[-40:]):.2f}",
                             collision=f"{np.mean(collisions[-40:]):.2f}")
+            if eval_env is not None and (episode + 1) % args.eval_every == 0:
+                stats = run_episodes(agent, eval_env, args.eval_episodes)
+                _append_csv(eval_path, EVAL_FIELDS, {"episode": episode + 1, **stats.as_dict()})
+                if writer_tb is not None:
+                    writer_tb.add_scalar("eval/goal_rate", stats.goal_rate, episode + 1)
+                    writer_tb.add_scalar("eval/collision_free_rate", stats.collision_free_rate, episode + 1)
+                if best is None or stats.score > tuple(best["score"]):
+                    best = {"episode": episode + 1, "score": list(stats.score), "stats": stats.as_dict()}
+                    _atomic_save({"actor": agent.actor.state_dict(), **best}, out / "best_actor.pt")
+                    log.info("episode %d: new best policy %s", episode + 1, stats.as_dict())
             if (episode + 1) % args.checkpoint_every == 0:
-                save_checkpoint(checkpoint, agent, buffer, episode + 1)
-        save_checkpoint(checkpoint, agent, buffer, episodes)
+                save_checkpoint(checkpoint, agent, buffer, episode + 1, best)
+        save_checkpoint(checkpoint, agent, buffer, episodes, best)
     except KeyboardInterrupt:
         # The episode in progress is dropped; everything before it is kept.
-        save_checkpoint(checkpoint, agent, buffer, episode)
+        save_checkpoint(checkpoint, agent, buffer, episode, best)
         log.warning("interrupted: checkpoint at episode %d saved to %s (resume with --resume)", episode, checkpoint)
         raise
     finally:

@@ -80,6 +80,7 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
     from sinav_core.ddpg import AgentConfig
     from sinav_core.ddpg.env import SubgoalEnv
     from sinav_core.ddpg.policy import load_agent
+    from sinav_core.ddpg.rollout import RandomPolicy
     from sinav_core.stack import NavStack
     from sinav_sim.simulator import Simulator
 
@@ -97,7 +98,8 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
             agent = load_agent(spec.agent.checkpoint, max_actions=spec.max_actions)
             config = agent.config
         elif spec.agent.kind == "random":
-            config, agent = AgentConfig(max_actions=spec.max_actions), None
+            config = AgentConfig(max_actions=spec.max_actions)
+            agent = RandomPolicy(config, seed)
         else:
             raise ValueError(f"unknown agent kind {spec.agent.kind!r} (planner, random, ddpg)")
         env = SubgoalEnv(config, world=spec.world, seed=seed)
@@ -105,14 +107,9 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
         start = sim.reset(seed=seed)
         goal, feasible = _goal(sim.world, start, seed)
         observation, _ = env.reset(seed=seed, options={"sim_seed": seed, "goal": goal})
-        rng = np.random.default_rng(seed)
         collided, done = False, False
         while not done:
-            if agent is None:
-                action = rng.uniform(-config.action_upper, config.action_upper, 2).astype(np.float32)
-            else:
-                action = agent.act(observation, explore=False)
-            observation, _, terminated, truncated, info = env.step(action)
+            observation, _, terminated, truncated, info = env.step(agent.act(observation, explore=False))
             collided |= info["collision"]
             done = terminated or truncated
         trajectory = np.array(env.trajectory)

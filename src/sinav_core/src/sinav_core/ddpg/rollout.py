@@ -1,0 +1,70 @@
+"""Noise-free episodes of a policy in the training environment: the periodic evaluation during
+training (best-policy selection) and the issue's acceptance measure (office, 100 episodes with
+random reachable goals, no exploration noise)."""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from sinav_core.ddpg.config import AgentConfig
+from sinav_core.ddpg.env import SubgoalEnv
+
+__all__ = ["EpisodeStats", "EVAL_SEED_BASE", "Policy", "RandomPolicy", "run_episodes"]
+
+#: Evaluation episodes use reset seeds EVAL_SEED_BASE + i: far from the training episodes' seeds
+#: (seed * 1_000_003 + episode), and the same for every evaluation, so scores compare.
+EVAL_SEED_BASE = 2**30
+
+
+class Policy(Protocol):
+    def act(self, state: np.ndarray, explore: bool) -> np.ndarray: ...
+
+
+class RandomPolicy:
+    """Uniform random subgoal offsets within the action bounds: the random baseline."""
+
+    def __init__(self, config: AgentConfig, seed: int = 0) -> None:
+        self.upper = config.action_upper
+        self.rng = np.random.default_rng(seed)
+
+    def act(self, state: np.ndarray, explore: bool = False) -> np.ndarray:
+        return self.rng.uniform(-self.upper, self.upper, 2).astype(np.float32)
+
+
+class EpisodeStats(NamedTuple):
+    episodes: int
+    goal_rate: float             # episodes that reached the goal
+    collision_free_rate: float   # episodes without a collision
+    mean_steps: float            # subgoal actions per episode
+    mean_reward: float
+
+    @property
+    def score(self) -> tuple[float, float]:
+        """Order for best-policy selection: goals first, then fewer collisions."""
+        return self.goal_rate, self.collision_free_rate
+
+    def as_dict(self) -> dict:
+        return {k: round(v, 4) if isinstance(v, float) else v for k, v in self._asdict().items()}
+
+
+def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_base: int = EVAL_SEED_BASE,
+                 progress=None) -> EpisodeStats:
+    """``episodes`` episodes with the deterministic policy, reset seeds ``seed_base + i``."""
+    goals, collisions, steps, rewards = [], [], [], []
+    for i in range(episodes):
+        state, _ = env.reset(seed=seed_base + i)
+        total, done = 0.0, False
+        while not done:
+            state, reward, terminated, truncated, info = env.step(agent.act(state, explore=False))
+            total += reward
+            done = terminated or truncated
+        goals.append(info["goal_reached"])
+        collisions.append(info["collision"])
+        steps.append(info["steps"])
+        rewards.append(total)
+        if progress is not None:
+            progress.update(1)
+    return EpisodeStats(episodes, float(np.mean(goals)), 1.0 - float(np.mean(collisions)), float(np.mean(steps)),
+                        float(np.mean(rewards)))
