@@ -6,7 +6,9 @@ Actor: maximise Q(s, mu(s)).  Targets: theta' <- tau theta + (1 - tau) theta'  (
 TD3 (Fujimoto et al. 2018), each switched on by a config field: twin critics with
 y = r + gamma (1 - terminated) min_i Q'_i(s', a'), target smoothing a' = clip(mu'(s') + clip(eps)),
 and actor / target updates every ``policy_delay`` critic updates. They counter the overestimation
-that made plain DDPG diverge here (docs/training.md).
+that made plain DDPG diverge here (docs/training.md). A penalty on the actor's pre-tanh output
+keeps tanh out of saturation, where the actor's gradient vanishes and the policy freezes at the
+action bounds.
 """
 
 from __future__ import annotations
@@ -126,7 +128,11 @@ class DDPG:
         if self.updates % config.policy_delay == 0:
             # The actor's gradient flows through the critic, but the critic's weights need none here.
             self.critic.requires_grad_(False)
-            actor_loss = -self.critic(batch.states, self.actor(batch.states)).mean()
+            preactivation = self.actor.preactivation(batch.states)
+            actions = config.action_upper * torch.tanh(preactivation)
+            actor_loss = -self.critic(batch.states, actions).mean()
+            if config.preactivation_penalty > 0:
+                actor_loss = actor_loss + config.preactivation_penalty * preactivation.pow(2).mean()
             self.actor_optimizer.zero_grad()
             actor_loss.backward()
             if config.grad_clip > 0:

@@ -50,6 +50,7 @@ class AgentConfig:
     target_noise: float = 0.0               # [m] std of the Gaussian added to the target action (smoothing)
     target_noise_clip: float = 0.0          # [m] bound of that noise
     grad_clip: float = 0.0                  # max global gradient norm of each network (0: no clipping)
+    preactivation_penalty: float = 0.0      # actor loss + this x mean(pre-tanh output^2): keeps tanh unsaturated
     max_actions: int = 70                   # per episode; reaching it truncates (bootstraps)
     episodes: int = 1250
     warmup_steps: int = 64                  # transitions before the first update

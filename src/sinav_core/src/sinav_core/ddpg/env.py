@@ -31,10 +31,11 @@ from sinav_sim.simulator import Simulator
 __all__ = ["SubgoalEnv", "SUBGOAL_NAV"]
 
 #: Navigator settings for subgoals 2..35 cm away: a tolerance below the smallest offset (the lower
-#: bound exists so that the robot always moves), go-to-point control when the line is free,
-#: orientation ignored, quick give-up.
+#: bound exists so that the robot always moves), go-to-point control when the line is free with a
+#: brisk approach (speed 2.5 x distance, at least 0.1 m/s: the default 1.2 x / 0.05 m/s creep made
+#: the last centimetres of each subgoal take most of its time), orientation ignored, quick give-up.
 SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, progress_timeout=3.0, direct_range=0.45,
-                        max_vel_theta=2.0,
+                        max_vel_theta=2.0, approach_gain=2.5, direct_min_vel=0.1,
                         goal_blocked_patience=0.5, planner_patience=1.0)
 
 

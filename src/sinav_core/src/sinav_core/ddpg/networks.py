@@ -45,8 +45,12 @@ class Actor(nn.Module):
         self.head = _output(hidden[-1], action_dim)
         self.upper_bound = upper_bound
 
+    def preactivation(self, state: torch.Tensor) -> torch.Tensor:
+        """The head's output before tanh (penalised during training to keep tanh out of saturation)."""
+        return self.head(self.body(state))
+
     def forward(self, state: torch.Tensor) -> torch.Tensor:
-        return self.upper_bound * torch.tanh(self.head(self.body(state)))
+        return self.upper_bound * torch.tanh(self.preactivation(state))
 
 
 class Critic(nn.Module):
