@@ -4,10 +4,15 @@
   <arg name="world" default="static_1"/>
   <arg name="rate" default="1.0"/>
   <arg name="seed" default="0"/>
+  <arg name="state_size" default="14" doc="RL state size (see navigation.launch)"/>
+  <arg name="sectors" default="0" doc="sector state (see navigation.launch)"/>
   <include file="$(find sinav_sim)/launch/sim.launch">
     <arg name="world" value="$(arg world)"/>
     <arg name="rate" value="$(arg rate)"/>
     <arg name="seed" value="$(arg seed)"/>
   </include>
-  <include file="$(find sinav_core)/launch/navigation.launch"/>
+  <include file="$(find sinav_core)/launch/navigation.launch">
+    <arg name="state_size" value="$(arg state_size)"/>
+    <arg name="sectors" value="$(arg sectors)"/>
+  </include>
 </launch>

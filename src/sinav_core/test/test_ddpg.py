@@ -142,6 +142,9 @@ def test_bad_config_names_file_and_field(tmp_path):
     bad.write_text("state_size: 9\n")
     with pytest.raises(ConfigError, match=r"bad.yaml, field 'state_size'"):
         load_config(bad)
+    bad.write_text("sectors: 16\nstate_size: 14\n")
+    with pytest.raises(ConfigError, match=r"field 'state_size': must be 18 \(2 \+ sectors\)"):
+        load_config(bad)
     bad.write_text("colour: red\n")
     with pytest.raises(ConfigError, match=r"unknown field\(s\) \['colour'\]"):
         load_config(bad)

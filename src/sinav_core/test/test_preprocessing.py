@@ -109,3 +109,22 @@ def test_state_invariants(boxes, goal):
     state = build_state((0.0, 0.0), goal, clusters, size=8)
     assert np.all(np.isfinite(state))
     assert np.all((state[2:] >= 0) & (state[2:] <= L_MAX + 1e-6))
+
+
+def test_sector_state_hand_made_grid():
+    from sinav_core.preprocessing import build_sector_state, rl_state, sector_ranges
+
+    p = np.zeros((80, 80))            # 4 x 4 m at 0.05 m, origin (-2, -2): the robot at the centre
+    p[40, 60] = 1.0                   # lethal cell centred at (1.025, 0.025)
+    p[10:12, 40] = 0.99               # inscribed cells below the robot, centres at y = -1.475, -1.425
+    p[40, 10] = 0.98                  # inflated but not inscribed: not blocked
+    grid = ProbabilityGrid(p, 0.05, (-2.0, -2.0))
+    ranges = sector_ranges(grid, (0.0, 0.0), 4)     # sectors [-pi, -pi/2), [-pi/2, 0), [0, pi/2), [pi/2, pi)
+    assert ranges[2] == pytest.approx(np.hypot(1.025, 0.025) - 0.025)
+    assert ranges[1] == pytest.approx(np.hypot(0.025, 1.425) - 0.025)
+    assert ranges[0] == ranges[3] == 2.0
+    state = build_sector_state((0.0, 0.0), (1.0, -0.5), ranges)
+    assert state.tolist()[:2] == [1.0, -0.5] and len(state) == 6
+    assert np.array_equal(rl_state(grid, (0.0, 0.0), (1.0, -0.5), [], 6, sectors=4), state)
+    with pytest.raises(PreprocessingError, match="2 \\+ sectors"):
+        rl_state(grid, (0.0, 0.0), (1.0, -0.5), [], 14, sectors=4)

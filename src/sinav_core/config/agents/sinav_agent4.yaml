@@ -1,9 +1,11 @@
-# The project's improved agent 4 (not a thesis config): Table 5.2 agent 4's state, networks and batch
-# normalisation with TD3's refinements, rewards scaled by 1/10 and decaying Gaussian exploration.
-# Why each change: docs/training.md.
+# The project's improved agent 4 (not a thesis config): Table 5.2 agent 4's networks with TD3's
+# refinements, the sector state, scaled rewards and decaying Gaussian exploration.
+# Why each change (with the runs that show it): docs/training.md.
 name: sinav_agent4
-state_size: 14
-batch_norm: true
+state_size: 18           # goal offset + 16 sector distances (the thesis' agent 4: 14, clusters)
+sectors: 16
+batch_norm: false        # thesis agent 4: true; with BN the agent stayed below 20 % goals
+normalize_inputs: true
 actor_hidden: [400, 400, 400]
 critic_hidden: [600, 600, 600]
 attraction: 7            # thesis agent 4: 70, 18 and -200, all / 10
@@ -17,6 +19,7 @@ twin_critics: true
 policy_delay: 2
 target_noise: 0.02
 target_noise_clip: 0.05
+preactivation_penalty: 0.01
 noise: gaussian
 noise_sigma: 0.1
 noise_decay: 0.995

@@ -24,6 +24,7 @@ from sinav_core.ddpg.buffer import Batch
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.networks import Actor, Critic, executed_action
 from sinav_core.ddpg.noise import GaussianNoise, OrnsteinUhlenbeckNoise
+from sinav_core.preprocessing.state import L_MAX
 
 __all__ = ["DDPG", "UpdateInfo", "polyak_update"]
 
@@ -51,9 +52,17 @@ class DDPG:
         self.config = config
         torch.manual_seed(seed)
         dim = config.state_size
-        self.actor = Actor(dim, config.actor_hidden, config.action_upper, batch_norm=config.batch_norm)
-        self.critic = Critic(dim, config.critic_hidden, batch_norm=config.batch_norm)
-        self.critic_twin = Critic(dim, config.critic_hidden, batch_norm=config.batch_norm) if config.twin_critics else None
+        # Input scales: offsets by l_max (2 m), actions by their bound, when the config asks for it.
+        state_scale, action_scale = (L_MAX, config.action_upper) if config.normalize_inputs else (1.0, 1.0)
+        self.actor = Actor(dim, config.actor_hidden, config.action_upper, batch_norm=config.batch_norm,
+                           state_scale=state_scale)
+
+        def critic() -> Critic:
+            return Critic(dim, config.critic_hidden, batch_norm=config.batch_norm, state_scale=state_scale,
+                          action_scale=action_scale)
+
+        self.critic = critic()
+        self.critic_twin = critic() if config.twin_critics else None
         self.actor_target = copy.deepcopy(self.actor)
         self.critic_target = copy.deepcopy(self.critic)
         self.critic_twin_target = copy.deepcopy(self.critic_twin)

@@ -21,7 +21,9 @@ class ConfigError(ValueError):
 @dataclass(frozen=True)
 class AgentConfig:
     name: str = "agent"
-    state_size: int = 14                    # 8: goal offset + 6 distances; 14: goal offset + 6 (dx, dy)
+    state_size: int = 14                    # 8: goal offset + 6 distances; 14: goal offset + 6 (dx, dy);
+                                            # sector state: 2 + sectors
+    sectors: int = 0                        # > 0: the sector state (free distance per angular sector) instead of clusters
     batch_norm: bool = False                # BatchNorm1d after each hidden Linear
     actor_hidden: tuple[int, ...] = (400, 400, 400)
     critic_hidden: tuple[int, ...] = (400, 400, 400)
@@ -50,6 +52,7 @@ class AgentConfig:
     target_noise: float = 0.0               # [m] std of the Gaussian added to the target action (smoothing)
     target_noise_clip: float = 0.0          # [m] bound of that noise
     grad_clip: float = 0.0                  # max global gradient norm of each network (0: no clipping)
+    normalize_inputs: bool = False          # divide network inputs: offsets by l_max (2 m), actions by action_upper
     preactivation_penalty: float = 0.0      # actor loss + this x mean(pre-tanh output^2): keeps tanh unsaturated
     max_actions: int = 70                   # per episode; reaching it truncates (bootstraps)
     episodes: int = 1250
@@ -80,8 +83,13 @@ def load_config(path: str | Path, **overrides) -> AgentConfig:
                                                                                   for n in values[key])):
                 raise ConfigError(f"{path}, field '{key}': expected a list of positive layer sizes, got {values[key]!r}")
             values[key] = tuple(values[key])
-    if values.get("state_size", 14) not in (8, 14):
-        raise ConfigError(f"{path}, field 'state_size': must be 8 or 14, got {values['state_size']!r}")
+    sectors = values.get("sectors", 0)
+    if not (isinstance(sectors, int) and sectors >= 0):
+        raise ConfigError(f"{path}, field 'sectors': must be an integer >= 0, got {sectors!r}")
+    allowed = (2 + sectors,) if sectors else (8, 14)
+    if values.get("state_size", 14) not in allowed:
+        raise ConfigError(f"{path}, field 'state_size': must be {' or '.join(map(str, allowed))}"
+                          f"{' (2 + sectors)' if sectors else ''}, got {values.get('state_size', 14)!r}")
     if values.get("noise", "ou") not in ("ou", "gaussian"):
         raise ConfigError(f"{path}, field 'noise': must be 'ou' or 'gaussian', got {values['noise']!r}")
     for key in ("policy_delay", "updates_per_step"):

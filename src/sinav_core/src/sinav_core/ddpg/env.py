@@ -23,7 +23,7 @@ from sinav_core.costmap import INSCRIBED, UNKNOWN
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.episode import outcome, state_shaping
 from sinav_core.planner import NavParams, NavStatus
-from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, build_state, find_clusters
+from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, find_clusters, rl_state
 from sinav_core.stack import NavStack
 from sinav_sim.reachability import ReachabilityMap
 from sinav_sim.simulator import Simulator
@@ -62,8 +62,8 @@ class SubgoalEnv(gym.Env):
         grid = ProbabilityGrid.from_occupancy(costmap.occupancy().ravel(), costmap.size, costmap.size,
                                               costmap.resolution, costmap.origin)
         robot = self.sim.odom_pose[:2]
-        clusters = find_clusters(grid, robot, self.clusters)
-        state = build_state(robot, self.goal_odom, clusters, self.config.state_size)
+        clusters = find_clusters(grid, robot, self.clusters)   # the reward's repulsion needs them either way
+        state = rl_state(grid, robot, self.goal_odom, clusters, self.config.state_size, self.config.sectors)
         return state, state_shaping(self.config, self._goal_distance(), [c.distance for c in clusters])
 
     def _goal_distance(self) -> float:

@@ -5,6 +5,10 @@ start small (uniform ±3e-3, as in Lillicrap et al. 2016) so that the initial po
 zero. The actor ends in tanh scaled to the action's upper bound; the lower bound (|a| >= 0.02 m per
 axis, so the robot always moves) is applied to the executed action by :func:`executed_action`,
 outside the network, because it is not differentiable.
+
+``state_scale`` and ``action_scale`` divide the inputs (1: raw metres, as in the thesis). Offsets
+of up to 2 m next to actions of at most 0.25 m leave the critic's first layer nearly blind to the
+action, so the improved config scales both to about [-1, 1].
 """
 
 from __future__ import annotations
@@ -39,28 +43,32 @@ def _output(fan_in: int, fan_out: int) -> nn.Linear:
 
 class Actor(nn.Module):
     def __init__(self, state_dim: int, hidden: Sequence[int], upper_bound: float, action_dim: int = 2,
-                 batch_norm: bool = False) -> None:
+                 batch_norm: bool = False, state_scale: float = 1.0) -> None:
         super().__init__()
         self.body = _mlp([state_dim, *hidden], batch_norm)
         self.head = _output(hidden[-1], action_dim)
         self.upper_bound = upper_bound
+        self.state_scale = state_scale
 
     def preactivation(self, state: torch.Tensor) -> torch.Tensor:
         """The head's output before tanh (penalised during training to keep tanh out of saturation)."""
-        return self.head(self.body(state))
+        return self.head(self.body(state / self.state_scale))
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
         return self.upper_bound * torch.tanh(self.preactivation(state))
 
 
 class Critic(nn.Module):
-    def __init__(self, state_dim: int, hidden: Sequence[int], action_dim: int = 2, batch_norm: bool = False) -> None:
+    def __init__(self, state_dim: int, hidden: Sequence[int], action_dim: int = 2, batch_norm: bool = False,
+                 state_scale: float = 1.0, action_scale: float = 1.0) -> None:
         super().__init__()
         self.body = _mlp([state_dim + action_dim, *hidden], batch_norm)
         self.head = _output(hidden[-1], 1)
+        self.state_scale, self.action_scale = state_scale, action_scale
 
     def forward(self, state: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        return self.head(self.body(torch.cat([state, action], dim=-1))).squeeze(-1)
+        inputs = torch.cat([state / self.state_scale, action / self.action_scale], dim=-1)
+        return self.head(self.body(inputs)).squeeze(-1)
 
 
 def executed_action(action: torch.Tensor, lower_bound: float) -> torch.Tensor:

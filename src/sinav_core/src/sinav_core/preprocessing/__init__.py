@@ -3,7 +3,8 @@ point per cluster -> RL state."""
 
 from sinav_core.preprocessing.clusters import Cluster, ClusterParams, find_clusters
 from sinav_core.preprocessing.grid import PreprocessingError, ProbabilityGrid
-from sinav_core.preprocessing.state import L_MAX, N_CLUSTERS, build_state
+from sinav_core.preprocessing.state import (BLOCKED_PROBABILITY, L_MAX, N_CLUSTERS, build_sector_state, build_state,
+                                            rl_state, sector_ranges)
 
-__all__ = ["Cluster", "ClusterParams", "L_MAX", "N_CLUSTERS", "PreprocessingError", "ProbabilityGrid",
-           "build_state", "find_clusters"]
+__all__ = ["BLOCKED_PROBABILITY", "Cluster", "ClusterParams", "L_MAX", "N_CLUSTERS", "PreprocessingError",
+           "ProbabilityGrid", "build_sector_state", "build_state", "find_clusters", "rl_state", "sector_ranges"]

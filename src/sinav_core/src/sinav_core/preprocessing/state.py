@@ -5,6 +5,13 @@
 Offsets are world-aligned (the costmap is aligned with odom). Missing clusters are padded as
 obstacles at l_max (they add no repulsion); distances are clipped to l_max, and a padded or far
 cluster's offset is its direction scaled to l_max (padding: straight "ahead" along +x).
+
+Beyond the thesis, the *sector state* (2 + K elements): the goal offset, then for each of K equal
+world-aligned angular sectors around the robot (sector 0 starts at -pi, counter-clockwise) the
+distance to the nearest blocked cell (inscribed or lethal: where a subgoal counts as a collision),
+l_max where none is nearer. Six closest points cannot say where a wall is *not* (a subgoal 30 cm
+from every closest point may still be in a wall's inscribed band); the sectors can
+(docs/training.md).
 """
 
 from __future__ import annotations
@@ -15,12 +22,15 @@ from collections.abc import Sequence
 import numpy as np
 
 from sinav_core.preprocessing.clusters import Cluster
-from sinav_core.preprocessing.grid import PreprocessingError
+from sinav_core.preprocessing.grid import PreprocessingError, ProbabilityGrid
 
-__all__ = ["L_MAX", "N_CLUSTERS", "build_state"]
+__all__ = ["BLOCKED_PROBABILITY", "L_MAX", "N_CLUSTERS", "build_sector_state", "build_state", "rl_state",
+           "sector_ranges"]
 
 L_MAX = 2.0
 N_CLUSTERS = 6
+#: Occupancy probability of inscribed (99) and lethal (100) cells.
+BLOCKED_PROBABILITY = 0.99
 
 
 def build_state(robot: tuple[float, float], goal: tuple[float, float], clusters: Sequence[Cluster],
@@ -40,3 +50,35 @@ def build_state(robot: tuple[float, float], goal: tuple[float, float], clusters:
     if size == 2 + n_clusters:
         return np.array(goal_offset + list(np.hypot(offsets[:, 0], offsets[:, 1])), dtype=np.float32)
     return np.array(goal_offset + list(offsets[:, 0]) + list(offsets[:, 1]), dtype=np.float32)
+
+
+def sector_ranges(grid: ProbabilityGrid, robot: tuple[float, float], sectors: int, l_max: float = L_MAX,
+                  blocked: float = BLOCKED_PROBABILITY) -> np.ndarray:
+    """Per sector, the distance from ``robot`` to the nearest edge of a cell with p >= ``blocked``
+    (cell centre distance minus half a cell), clipped to [0, l_max]."""
+    if sectors < 1:
+        raise PreprocessingError(f"sectors must be >= 1, got {sectors}")
+    points = grid.occupied_points(blocked) - np.asarray(robot, dtype=float)
+    distance = np.hypot(points[:, 0], points[:, 1]) - grid.resolution / 2
+    near = distance < l_max
+    points, distance = points[near], distance[near]
+    index = np.floor((np.arctan2(points[:, 1], points[:, 0]) + math.pi) / (2 * math.pi / sectors)).astype(int) % sectors
+    ranges = np.full(sectors, l_max)
+    np.minimum.at(ranges, index, np.maximum(distance, 0.0))
+    return ranges
+
+
+def build_sector_state(robot: tuple[float, float], goal: tuple[float, float], ranges: np.ndarray) -> np.ndarray:
+    if not all(math.isfinite(v) for v in (*robot, *goal)):
+        raise PreprocessingError(f"robot {tuple(robot)} and goal {tuple(goal)} must be finite")
+    return np.array([goal[0] - robot[0], goal[1] - robot[1], *ranges], dtype=np.float32)
+
+
+def rl_state(grid: ProbabilityGrid, robot: tuple[float, float], goal: tuple[float, float],
+             clusters: Sequence[Cluster], state_size: int, sectors: int = 0) -> np.ndarray:
+    """The state an agent config asks for: the cluster state (``sectors`` = 0) or the sector state."""
+    if sectors:
+        if state_size != 2 + sectors:
+            raise PreprocessingError(f"state size must be 2 + sectors = {2 + sectors}, got {state_size}")
+        return build_sector_state(robot, goal, sector_ranges(grid, robot, sectors))
+    return build_state(robot, goal, clusters, state_size)

@@ -111,7 +111,10 @@ class DDPGNode:
             if msg is not None and len(msg.state) == self.config.state_size and msg.header.stamp > after:
                 return msg
             if time.monotonic() > deadline:
-                raise TimeoutError("no fresh /sinav/clusters with a state (is the pre-processing node running?)")
+                got = "no message" if msg is None else f"a {len(msg.state)}-element state"
+                raise TimeoutError(f"no fresh /sinav/clusters with a {self.config.state_size}-element state (got {got}; "
+                                   f"is the pre-processing node running with ~state_size {self.config.state_size} "
+                                   f"and ~sectors {self.config.sectors}?)")
             rospy.sleep(0.05)
         raise rospy.ROSInterruptException("shutdown")
 

@@ -1,7 +1,8 @@
 """Pre-processing node: costmap + odom + /sinav/goal -> /sinav/clusters (sinav_msgs/ObstacleClusters).
 
 Parameters (private): ~algorithm ("birch" | "dbscan" | "meanshift"), ~threshold (0.30),
-~boundary ("closest_point" | "alpha_shape"), ~state_size (14 or 8), ~unknown_probability (0.0),
+~boundary ("closest_point" | "alpha_shape"), ~state_size (14 or 8; 2 + sectors), ~sectors (0: the
+thesis' cluster state; K > 0: the sector state of sinav_agent4), ~unknown_probability (0.0),
 ~odom_frame ("odom").
 
 One message per costmap update, in the costmap's frame: clusters nearest first (closest point,
@@ -19,7 +20,7 @@ from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
 from sinav_msgs.msg import ObstacleCluster, ObstacleClusters
 
-from sinav_core.preprocessing import ClusterParams, PreprocessingError, ProbabilityGrid, build_state, find_clusters
+from sinav_core.preprocessing import ClusterParams, PreprocessingError, ProbabilityGrid, find_clusters, rl_state
 from sinav_core.ros.conversions import compose, pose_xyyaw, yaw_of
 
 __all__ = ["PreprocessingNode", "main"]
@@ -31,6 +32,7 @@ class PreprocessingNode:
                                     threshold=float(rospy.get_param("~threshold", 0.30)),
                                     boundary=rospy.get_param("~boundary", "closest_point"))
         self.state_size = int(rospy.get_param("~state_size", 14))
+        self.sectors = int(rospy.get_param("~sectors", 0))
         self.unknown_probability = float(rospy.get_param("~unknown_probability", 0.0))
         self.frame = rospy.get_param("~odom_frame", "odom")
         self.lock = threading.Lock()
@@ -70,7 +72,7 @@ class PreprocessingNode:
                                                   (info.origin.position.x, info.origin.position.y),
                                                   self.unknown_probability)
             clusters = find_clusters(grid, robot, self.params)
-            state = build_state(robot, goal, clusters, self.state_size) if goal is not None else []
+            state = rl_state(grid, robot, goal, clusters, self.state_size, self.sectors) if goal is not None else []
         except PreprocessingError as exc:
             rospy.logwarn_throttle(5.0, f"preprocessing: dropped costmap: {exc}")
             return
