@@ -168,16 +168,19 @@ def _rows(path):
 
 
 def test_same_seed_same_training_and_resume_matches(tmp_path):
-    straight = tmp_path / "straight"
-    train(TINY, TrainArgs(out=straight, seed=7, episodes=4, tensorboard=False, progress=False))
-    again = tmp_path / "again"
-    train(TINY, TrainArgs(out=again, seed=7, episodes=4, tensorboard=False, progress=False))
-    assert _rows(straight / "episodes.csv") == _rows(again / "episodes.csv")
+    def run(out, episodes, resume=False):
+        train(TINY, TrainArgs(out=out, seed=7, episodes=episodes, resume=resume, eval_every=1, eval_episodes=1,
+                              tensorboard=False, progress=False))
 
-    resumed = tmp_path / "resumed"
-    train(TINY, TrainArgs(out=resumed, seed=7, episodes=2, tensorboard=False, progress=False))
-    train(TINY, TrainArgs(out=resumed, seed=7, episodes=4, resume=True, tensorboard=False, progress=False))
-    assert _rows(resumed / "episodes.csv") == _rows(straight / "episodes.csv")
+    straight, again, resumed = tmp_path / "straight", tmp_path / "again", tmp_path / "resumed"
+    run(straight, 4)
+    run(again, 4)
+    assert _rows(straight / "episodes.csv") == _rows(again / "episodes.csv")
+    run(resumed, 2)
+    run(resumed, 4, resume=True)
+    for name in ("episodes.csv", "evaluations.csv"):
+        assert _rows(resumed / name) == _rows(straight / name)
+    assert len(_rows(straight / "evaluations.csv")) == 4
 
 
 def test_bench_ddpg_and_training_cli(tmp_path, capsys):
@@ -192,8 +195,11 @@ def test_bench_ddpg_and_training_cli(tmp_path, capsys):
     config.write_text("name: tiny\nactor_hidden: [16]\ncritic_hidden: [16]\nmax_actions: 3\nwarmup_steps: 2\n"
                       "batch_size: 2\nworld: static_1\n")
     out = tmp_path / "run"
-    assert main(["train", "--config", str(config), "--episodes", "2", "--out", str(out)]) == 0
+    assert main(["train", "--config", str(config), "--episodes", "2", "--out", str(out), "--eval-every", "1",
+                 "--eval-episodes", "1"]) == 0
     assert (out / "checkpoint.pt").is_file() and (out / "tensorboard").is_dir()
+    evaluations = list(csv.DictReader((out / "evaluations.csv").open()))
+    assert [int(r["episode"]) for r in evaluations] == [1, 2] and (out / "best_actor.pt").is_file()
     assert main(["plot", "training", str(out)]) == 0
     from sinav_core.ddpg.policy import load_agent
 
@@ -201,6 +207,11 @@ def test_bench_ddpg_and_training_cli(tmp_path, capsys):
     state = np.linspace(-1, 1, 14).astype(np.float32)
     exported, trained = load_agent(tmp_path / "policy.pt"), load_agent(out / "checkpoint.pt")
     assert np.array_equal(exported.act(state, explore=False), trained.act(state, explore=False))
+    assert main(["export", str(out), "--best", "--out", str(tmp_path / "best.pt")]) == 0
+    capsys.readouterr()
+    assert main(["eval-policy", str(tmp_path / "best.pt"), "--episodes", "2"]) == 0
+    scores = json.loads(capsys.readouterr().out)
+    assert scores["episodes"] == 2 and 0 <= scores["goal_rate"] <= 1 and scores["world"] == "static_1"
     demo = tmp_path / "demo"
     assert main(["demo", "--policy", str(tmp_path / "policy.pt"), "--goals", "1", "--out", str(demo)]) in (0, 1)
     assert (demo / "trajectory.png").is_file() and (demo / "demo.csv").read_text().count("\n") == 2

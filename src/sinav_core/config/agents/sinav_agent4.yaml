@@ -25,3 +25,4 @@ noise_sigma: 0.1
 noise_decay: 0.995
 noise_min_sigma: 0.02
 warmup_steps: 256
+updates_per_step: 2       # two gradient updates per subgoal action (sample efficiency; 83 % vs 67 % goals at episode 200)

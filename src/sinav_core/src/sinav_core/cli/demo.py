@@ -1,8 +1,8 @@
 """``sinav demo``: the most complete job available, end to end in fast mode.
 
-Today: planner-only navigation (no RL, no shared intelligence yet) through a sequence of random
-reachable goals in a world, with a metrics table and a trajectory picture. The shared-intelligence
-demo replaces it when the DDPG and fusion issues land.
+The shipped DDPG policy (improved agent 4) chooses subgoals for the planner through a sequence of
+random reachable goals in a world (``--planner``: the planner alone), with a metrics table and a
+trajectory picture. The shared-intelligence demo replaces it when the fusion issue lands.
 """
 
 from __future__ import annotations
@@ -27,6 +27,8 @@ def _handle(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.planner:
+        args.policy = None
     if args.policy:
         from sinav_core.ddpg.env import SubgoalEnv
         from sinav_core.ddpg.policy import load_agent
@@ -93,16 +95,22 @@ def _drive_policy(env, agent, goal) -> tuple[str, str, float, "np.ndarray", int]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from sinav_core.ddpg.policy import SHIPPED_POLICY
+
     parser = subparsers.add_parser(
-        "demo", help="end-to-end demo (today: planner-only navigation through random goals)",
-        description="Drive the simulated TIAGo through a sequence of random reachable goals with the "
-                    "costmap and planner (fast mode), print a Markdown table of the results and write "
-                    "demo.csv, trajectory.csv and trajectory.png. Exits 1 if a goal was not reached. "
-                    "(The shared-intelligence demo with the DDPG policy replaces this once it exists.)")
-    parser.add_argument("--world", default="static_1", help="shipped world name or YAML path")
+        "demo", help="end-to-end demo: the shipped DDPG policy drives through random goals",
+        description="Drive the simulated TIAGo through a sequence of random reachable goals (1-2 m apart, "
+                    "in the local window) in fast mode: the DDPG policy picks each subgoal, the costmap "
+                    "and planner execute it (--planner: the planner alone). Prints a Markdown table of "
+                    "the results and writes demo.csv, trajectory.csv and trajectory.png. Exits 1 if a "
+                    "goal was not reached.")
+    parser.add_argument("--world", default="office", help="shipped world name or YAML path")
     parser.add_argument("--goals", type=int, default=5, help="number of goals in sequence")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per goal")
-    parser.add_argument("--policy", help="drive with a DDPG policy (exported .pt or checkpoint) instead of the planner")
+    parser.add_argument("--policy", default=str(SHIPPED_POLICY),
+                        help="DDPG policy (exported .pt or training checkpoint) that picks the subgoals "
+                             "(default: the shipped improved agent 4)")
+    parser.add_argument("--planner", action="store_true", help="drive with the planner alone (no RL)")
     parser.add_argument("--out", default="runs/demo", help="output directory")
     parser.set_defaults(handler=_handle)

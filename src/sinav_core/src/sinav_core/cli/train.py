@@ -55,7 +55,9 @@ def _eval_policy(args: argparse.Namespace) -> int:
     agent = load_agent(args.policy)
     env = SubgoalEnv(agent.config, world=args.world, seed=args.seed)
     with tqdm(total=args.episodes, desc="episodes", unit="ep") as bar:
-        stats = run_episodes(agent, env, args.episodes, seed_base=EVAL_SEED_BASE + args.seed * 100_003, progress=bar)
+        # Disjoint from the episodes that pick the best actor during training (EVAL_SEED_BASE + i).
+        stats = run_episodes(agent, env, args.episodes, seed_base=EVAL_SEED_BASE + (args.seed + 1) * 100_003,
+                             progress=bar)
     result = {"policy": str(args.policy), "world": args.world or agent.config.world, "seed": args.seed,
               **stats.as_dict()}
     print(json.dumps(result))
@@ -114,7 +116,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Run EPISODES noise-free training-style episodes (random start, random reachable goal "
                     "0.5-2 m away, up to the config's action limit) and print one JSON object: goal_rate, "
                     "collision_free_rate, mean_steps, mean_reward. The episodes depend only on --seed, "
-                    "not on the policy, so policies compare on the same goals.")
+                    "not on the policy, so policies compare on the same goals; they never coincide with "
+                    "the evaluation episodes `sinav train` selects its best actor on.")
     score.add_argument("policy", help="policy file (sinav export) or training checkpoint")
     score.add_argument("--world", help="world name or file (default: the policy's training world)")
     score.add_argument("--episodes", type=int, default=100, help="number of episodes")

@@ -13,7 +13,10 @@ import yaml
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.config import AgentConfig, load_config
 
-__all__ = ["export_policy", "load_agent"]
+__all__ = ["SHIPPED_POLICY", "export_policy", "load_agent"]
+
+#: The pretrained improved agent 4 (docs/training.md): sinav_core/models/sinav_agent4.pt.
+SHIPPED_POLICY = Path(__file__).resolve().parents[3] / "models" / "sinav_agent4.pt"
 
 
 def export_policy(run_dir: str | Path, out: str | Path, best: bool = False) -> Path:
@@ -38,6 +41,8 @@ def export_policy(run_dir: str | Path, out: str | Path, best: bool = False) -> P
 def load_agent(path: str | Path, **overrides) -> DDPG:
     """A DDPG agent from a policy file or a training checkpoint (for inference)."""
     path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such policy or checkpoint file")
     state = torch.load(path, weights_only=False)
     if "actor" in state:
         values = {**state["config"], **{k: v for k, v in overrides.items() if v is not None}}
