@@ -30,3 +30,24 @@ def test_ddpg_node_trains_live(rospy_node, roscore, tmp_path):
     assert (out / "checkpoint.pt").is_file()
     assert decisions and decisions[0].source == "rl" and len(decisions[0].state) == 14
     assert all(0.02 - 1e-6 <= abs(a) <= 0.25 + 1e-6 for d in decisions for a in d.action)
+
+
+def test_shipped_policy_infers_live_with_the_sector_state(rospy_node, roscore, tmp_path):
+    """The shipped policy drives through the ROS graph: the pre-processing node publishes its
+    18-element sector state, the DDPG node decides and move_base executes."""
+    from sinav_msgs.msg import Decision
+
+    from sinav_core.ddpg.policy import SHIPPED_POLICY
+
+    decisions = []
+    sub = rospy_node.Subscriber("/sinav/decision", Decision, decisions.append)
+    out = tmp_path / "run"
+    with RosLaunch(roscore, "sinav_core", "ddpg_sim.launch", tmp_path / "launch.log", world="office", rate=4,
+                   checkpoint=SHIPPED_POLICY, mode="infer", episodes=1, max_actions=4, out=out, sectors=16,
+                   state_size=18) as launch:
+        launch.process.wait(timeout=240)
+    sub.unregister()
+    rows = list(csv.DictReader((out / "episodes.csv").open()))
+    assert len(rows) == 1, launch.output()[-3000:]
+    assert decisions and all(len(d.state) == 18 for d in decisions)
+    assert not (out / "checkpoint.pt").exists(), "inference must not write a checkpoint"

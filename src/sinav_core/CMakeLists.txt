@@ -14,4 +14,4 @@ file(GLOB _sinav_nodes ${CMAKE_CURRENT_SOURCE_DIR}/nodes/* ${CMAKE_CURRENT_SOURC
 if(_sinav_nodes)
   catkin_install_python(PROGRAMS ${_sinav_nodes} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
-install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch config models DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -38,3 +38,18 @@ def test_resume_skips_finished_trials(tmp_path):
     again = run_trials(specs(2), results, progress=False)
     assert len(results.read_text().splitlines()) == 4        # only the 2 new trials were run
     assert [r.trial for _, r in again["planner"]] == [0, 1]
+
+
+def test_cli_evaluates_the_shipped_policy_next_to_a_baseline(tmp_path, capsys):
+    from sinav_core.cli import main
+    from sinav_core.ddpg.policy import SHIPPED_POLICY
+
+    out = tmp_path / "eval"
+    assert main(["eval", "--checkpoint", f"agent4={SHIPPED_POLICY}", "--baselines", "planner", "--worlds", "static_1",
+                 "--trials", "1", "--max-actions", "6", "--out", str(out), "--no-pictures"]) == 0
+    summary = json.loads((out / "evaluation.json").read_text())["summary"]
+    assert set(summary) == {"agent4", "planner"}
+    import pytest
+
+    with pytest.raises(SystemExit, match="missing.pt not found"):
+        main(["eval", "--checkpoint", str(tmp_path / "missing.pt"), "--out", str(out)])

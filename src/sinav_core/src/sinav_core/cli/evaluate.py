@@ -18,10 +18,13 @@ def _handle(args: argparse.Namespace) -> int:
     from sinav_sim.world import load_world
 
     agents = [AgentSpec(name, name) for name in args.baselines.split(",") if name]
-    for path in args.checkpoint:
+    for entry in args.checkpoint:
+        name, _, path = entry.rpartition("=")
         if not Path(path).is_file():
             raise SystemExit(f"checkpoint {path} not found")
-        agents.append(AgentSpec(Path(path).parent.name or Path(path).stem, "ddpg", str(path)))
+        # A run's checkpoint.pt is named after its run directory, a policy file after itself.
+        default = Path(path).parent.name if Path(path).stem == "checkpoint" else Path(path).stem
+        agents.append(AgentSpec(name or default, "ddpg", str(path)))
     worlds = [load_world(w).name if not Path(w).suffix else w for w in args.worlds.split(",")]
     dynamic = tuple(w for w in worlds if w in DYNAMIC_WORLDS or load_world(w).is_dynamic)
     specs = [TrialSpec(agent, world, trial, args.seed, args.max_actions)
@@ -42,7 +45,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "truth is reported. Writes evaluation.md/.csv/.json (one table per world, rows = agents, "
                     "and the weighted summary of Table 5.8), trajectory PNGs and trials.jsonl (an interrupted "
                     "run resumes without redoing finished trials). Results do not depend on --workers.")
-    parser.add_argument("--checkpoint", action="append", default=[], help="a `sinav train` checkpoint.pt (repeatable)")
+    parser.add_argument("--checkpoint", action="append", default=[], help="a `sinav train` checkpoint.pt or an exported policy, optionally "
+                        "NAME=PATH to name its rows (repeatable)")
     parser.add_argument("--baselines", default="planner,random",
                         help="comma-separated: planner (navigator straight to the goal), random (random subgoals); "
                              "empty for none")
