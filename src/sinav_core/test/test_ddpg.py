@@ -116,6 +116,21 @@ def test_apf_reward_hand_computed():
     assert shaping(0.9, [], 100, 4) - shaping(1.0, [], 100, 4) == pytest.approx(10.0)
 
 
+def test_episode_outcome_terminals_truncation_and_step_reward():
+    from sinav_core.ddpg.episode import outcome
+
+    config = AgentConfig(step_reward=-0.2, goal_reward=10, collision_reward=-20, max_actions=70)
+    moving = outcome(config, -10.0, -9.0, 1.3, collided=False, steps=3)
+    assert moving == (pytest.approx(0.8), False, False, False)
+    goal = outcome(config, -2.0, -1.0, 0.15, collided=False, steps=4)
+    assert goal.reward == pytest.approx(1.0 - 0.2 + 10) and goal.terminated and goal.goal_reached
+    crash = outcome(config, -2.0, -1.0, 0.15, collided=True, steps=4)
+    assert crash.reward == pytest.approx(1.0 - 0.2 - 20) and crash.terminated and not crash.goal_reached
+    limit = outcome(config, -2.0, -2.0, 1.0, collided=False, steps=70)
+    assert limit.truncated and not limit.terminated
+    assert outcome(AgentConfig(), -2.0, -1.0, 1.0, False, 1).reward == pytest.approx(1.0)   # the thesis: no step cost
+
+
 def test_ou_noise_is_seeded_and_resumable():
     a, b = OrnsteinUhlenbeckNoise(2, seed=3), OrnsteinUhlenbeckNoise(2, seed=3)
     assert np.array_equal(a.sample(), b.sample())

@@ -12,6 +12,7 @@ attraction: 7            # thesis agent 4: 70, 18 and -200, all / 10
 repulsion: 1.8
 collision_reward: -20
 goal_reward: 10
+step_reward: -0.2        # a time cost per action (the thesis: none); without it the agent hovered near goals
 tau: 0.005
 actor_lr: 0.0001
 critic_lr: 0.001

@@ -30,6 +30,7 @@ class AgentConfig:
     collision_reward: float = -200.0        # terminal reward on collision (or subgoal in inscribed/lethal cost)
     goal_reward: float = 10.0               # terminal reward when the goal is within goal_tolerance
     goal_tolerance: float = 0.2             # [m]
+    step_reward: float = 0.0                # added to every action's reward (< 0: a time cost; the thesis: 0)
     attraction: float = 100.0               # alpha: attractive gain of the APF reward (eq. 4.14)
     repulsion: float = 4.0                  # delta ("gamma" in the thesis tables): repulsive gain (eq. 4.16)
     repulsion_k: float = 0.8                # k in 1 / (k + l_i)

@@ -24,10 +24,13 @@ def state_shaping(config: AgentConfig, goal_distance: float, cluster_distances) 
 
 def outcome(config: AgentConfig, previous_shaping: float, shaping_now: float, goal_distance: float,
             collided: bool, steps: int) -> Outcome:
-    """Reward sh_t - sh_{t-1} plus the terminal reward; goal and collision terminate, the action
-    limit truncates."""
+    """Reward sh_t - sh_{t-1} (+ the config's step reward) plus the terminal reward; goal and
+    collision terminate, the action limit truncates.
+
+    The shaping telescopes, so without a step cost a detour or hovering costs only discounting
+    (1 % per action at gamma 0.99); a critic that cannot resolve that learns to hover near goals."""
     reached = goal_distance <= config.goal_tolerance and not collided
-    reward = shaping_now - previous_shaping
+    reward = shaping_now - previous_shaping + config.step_reward
     if collided:
         reward += config.collision_reward
     elif reached:
