@@ -141,7 +141,10 @@ class DDPG:
             actions = config.action_upper * torch.tanh(preactivation)
             actor_loss = -self.critic(batch.states, actions).mean()
             if config.preactivation_penalty > 0:
-                actor_loss = actor_loss + config.preactivation_penalty * preactivation.pow(2).mean()
+                # Only beyond the free band: pulling every output towards 0 made the actor collapse
+                # to the dead zone of the lower bound (+-2 cm dithering) where the critic is flat.
+                excess = (preactivation.abs() - config.preactivation_free).clamp(min=0.0)
+                actor_loss = actor_loss + config.preactivation_penalty * excess.pow(2).mean()
             self.actor_optimizer.zero_grad()
             actor_loss.backward()
             if config.grad_clip > 0:

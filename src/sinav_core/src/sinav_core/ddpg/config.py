@@ -54,7 +54,8 @@ class AgentConfig:
     target_noise_clip: float = 0.0          # [m] bound of that noise
     grad_clip: float = 0.0                  # max global gradient norm of each network (0: no clipping)
     normalize_inputs: bool = False          # divide network inputs: offsets by l_max (2 m), actions by action_upper
-    preactivation_penalty: float = 0.0      # actor loss + this x mean(pre-tanh output^2): keeps tanh unsaturated
+    preactivation_penalty: float = 0.0      # actor loss + this x mean(max(|pre-tanh| - free, 0)^2): keeps tanh unsaturated
+    preactivation_free: float = 0.0         # pre-tanh magnitude the penalty leaves alone (2: tanh up to 0.96)
     max_actions: int = 70                   # per episode; reaching it truncates (bootstraps)
     episodes: int = 1250
     warmup_steps: int = 64                  # transitions before the first update
