@@ -21,7 +21,6 @@ policy_delay: 2
 target_noise: 0.02
 target_noise_clip: 0.05
 preactivation_penalty: 0.01
-preactivation_free: 2.0  # penalise only saturation, not every non-zero output
 noise: gaussian
 noise_sigma: 0.1
 noise_decay: 0.995

@@ -141,8 +141,8 @@ class DDPG:
             actions = config.action_upper * torch.tanh(preactivation)
             actor_loss = -self.critic(batch.states, actions).mean()
             if config.preactivation_penalty > 0:
-                # Only beyond the free band: pulling every output towards 0 made the actor collapse
-                # to the dead zone of the lower bound (+-2 cm dithering) where the critic is flat.
+                # Only beyond the free band (if set): pulling every output towards 0 can hold the
+                # actor in the lower bound's dead zone (+-2 cm dithering) where the critic is flat.
                 excess = (preactivation.abs() - config.preactivation_free).clamp(min=0.0)
                 actor_loss = actor_loss + config.preactivation_penalty * excess.pow(2).mean()
             self.actor_optimizer.zero_grad()
