@@ -255,3 +255,31 @@ def test_short_training_beats_random_policy(tmp_path):
     trained = run_episodes(load_agent(out / "checkpoint.pt"), env, 10)
     random = run_episodes(RandomPolicy(config, seed=0), env, 10)
     assert trained.goal_rate >= random.goal_rate + 0.5, (trained, random)
+
+
+def test_sigterm_saves_the_checkpoint_and_resume_continues(tmp_path):
+    """A training stopped by SIGTERM (or a SIGINT the shell made it ignore) saves before exiting."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    config = tmp_path / "tiny.yaml"
+    config.write_text("name: tiny\nactor_hidden: [16]\ncritic_hidden: [16]\nmax_actions: 3\nwarmup_steps: 2\n"
+                      "batch_size: 2\nworld: static_1\n")
+    out = tmp_path / "run"
+    command = [sys.executable, "-m", "sinav_core.cli", "train", "--config", str(config), "--episodes", "1000",
+               "--out", str(out), "--no-tensorboard", "--checkpoint-every", "1000", "--eval-every", "0"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    csv_path = out / "episodes.csv"
+    deadline = time.monotonic() + 120
+    while not (csv_path.is_file() and len(csv_path.read_text().splitlines()) >= 3):
+        assert process.poll() is None and time.monotonic() < deadline, process.stdout.read().decode()[-2000:]
+        time.sleep(0.2)
+    process.send_signal(signal.SIGTERM)
+    assert process.wait(timeout=60) == 130
+    saved = torch.load(out / "checkpoint.pt", weights_only=False)["episode"]
+    # The episode in progress is dropped (its row, if written, is dropped on resume).
+    assert 2 <= saved <= len(csv_path.read_text().splitlines()) - 1
+    train(load_config(config), TrainArgs(out=out, episodes=saved + 1, resume=True, tensorboard=False, progress=False))
+    assert len(csv_path.read_text().splitlines()) - 1 == saved + 1

@@ -13,9 +13,12 @@ ones, in a separate environment so training is unaffected); the best actor so fa
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import logging
 import os
+import signal
+import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -74,6 +77,26 @@ def load_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer) -> tuple[int,
     return int(state["episode"]), state.get("best")
 
 
+@contextlib.contextmanager
+def _signals_interrupt():
+    """SIGTERM (kill, a batch scheduler) and SIGINT raise KeyboardInterrupt while training, so any
+    way of stopping saves the checkpoint — also where a non-interactive shell started the process
+    in the background with SIGINT ignored."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    previous = {number: signal.signal(number, interrupt) for number in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
 def _truncate_csv(path: Path, fields: list[str], start: int) -> None:
     """Start ``path`` afresh, keeping (on resume) the rows of episodes before ``start``."""
     rows = list(csv.DictReader(path.open())) if path.is_file() and start > 0 else []
@@ -117,58 +140,59 @@ def train(config: AgentConfig, args: TrainArgs) -> Path:
     bar = tqdm(range(start, episodes), desc=config.name, unit="ep", disable=not args.progress, initial=start,
                total=episodes)
     goals, collisions = [], []
-    try:
-        for episode in bar:
-            wall = time.perf_counter()
-            state, _ = env.reset(seed=args.seed * 1_000_003 + episode)
-            agent.noise.reset()
-            total, qs, losses, done = 0.0, [], [], False
-            while not done:
-                action = agent.act(state, explore=True)
-                qs.append(agent.q_value(state, action))
-                next_state, reward, terminated, truncated, info = env.step(action)
-                buffer.add(state, action, reward, next_state, terminated)
-                if len(buffer) >= max(config.warmup_steps, config.batch_size):
-                    for _ in range(config.updates_per_step):
-                        losses.append(agent.update(buffer.sample(config.batch_size)))
-                state, total, done = next_state, total + reward, terminated or truncated
-            agent.noise.end_episode()
-            row = {"episode": episode, "reward": round(total, 4), "mean_q": round(float(np.mean(qs)), 4),
-                   "collision": int(info["collision"]), "goal": int(info["goal_reached"]),
-                   "critic_loss": round(float(np.mean([l.critic_loss for l in losses])), 6) if losses else "",
-                   "actor_loss": round(float(np.mean([l.actor_loss for l in losses])), 6) if losses else "",
-                   "steps": info["steps"], "sim_time": round(info["sim_time"], 2),
-                   "wall_time": round(time.perf_counter() - wall, 3)}
-            _append_csv(csv_path, CSV_FIELDS, row)
-            if writer_tb is not None:
-                for key in ("reward", "mean_q", "collision", "goal", "steps"):
-                    writer_tb.add_scalar(f"episode/{key}", row[key], episode)
-                if losses:
-                    writer_tb.add_scalar("losses/critic", row["critic_loss"], episode)
-                    writer_tb.add_scalar("losses/actor", row["actor_loss"], episode)
-            goals.append(row["goal"])
-            collisions.append(row["collision"])
-            bar.set_postfix(reward=f"{total:.1f}", goal=f"{np.mean(goals[-40:]):.2f}",
-                            collision=f"{np.mean(collisions[-40:]):.2f}")
-            if eval_env is not None and (episode + 1) % args.eval_every == 0:
-                stats = run_episodes(agent, eval_env, args.eval_episodes)
-                _append_csv(eval_path, EVAL_FIELDS, {"episode": episode + 1, **stats.as_dict()})
+    with _signals_interrupt():
+        try:
+            for episode in bar:
+                wall = time.perf_counter()
+                state, _ = env.reset(seed=args.seed * 1_000_003 + episode)
+                agent.noise.reset()
+                total, qs, losses, done = 0.0, [], [], False
+                while not done:
+                    action = agent.act(state, explore=True)
+                    qs.append(agent.q_value(state, action))
+                    next_state, reward, terminated, truncated, info = env.step(action)
+                    buffer.add(state, action, reward, next_state, terminated)
+                    if len(buffer) >= max(config.warmup_steps, config.batch_size):
+                        for _ in range(config.updates_per_step):
+                            losses.append(agent.update(buffer.sample(config.batch_size)))
+                    state, total, done = next_state, total + reward, terminated or truncated
+                agent.noise.end_episode()
+                row = {"episode": episode, "reward": round(total, 4), "mean_q": round(float(np.mean(qs)), 4),
+                       "collision": int(info["collision"]), "goal": int(info["goal_reached"]),
+                       "critic_loss": round(float(np.mean([l.critic_loss for l in losses])), 6) if losses else "",
+                       "actor_loss": round(float(np.mean([l.actor_loss for l in losses])), 6) if losses else "",
+                       "steps": info["steps"], "sim_time": round(info["sim_time"], 2),
+                       "wall_time": round(time.perf_counter() - wall, 3)}
+                _append_csv(csv_path, CSV_FIELDS, row)
                 if writer_tb is not None:
-                    writer_tb.add_scalar("eval/goal_rate", stats.goal_rate, episode + 1)
-                    writer_tb.add_scalar("eval/collision_free_rate", stats.collision_free_rate, episode + 1)
-                if best is None or stats.score > tuple(best["score"]):
-                    best = {"episode": episode + 1, "score": list(stats.score), "stats": stats.as_dict()}
-                    _atomic_save({"actor": agent.actor.state_dict(), **best}, out / "best_actor.pt")
-                    log.info("episode %d: new best policy %s", episode + 1, stats.as_dict())
-            if (episode + 1) % args.checkpoint_every == 0:
-                save_checkpoint(checkpoint, agent, buffer, episode + 1, best)
-        save_checkpoint(checkpoint, agent, buffer, episodes, best)
-    except KeyboardInterrupt:
-        # The episode in progress is dropped; everything before it is kept.
-        save_checkpoint(checkpoint, agent, buffer, episode, best)
-        log.warning("interrupted: checkpoint at episode %d saved to %s (resume with --resume)", episode, checkpoint)
-        raise
-    finally:
-        if writer_tb is not None:
-            writer_tb.close()
+                    for key in ("reward", "mean_q", "collision", "goal", "steps"):
+                        writer_tb.add_scalar(f"episode/{key}", row[key], episode)
+                    if losses:
+                        writer_tb.add_scalar("losses/critic", row["critic_loss"], episode)
+                        writer_tb.add_scalar("losses/actor", row["actor_loss"], episode)
+                goals.append(row["goal"])
+                collisions.append(row["collision"])
+                bar.set_postfix(reward=f"{total:.1f}", goal=f"{np.mean(goals[-40:]):.2f}",
+                                collision=f"{np.mean(collisions[-40:]):.2f}")
+                if eval_env is not None and (episode + 1) % args.eval_every == 0:
+                    stats = run_episodes(agent, eval_env, args.eval_episodes)
+                    _append_csv(eval_path, EVAL_FIELDS, {"episode": episode + 1, **stats.as_dict()})
+                    if writer_tb is not None:
+                        writer_tb.add_scalar("eval/goal_rate", stats.goal_rate, episode + 1)
+                        writer_tb.add_scalar("eval/collision_free_rate", stats.collision_free_rate, episode + 1)
+                    if best is None or stats.score > tuple(best["score"]):
+                        best = {"episode": episode + 1, "score": list(stats.score), "stats": stats.as_dict()}
+                        _atomic_save({"actor": agent.actor.state_dict(), **best}, out / "best_actor.pt")
+                        log.info("episode %d: new best policy %s", episode + 1, stats.as_dict())
+                if (episode + 1) % args.checkpoint_every == 0:
+                    save_checkpoint(checkpoint, agent, buffer, episode + 1, best)
+            save_checkpoint(checkpoint, agent, buffer, episodes, best)
+        except KeyboardInterrupt:
+            # The episode in progress is dropped; everything before it is kept.
+            save_checkpoint(checkpoint, agent, buffer, episode, best)
+            log.warning("interrupted: checkpoint at episode %d saved to %s (resume with --resume)", episode, checkpoint)
+            raise
+        finally:
+            if writer_tb is not None:
+                writer_tb.close()
     return checkpoint
