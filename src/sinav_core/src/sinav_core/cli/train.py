@@ -73,9 +73,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "planner + pre-processing in one process). Writes episodes.csv (reward, mean Q, "
                     "collision, goal, losses, steps per episode), TensorBoard scalars, config.yaml and an "
                     "atomic checkpoint.pt (networks, optimizers, noise, replay buffer, counters). Ctrl-C "
-                    f"saves before exiting; --resume continues. Thesis configs: {CONFIG_DIR}.")
+                    f"(or SIGTERM) saves before exiting; --resume continues. Every --eval-every episodes a "
+                    f"noise-free evaluation keeps the best actor (OUT/best_actor.pt, `sinav export --best`). "
+                    f"Configs in {CONFIG_DIR}: the thesis' table5_1_agent1..9 and table5_2_agent1..4 (plain "
+                    f"DDPG), and sinav_agent4 (the shipped policy's; docs/training.md).")
     train.add_argument("--config", required=True,
-                       help="agent YAML file or a shipped name, e.g. table5_2_agent4")
+                       help="agent YAML file or a shipped name, e.g. sinav_agent4 or table5_2_agent4")
     train.add_argument("--episodes", type=int, help="number of episodes (default: the config's, 1250)")
     train.add_argument("--seed", type=int, default=0, help="seeds the agent, noise, buffer and every episode")
     train.add_argument("--out", help="run directory (default runs/NAME_seedS)")
