@@ -50,14 +50,12 @@ def _eval_policy(args: argparse.Namespace) -> int:
 
     from sinav_core.ddpg.env import SubgoalEnv
     from sinav_core.ddpg.policy import load_agent
-    from sinav_core.ddpg.rollout import EVAL_SEED_BASE, run_episodes
+    from sinav_core.ddpg.rollout import held_out_seed_base, run_episodes
 
     agent = load_agent(args.policy)
     env = SubgoalEnv(agent.config, world=args.world, seed=args.seed)
     with tqdm(total=args.episodes, desc="episodes", unit="ep") as bar:
-        # Disjoint from the episodes that pick the best actor during training (EVAL_SEED_BASE + i).
-        stats = run_episodes(agent, env, args.episodes, seed_base=EVAL_SEED_BASE + (args.seed + 1) * 100_003,
-                             progress=bar)
+        stats = run_episodes(agent, env, args.episodes, seed_base=held_out_seed_base(args.seed), progress=bar)
     result = {"policy": str(args.policy), "world": args.world or agent.config.world, "seed": args.seed,
               **stats.as_dict()}
     print(json.dumps(result))

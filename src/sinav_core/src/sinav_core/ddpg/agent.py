@@ -72,17 +72,15 @@ class DDPG:
                 target.requires_grad_(False)
         # The fused (single-kernel) Adam is the fastest on the CPU; same arithmetic as the default.
         self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr, fused=True)
-        self.critic_optimizer = torch.optim.Adam(self._critic_parameters(), lr=config.critic_lr, fused=True)
+        critics = [self.critic] if self.critic_twin is None else [self.critic, self.critic_twin]
+        self._critic_parameters = [p for critic in critics for p in critic.parameters()]
+        self.critic_optimizer = torch.optim.Adam(self._critic_parameters, lr=config.critic_lr, fused=True)
         if config.noise == "ou":
             self.noise = OrnsteinUhlenbeckNoise(2, config.noise_sigma, config.noise_theta, seed=seed + 1)
         else:
             self.noise = GaussianNoise(2, config.noise_sigma, config.noise_decay, config.noise_min_sigma, seed=seed + 1)
         self.updates = 0
         self._last_actor_loss = 0.0
-
-    def _critic_parameters(self) -> list[nn.Parameter]:
-        critics = [self.critic] if self.critic_twin is None else [self.critic, self.critic_twin]
-        return [p for critic in critics for p in critic.parameters()]
 
     def _target_action(self, next_states: torch.Tensor) -> torch.Tensor:
         action = self.actor_target(next_states)
@@ -130,7 +128,7 @@ class DDPG:
         self.critic_optimizer.zero_grad()
         critic_loss.backward()
         if config.grad_clip > 0:
-            nn.utils.clip_grad_norm_(self._critic_parameters(), config.grad_clip)
+            nn.utils.clip_grad_norm_(self._critic_parameters, config.grad_clip)
         self.critic_optimizer.step()
         self.updates += 1
 
@@ -138,8 +136,7 @@ class DDPG:
             # The actor's gradient flows through the critic, but the critic's weights need none here.
             self.critic.requires_grad_(False)
             preactivation = self.actor.preactivation(batch.states)
-            actions = config.action_upper * torch.tanh(preactivation)
-            actor_loss = -self.critic(batch.states, actions).mean()
+            actor_loss = -self.critic(batch.states, self.actor.squash(preactivation)).mean()
             if config.preactivation_penalty > 0:
                 # Only beyond the free band (if set): pulling every output towards 0 can hold the
                 # actor in the lower bound's dead zone (+-2 cm dithering) where the critic is flat.

@@ -9,7 +9,8 @@ step time limit passes, or the robot collides.
 - terminated: GOAL (goal within goal_tolerance, + goal_reward) or COLLISION (physical contact, or a
   subgoal inside inscribed/lethal cost; + collision_reward);
 - truncated: max_actions reached (bootstrap from it).
-Reward: APF shaping difference sh_t - sh_{t-1} (sinav_core.ddpg.reward) plus the terminal reward.
+Reward: APF shaping difference sh_t - sh_{t-1} (sinav_core.ddpg.reward), the config's step reward
+and the terminal reward (sinav_core.ddpg.episode.outcome, shared with the ROS node).
 """
 
 from __future__ import annotations

@@ -54,8 +54,12 @@ class Actor(nn.Module):
         """The head's output before tanh (penalised during training to keep tanh out of saturation)."""
         return self.head(self.body(state / self.state_scale))
 
+    def squash(self, preactivation: torch.Tensor) -> torch.Tensor:
+        """tanh scaled to the action's upper bound."""
+        return self.upper_bound * torch.tanh(preactivation)
+
     def forward(self, state: torch.Tensor) -> torch.Tensor:
-        return self.upper_bound * torch.tanh(self.preactivation(state))
+        return self.squash(self.preactivation(state))
 
 
 class Critic(nn.Module):

@@ -11,11 +11,17 @@ import numpy as np
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
 
-__all__ = ["EpisodeStats", "EVAL_SEED_BASE", "Policy", "RandomPolicy", "run_episodes"]
+__all__ = ["EpisodeStats", "EVAL_SEED_BASE", "Policy", "RandomPolicy", "held_out_seed_base", "run_episodes"]
 
 #: Evaluation episodes use reset seeds EVAL_SEED_BASE + i: far from the training episodes' seeds
 #: (seed * 1_000_003 + episode), and the same for every evaluation, so scores compare.
 EVAL_SEED_BASE = 2**30
+
+
+def held_out_seed_base(seed: int) -> int:
+    """Seed base of held-out episodes (`sinav eval-policy --seed`): never the selection episodes
+    EVAL_SEED_BASE + i that pick the best actor during training."""
+    return EVAL_SEED_BASE + (seed + 1) * 100_003
 
 
 class Policy(Protocol):
