@@ -34,6 +34,20 @@ def test_network_shapes_and_action_bounds():
     assert executed.tolist() == pytest.approx([0.02, -0.02, 0.1, -0.3])
 
 
+def test_goal_direction_features_point_at_the_goal_at_any_distance():
+    from sinav_core.ddpg.networks import StateFeatures
+
+    features = StateFeatures(4, scale=2.0, goal_direction=True)
+    state = torch.tensor([[0.03, -0.04, 1.0, 2.0], [0.0, 0.0, 1.0, 2.0]])
+    out = features(state)
+    assert features.size == 6 and out.shape == (2, 6)
+    assert torch.allclose(out[0], torch.tensor([0.015, -0.02, 0.5, 1.0, 0.6, -0.8]))
+    assert torch.isfinite(out).all() and torch.equal(out[1, 4:], torch.zeros(2))   # goal reached: no direction
+    assert torch.equal(StateFeatures(4, scale=2.0)(state), state / 2.0)
+    agent = DDPG(AgentConfig(state_size=18, sectors=16, goal_direction=True, actor_hidden=(8,), critic_hidden=(8,)))
+    assert agent.actor.body[0].in_features == 20 and agent.critic.body[0].in_features == 22
+
+
 def test_batch_norm_train_vs_eval():
     actor = Actor(8, (16,), upper_bound=0.25, batch_norm=True)
     states = torch.randn(16, 8)
@@ -223,6 +237,14 @@ def test_bench_ddpg_and_training_cli(tmp_path, capsys):
     exported, trained = load_agent(tmp_path / "policy.pt"), load_agent(out / "checkpoint.pt")
     assert np.array_equal(exported.act(state, explore=False), trained.act(state, explore=False))
     assert main(["export", str(out), "--best", "--out", str(tmp_path / "best.pt")]) == 0
+    # Every evaluated actor is kept as a policy file; the best one equals its episode's file.
+    assert sorted(p.name for p in (out / "actors").iterdir()) == ["episode_00001.pt", "episode_00002.pt"]
+    best_episode = torch.load(tmp_path / "best.pt", weights_only=False)["episodes"]
+    assert main(["export", str(out), "--episode", str(best_episode), "--out", str(tmp_path / "ep.pt")]) == 0
+    assert np.array_equal(load_agent(tmp_path / "ep.pt").act(state, explore=False),
+                          load_agent(tmp_path / "best.pt").act(state, explore=False))
+    with pytest.raises(FileNotFoundError, match="episode_00007.pt"):
+        main(["export", str(out), "--episode", "7", "--out", str(tmp_path / "none.pt")])
     capsys.readouterr()
     assert main(["eval-policy", str(tmp_path / "best.pt"), "--episodes", "2"]) == 0
     scores = json.loads(capsys.readouterr().out)

@@ -1,11 +1,13 @@
 # The project's improved agent 4 (not a thesis config): Table 5.2 agent 4's networks with TD3's
-# refinements, the sector state, scaled rewards and decaying Gaussian exploration.
+# refinements, the sector state (plus the goal's direction), scaled rewards and decaying Gaussian
+# exploration.
 # Why each change (with the runs that show it): docs/training.md.
 name: sinav_agent4
 state_size: 18           # goal offset + 16 sector distances (the thesis' agent 4: 14, clusters)
 sectors: 16
 batch_norm: false        # thesis agent 4: true; with BN the agent stayed below 20 % goals
 normalize_inputs: true
+goal_direction: true     # the goal's unit vector as a network input too: without it the agent dithered near goals
 actor_hidden: [400, 400, 400]
 critic_hidden: [600, 600, 600]
 attraction: 7            # thesis agent 4: 70, 18 and -200, all / 10

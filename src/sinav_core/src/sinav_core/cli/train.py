@@ -39,7 +39,7 @@ def _plot(args: argparse.Namespace) -> int:
 def _export(args: argparse.Namespace) -> int:
     from sinav_core.ddpg.policy import export_policy
 
-    log.info("wrote %s", export_policy(args.run_dir, args.out, best=args.best))
+    log.info("wrote %s", export_policy(args.run_dir, args.out, best=args.best, episode=args.episode))
     return 0
 
 
@@ -72,7 +72,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "collision, goal, losses, steps per episode), TensorBoard scalars, config.yaml and an "
                     "atomic checkpoint.pt (networks, optimizers, noise, replay buffer, counters). Ctrl-C "
                     f"(or SIGTERM) saves before exiting; --resume continues. Every --eval-every episodes a "
-                    f"noise-free evaluation keeps the best actor (OUT/best_actor.pt, `sinav export --best`). "
+                    f"noise-free evaluation keeps the best actor (OUT/best_actor.pt, `sinav export --best`) and "
+                    f"each evaluated one (OUT/actors/episode_NNNNN.pt; all three are policy files). "
                     f"Configs in {CONFIG_DIR}: the thesis' table5_1_agent1..9 and table5_2_agent1..4 (plain "
                     f"DDPG), and sinav_agent4 (the shipped policy's; docs/training.md).")
     train.add_argument("--config", required=True,
@@ -86,7 +87,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--checkpoint-every", type=int, default=25, help="episodes between checkpoints")
     train.add_argument("--eval-every", type=int, default=50,
                        help="episodes between noise-free evaluations that keep the best actor in "
-                            "OUT/best_actor.pt and log OUT/evaluations.csv (0: none)")
+                            "OUT/best_actor.pt, each evaluated one in OUT/actors/ and log OUT/evaluations.csv "
+                            "(0: none)")
     train.add_argument("--eval-episodes", type=int, default=20, help="episodes per evaluation")
     train.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard scalars")
     train.set_defaults(handler=_train)
@@ -110,6 +112,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     export.add_argument("--out", required=True, help="policy file to write (e.g. models/NAME.pt)")
     export.add_argument("--best", action="store_true",
                         help="export the best-evaluated actor (RUN_DIR/best_actor.pt) instead of the last one")
+    export.add_argument("--episode", type=int,
+                        help="export the actor evaluated after EPISODE episodes (RUN_DIR/actors/episode_NNNNN.pt)")
     export.set_defaults(handler=_export)
 
     score = subparsers.add_parser(

@@ -55,11 +55,11 @@ class DDPG:
         # Input scales: offsets by l_max (2 m), actions by their bound, when the config asks for it.
         state_scale, action_scale = (L_MAX, config.action_upper) if config.normalize_inputs else (1.0, 1.0)
         self.actor = Actor(dim, config.actor_hidden, config.action_upper, batch_norm=config.batch_norm,
-                           state_scale=state_scale)
+                           state_scale=state_scale, goal_direction=config.goal_direction)
 
         def critic() -> Critic:
             return Critic(dim, config.critic_hidden, batch_norm=config.batch_norm, state_scale=state_scale,
-                          action_scale=action_scale)
+                          action_scale=action_scale, goal_direction=config.goal_direction)
 
         self.critic = critic()
         self.critic_twin = critic() if config.twin_critics else None

@@ -54,6 +54,7 @@ class AgentConfig:
     target_noise_clip: float = 0.0          # [m] bound of that noise
     grad_clip: float = 0.0                  # max global gradient norm of each network (0: no clipping)
     normalize_inputs: bool = False          # divide network inputs: offsets by l_max (2 m), actions by action_upper
+    goal_direction: bool = False            # also feed the networks the goal offset's unit vector (precise near the goal)
     preactivation_penalty: float = 0.0      # actor loss + this x mean(max(|pre-tanh| - free, 0)^2): keeps tanh unsaturated
     preactivation_free: float = 0.0         # pre-tanh magnitude the penalty leaves alone (2: tanh up to 0.96)
     max_actions: int = 70                   # per episode; reaching it truncates (bootstraps)

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
-__all__ = ["Actor", "Critic", "executed_action"]
+__all__ = ["Actor", "Critic", "StateFeatures", "executed_action"]
 
 
 def _mlp(sizes: Sequence[int], batch_norm: bool) -> nn.Sequential:
@@ -41,18 +41,37 @@ def _output(fan_in: int, fan_out: int) -> nn.Linear:
     return layer
 
 
+class StateFeatures(nn.Module):
+    """The networks' view of a state: divided by ``scale``, and with ``goal_direction`` the goal
+    offset's unit vector appended. Near the goal the offset (the state's first two values) is
+    almost zero, so a network reading only the offset outputs almost the same action for every
+    direction and dithers there; the unit vector says where the goal is at any distance."""
+
+    def __init__(self, state_dim: int, scale: float = 1.0, goal_direction: bool = False) -> None:
+        super().__init__()
+        self.scale, self.goal_direction = scale, goal_direction
+        self.size = state_dim + 2 * goal_direction
+
+    def forward(self, state: torch.Tensor) -> torch.Tensor:
+        features = state / self.scale
+        if not self.goal_direction:
+            return features
+        offset = state[..., :2]
+        return torch.cat([features, offset / offset.norm(dim=-1, keepdim=True).clamp(min=1e-6)], dim=-1)
+
+
 class Actor(nn.Module):
     def __init__(self, state_dim: int, hidden: Sequence[int], upper_bound: float, action_dim: int = 2,
-                 batch_norm: bool = False, state_scale: float = 1.0) -> None:
+                 batch_norm: bool = False, state_scale: float = 1.0, goal_direction: bool = False) -> None:
         super().__init__()
-        self.body = _mlp([state_dim, *hidden], batch_norm)
+        self.features = StateFeatures(state_dim, state_scale, goal_direction)
+        self.body = _mlp([self.features.size, *hidden], batch_norm)
         self.head = _output(hidden[-1], action_dim)
         self.upper_bound = upper_bound
-        self.state_scale = state_scale
 
     def preactivation(self, state: torch.Tensor) -> torch.Tensor:
         """The head's output before tanh (penalised during training to keep tanh out of saturation)."""
-        return self.head(self.body(state / self.state_scale))
+        return self.head(self.body(self.features(state)))
 
     def squash(self, preactivation: torch.Tensor) -> torch.Tensor:
         """tanh scaled to the action's upper bound."""
@@ -64,14 +83,15 @@ class Actor(nn.Module):
 
 class Critic(nn.Module):
     def __init__(self, state_dim: int, hidden: Sequence[int], action_dim: int = 2, batch_norm: bool = False,
-                 state_scale: float = 1.0, action_scale: float = 1.0) -> None:
+                 state_scale: float = 1.0, action_scale: float = 1.0, goal_direction: bool = False) -> None:
         super().__init__()
-        self.body = _mlp([state_dim + action_dim, *hidden], batch_norm)
+        self.features = StateFeatures(state_dim, state_scale, goal_direction)
+        self.body = _mlp([self.features.size + action_dim, *hidden], batch_norm)
         self.head = _output(hidden[-1], 1)
-        self.state_scale, self.action_scale = state_scale, action_scale
+        self.action_scale = action_scale
 
     def forward(self, state: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        inputs = torch.cat([state / self.state_scale, action / self.action_scale], dim=-1)
+        inputs = torch.cat([self.features(state), action / self.action_scale], dim=-1)
         return self.head(self.body(inputs)).squeeze(-1)
 
 

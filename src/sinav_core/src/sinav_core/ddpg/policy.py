@@ -13,29 +13,40 @@ import yaml
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.config import AgentConfig, load_config
 
-__all__ = ["SHIPPED_POLICY", "export_policy", "load_agent"]
+__all__ = ["SHIPPED_POLICY", "export_policy", "load_agent", "save_policy"]
 
 #: The pretrained improved agent 4 (docs/training.md): sinav_core/models/sinav_agent4.pt.
 SHIPPED_POLICY = Path(__file__).resolve().parents[3] / "models" / "sinav_agent4.pt"
 
 
-def export_policy(run_dir: str | Path, out: str | Path, best: bool = False) -> Path:
-    """Write ``out`` (actor weights + config) from a `sinav train` run directory: the last actor of
-    checkpoint.pt, or with ``best`` the best-evaluated one (best_actor.pt)."""
-    run_dir, out = Path(run_dir), Path(out)
-    config = load_config(run_dir / "config.yaml")
-    if best:
-        source = torch.load(run_dir / "best_actor.pt", weights_only=False)
-        actor, episodes, stats = source["actor"], source["episode"], source["stats"]
-    else:
-        source = torch.load(run_dir / "checkpoint.pt", weights_only=False)
-        actor, episodes, stats = source["agent"]["actor"], source["episode"], None
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".tmp")
+def save_policy(path: str | Path, actor: dict, config: AgentConfig, episodes: int,
+                stats: dict | None = None) -> Path:
+    """Write a policy file atomically: actor weights, the config, the training episodes behind it
+    and (if evaluated during training) its evaluation."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
     torch.save({"actor": actor, "episodes": episodes, "training_eval": stats,
-                "config": {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(config).items()}}, tmp)
-    os.replace(tmp, out)
-    return out
+                "config": {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(config).items()}},
+               tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def export_policy(run_dir: str | Path, out: str | Path, best: bool = False, episode: int | None = None) -> Path:
+    """Write ``out`` from a `sinav train` run directory: the last actor of checkpoint.pt, with
+    ``best`` the best-evaluated one (best_actor.pt), with ``episode`` the one evaluated after that
+    many episodes (actors/episode_NNNNN.pt)."""
+    run_dir = Path(run_dir)
+    config = load_config(run_dir / "config.yaml")
+    if best or episode is not None:
+        source = run_dir / "best_actor.pt" if best else run_dir / "actors" / f"episode_{episode:05d}.pt"
+        if not source.is_file():
+            raise FileNotFoundError(f"{source}: no such evaluated actor in {run_dir}")
+        state = torch.load(source, weights_only=False)
+        return save_policy(out, state["actor"], config, state["episodes"], state["training_eval"])
+    state = torch.load(run_dir / "checkpoint.pt", weights_only=False)
+    return save_policy(out, state["agent"]["actor"], config, state["episode"])
 
 
 def load_agent(path: str | Path, **overrides) -> DDPG:

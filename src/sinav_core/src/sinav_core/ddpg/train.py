@@ -8,7 +8,9 @@ the end, and on Ctrl-C; ``resume`` continues from the checkpoint in ``out``.
 
 Every ``eval_every`` episodes the policy runs ``eval_episodes`` noise-free episodes (always the same
 ones, in a separate environment so training is unaffected); the best actor so far is kept in
-``best_actor.pt`` — DDPG's returns oscillate, and the last actor is rarely the best one.
+``best_actor.pt`` — DDPG's returns oscillate, and the last actor is rarely the best one — and
+every evaluated actor in ``actors/episode_NNNNN.pt`` (policy files, like best_actor.pt), so a larger
+held-out evaluation can pick among them afterwards (`sinav eval-policy`).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.buffer import ReplayBuffer
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
+from sinav_core.ddpg.policy import save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, run_episodes
 
 __all__ = ["TrainArgs", "CSV_FIELDS", "EVAL_FIELDS", "train", "save_checkpoint", "load_checkpoint"]
@@ -180,9 +183,12 @@ def train(config: AgentConfig, args: TrainArgs) -> Path:
                     if writer_tb is not None:
                         writer_tb.add_scalar("eval/goal_rate", stats.goal_rate, episode + 1)
                         writer_tb.add_scalar("eval/collision_free_rate", stats.collision_free_rate, episode + 1)
+                    actor = agent.actor.state_dict()
+                    save_policy(out / "actors" / f"episode_{episode + 1:05d}.pt", actor, config, episode + 1,
+                                stats.as_dict())
                     if best is None or stats.score > tuple(best["score"]):
                         best = {"episode": episode + 1, "score": list(stats.score), "stats": stats.as_dict()}
-                        _atomic_save({"actor": agent.actor.state_dict(), **best}, out / "best_actor.pt")
+                        save_policy(out / "best_actor.pt", actor, config, episode + 1, stats.as_dict())
                         log.info("episode %d: new best policy %s", episode + 1, stats.as_dict())
                 if (episode + 1) % args.checkpoint_every == 0:
                     save_checkpoint(checkpoint, agent, buffer, episode + 1, best)
