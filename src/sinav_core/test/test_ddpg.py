@@ -174,6 +174,9 @@ def test_bad_config_names_file_and_field(tmp_path):
     bad.write_text("sectors: 16\nstate_size: 14\n")
     with pytest.raises(ConfigError, match=r"field 'state_size': must be 18 \(2 \+ sectors\)"):
         load_config(bad)
+    bad.write_text("unchecked_goals: 1.5\n")
+    with pytest.raises(ConfigError, match=r"field 'unchecked_goals': must be a share in \[0, 1\], got 1.5"):
+        load_config(bad)
     bad.write_text("colour: red\n")
     with pytest.raises(ConfigError, match=r"unknown field\(s\) \['colour'\]"):
         load_config(bad)
@@ -190,6 +193,26 @@ def test_environment_passes_gymnasium_checker():
     assert state.shape == (14,) and np.all(np.isfinite(state))
     _, reward, terminated, truncated, info = env.step(np.array([0.2, 0.0], dtype=np.float32))
     assert np.isfinite(reward) and {"collision", "goal_reached", "steps"} <= set(info)
+
+
+def test_unchecked_goals_are_drawn_like_test_goals():
+    """With unchecked_goals: 1 every goal skips the reachability check (some land on or behind
+    obstacles, as in the tests), within 0.5..2 m; with 0 every goal is reachable."""
+    from sinav_core.ddpg.env import SubgoalEnv
+    from sinav_sim.reachability import ReachabilityMap
+
+    def reachable_goals(share):
+        env = SubgoalEnv(dataclasses.replace(TINY, world="office", unchecked_goals=share), seed=0)
+        flags = []
+        for seed in range(20):
+            _, info = env.reset(seed=seed)
+            start, goal = info["start"][:2], info["goal"]
+            assert 0.5 <= math.dist(start, goal) <= 2.0 * math.sqrt(2)
+            flags.append(ReachabilityMap(env.sim.world, start).reachable(start, goal))
+        return flags
+
+    assert all(reachable_goals(0.0))
+    assert 0 < reachable_goals(1.0).count(False) < 20
 
 
 def _rows(path):

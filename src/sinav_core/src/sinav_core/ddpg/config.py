@@ -62,6 +62,8 @@ class AgentConfig:
     warmup_steps: int = 64                  # transitions before the first update
     updates_per_step: int = 1               # gradient updates per environment step (the thesis: 1)
     world: str = "office"                   # training world
+    unchecked_goals: float = 0.0            # share of episodes whose goal skips the reachability check, like a
+                                            # test goal (may lie on or behind an obstacle; the thesis: 0)
 
 
 def load_config(path: str | Path, **overrides) -> AgentConfig:
@@ -93,6 +95,8 @@ def load_config(path: str | Path, **overrides) -> AgentConfig:
     if values.get("state_size", 14) not in allowed:
         raise ConfigError(f"{path}, field 'state_size': must be {' or '.join(map(str, allowed))}"
                           f"{' (2 + sectors)' if sectors else ''}, got {values.get('state_size', 14)!r}")
+    if not 0.0 <= values.get("unchecked_goals", 0.0) <= 1.0:
+        raise ConfigError(f"{path}, field 'unchecked_goals': must be a share in [0, 1], got {values['unchecked_goals']!r}")
     if values.get("noise", "ou") not in ("ou", "gaussian"):
         raise ConfigError(f"{path}, field 'noise': must be 'ou' or 'gaussian', got {values['noise']!r}")
     for key in ("policy_delay", "updates_per_step"):

@@ -2,7 +2,8 @@
 
 Fast mode: simulator + costmap + navigator + pre-processing in one process (DESIGN.md §7).
 An episode starts the robot at a random free pose of the world's start region with a random goal
-reachable inside the local window (0.5..2 m away). Each step sends robot + (dx, dy) (world/odom
+reachable inside the local window (0.5..2 m away) — or, for the config's ``unchecked_goals`` share
+of episodes, a goal as the tests draw them, which may lie on or behind an obstacle. Each step sends robot + (dx, dy) (world/odom
 aligned) to the navigator and simulates until the subgoal is reached, the navigator gives up, a
 step time limit passes, or the robot collides.
 
@@ -30,6 +31,9 @@ from sinav_sim.reachability import ReachabilityMap
 from sinav_sim.simulator import Simulator
 
 __all__ = ["SubgoalEnv", "SUBGOAL_NAV"]
+
+#: [m] farthest unchecked goal (config.unchecked_goals): l_max, the window reachable goals come from.
+UNCHECKED_GOAL_RANGE = 2.0
 
 #: Navigator settings for subgoals 2..35 cm away: a tolerance below the smallest offset (the lower
 #: bound exists so that the robot always moves), go-to-point control when the line is free with a
@@ -71,6 +75,14 @@ class SubgoalEnv(gym.Env):
         x, y, _ = self.sim.odom_pose
         return math.hypot(self.goal_odom[0] - x, self.goal_odom[1] - y)
 
+    def _unchecked_goal(self, start) -> tuple[float, float, float]:
+        """A goal 0.5..2 m away in the world's goal region, reachable or not (as test goals are drawn)."""
+        for _ in range(2000):
+            x, y, yaw = self.sim.world.goal.sample(self.sim.rng)
+            if 0.5 <= math.hypot(x - start[0], y - start[1]) <= UNCHECKED_GOAL_RANGE:
+                return x, y, yaw
+        raise ValueError(f"no goal 0.5..{UNCHECKED_GOAL_RANGE} m from {tuple(start[:2])} in {self.sim.world.goal}")
+
     # --- Gymnasium API ---------------------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -86,6 +98,8 @@ class SubgoalEnv(gym.Env):
             self.stack.reset_perception()
         if options.get("goal") is not None:
             goal = (*options["goal"], 0.0)
+        elif self.config.unchecked_goals > 0 and self.sim.rng.random() < self.config.unchecked_goals:
+            goal = self._unchecked_goal(start)
         else:
             goal = ReachabilityMap(self.sim.world, start[:2]).sample_goal(start[:2], self.sim.world.goal,
                                                                           self.sim.rng, min_distance=0.5)

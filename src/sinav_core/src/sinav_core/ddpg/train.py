@@ -22,7 +22,7 @@ import os
 import signal
 import threading
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -123,7 +123,8 @@ def train(config: AgentConfig, args: TrainArgs) -> Path:
     env = SubgoalEnv(config, seed=args.seed)
     agent = DDPG(config, seed=args.seed)
     buffer = ReplayBuffer(config.buffer_size, config.state_size, 2, seed=args.seed)
-    eval_env = SubgoalEnv(config, seed=args.seed + 1) if args.eval_every > 0 else None
+    # Evaluations measure what the acceptance test does: reachable goals only.
+    eval_env = SubgoalEnv(replace(config, unchecked_goals=0.0), seed=args.seed + 1) if args.eval_every > 0 else None
     checkpoint = out / "checkpoint.pt"
     csv_path, eval_path = out / "episodes.csv", out / "evaluations.csv"
     start, best = 0, None
