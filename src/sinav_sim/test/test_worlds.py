@@ -44,6 +44,19 @@ def test_si_experiment_has_seven_reachable_targets():
     assert np.all(clearance >= 0.4), clearance
 
 
+def test_office_dynamic_is_office_with_people_clear_of_furniture():
+    office, dynamic = load_world("office"), load_world("office_dynamic")
+    assert (dynamic.boxes, dynamic.circles, dynamic.start, dynamic.goal) == \
+        (office.boxes, office.circles, office.start, office.goal)
+    assert len(dynamic.moving) == 3 and not office.is_dynamic
+    # Each person's whole path keeps clear of the static furniture (they walk, not push).
+    scene = Scene(office)
+    for person in dynamic.moving:
+        (x0, y0), (x1, y1) = person.path
+        points = np.stack([np.linspace(x0, x1, 50), np.linspace(y0, y1, 50)], axis=1)
+        assert scene.clearance(points)[0].min() > 0.25, person.name
+
+
 def test_any_path_works(tmp_path):
     document = {"name": "mine", "boxes": [{"center": [1, 0], "size": [0.5, 0.5]}], "start": {"center": [0, 0]}}
     path = tmp_path / "held_out.yaml"
