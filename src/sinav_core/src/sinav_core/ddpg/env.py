@@ -3,9 +3,9 @@
 Fast mode: simulator + costmap + navigator + pre-processing in one process (DESIGN.md §7).
 An episode starts the robot at a random free pose of the world's start region with a random goal
 reachable inside the local window (0.5..2 m away) — or, for the config's ``unchecked_goals`` share
-of episodes, a goal as the tests draw them, which may lie on or behind an obstacle. Each step sends robot + (dx, dy) (world/odom
-aligned) to the navigator and simulates until the subgoal is reached, the navigator gives up, a
-step time limit passes, or the robot collides.
+of episodes, a goal as the tests draw them, which may lie on or behind an obstacle. Each step sends
+robot + (dx, dy) (world/odom aligned) to the navigator and simulates until the subgoal is reached,
+the navigator gives up, a step time limit passes, or the robot collides.
 
 - terminated: GOAL (goal within goal_tolerance, + goal_reward) or COLLISION (physical contact, or a
   subgoal inside inscribed/lethal cost; + collision_reward);
