@@ -242,7 +242,7 @@ def test_bench_ddpg_and_training_cli(tmp_path, capsys):
 
     assert main(["bench", "ddpg", "--json", "--updates", "5", "--env-steps", "2"]) == 0
     figures = json.loads(capsys.readouterr().out)
-    assert figures["updates_per_s"] > 0 and figures["episode_steps_per_s"] > 0
+    assert figures["updates_per_s"] > 0 and figures["episode_steps_per_s"] > 0 and figures["torch_threads"] >= 1
     config = tmp_path / "tiny.yaml"
     config.write_text("name: tiny\nactor_hidden: [16]\ncritic_hidden: [16]\nmax_actions: 3\nwarmup_steps: 2\n"
                       "batch_size: 2\nworld: static_1\n")

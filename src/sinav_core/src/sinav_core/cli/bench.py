@@ -111,8 +111,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="DDPG updates per second and training-environment steps per second",
         description="Gradient updates per second for an agent's network sizes at its batch size "
                     "(updates_per_s), and subgoal actions per second of the fast-mode training environment "
-                    "(episode_steps_per_s, with simulated seconds per step and the real-time factor).")
+                    "(episode_steps_per_s, with simulated seconds per step and the real-time factor), and the "
+                    "torch thread count they ran with (OMP_NUM_THREADS sets it; the figures depend on it and on "
+                    "whatever else runs on the machine).")
     ddpg.add_argument("--config", default="table5_2_agent4", help="agent config name or YAML path")
-    ddpg.add_argument("--updates", type=int, default=300)
-    ddpg.add_argument("--env-steps", type=int, default=60)
-    ddpg.add_argument("--seed", type=int, default=0)
+    ddpg.add_argument("--updates", type=int, default=300, help="timed gradient updates (after 10 untimed)")
+    ddpg.add_argument("--env-steps", type=int, default=60, help="timed environment steps (an untrained agent with exploration noise acting)")
+    ddpg.add_argument("--seed", type=int, default=0, help="seeds the networks, the synthetic buffer and the episodes")
