@@ -43,5 +43,6 @@ def bench_ddpg(config_name: str = "table5_2_agent4", updates: int = 300, env_ste
     sim_seconds += env.sim.time - sim_start
     return {"config": config.name, "updates_per_s": round(updates_per_s, 1), "batch_size": config.batch_size,
             "actor_hidden": list(config.actor_hidden), "critic_hidden": list(config.critic_hidden),
-            "batch_norm": config.batch_norm, "torch_threads": torch.get_num_threads(), "episode_steps_per_s": round(env_steps / wall, 2),
+            "batch_norm": config.batch_norm, "torch_threads": torch.get_num_threads(),
+            "episode_steps_per_s": round(env_steps / wall, 2),
             "sim_seconds_per_step": round(sim_seconds / env_steps, 3), "env_rtf": round(sim_seconds / wall, 1)}

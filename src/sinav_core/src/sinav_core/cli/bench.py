@@ -116,5 +116,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "whatever else runs on the machine).")
     ddpg.add_argument("--config", default="table5_2_agent4", help="agent config name or YAML path")
     ddpg.add_argument("--updates", type=int, default=300, help="timed gradient updates (after 10 untimed)")
-    ddpg.add_argument("--env-steps", type=int, default=60, help="timed environment steps (an untrained agent with exploration noise acting)")
+    ddpg.add_argument("--env-steps", type=int, default=60,
+                      help="timed environment steps (an untrained agent acting with exploration noise)")
     ddpg.add_argument("--seed", type=int, default=0, help="seeds the networks, the synthetic buffer and the episodes")

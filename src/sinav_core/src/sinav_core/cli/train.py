@@ -48,12 +48,11 @@ def _eval_policy(args: argparse.Namespace) -> int:
 
     from tqdm import tqdm
 
-    from sinav_core.ddpg.env import SubgoalEnv
     from sinav_core.ddpg.policy import load_agent
-    from sinav_core.ddpg.rollout import held_out_seed_base, run_episodes
+    from sinav_core.ddpg.rollout import evaluation_env, held_out_seed_base, run_episodes
 
-    agent = load_agent(args.policy, unchecked_goals=0.0)   # reachable goals, whatever the training drew
-    env = SubgoalEnv(agent.config, world=args.world, seed=args.seed)
+    agent = load_agent(args.policy)
+    env = evaluation_env(agent.config, world=args.world, seed=args.seed)
     with tqdm(total=args.episodes, desc="episodes", unit="ep") as bar:
         stats = run_episodes(agent, env, args.episodes, seed_base=held_out_seed_base(args.seed), progress=bar)
     result = {"policy": str(args.policy), "world": args.world or agent.config.world, "seed": args.seed,

@@ -54,7 +54,8 @@ class AgentConfig:
     target_noise_clip: float = 0.0          # [m] bound of that noise
     grad_clip: float = 0.0                  # max global gradient norm of each network (0: no clipping)
     normalize_inputs: bool = False          # divide network inputs: offsets by l_max (2 m), actions by action_upper
-    goal_direction: bool = False            # also feed the networks the goal offset's unit vector (precise near the goal)
+    goal_direction: bool = False            # also feed the networks the goal offset's unit vector
+                                            # (says where the goal is even right next to it)
     preactivation_penalty: float = 0.0      # actor loss + this x mean(max(|pre-tanh| - free, 0)^2): keeps tanh unsaturated
     preactivation_free: float = 0.0         # pre-tanh magnitude the penalty leaves alone (2: tanh up to 0.96)
     max_actions: int = 70                   # per episode; reaching it truncates (bootstraps)
@@ -96,7 +97,8 @@ def load_config(path: str | Path, **overrides) -> AgentConfig:
         raise ConfigError(f"{path}, field 'state_size': must be {' or '.join(map(str, allowed))}"
                           f"{' (2 + sectors)' if sectors else ''}, got {values.get('state_size', 14)!r}")
     if not 0.0 <= values.get("unchecked_goals", 0.0) <= 1.0:
-        raise ConfigError(f"{path}, field 'unchecked_goals': must be a share in [0, 1], got {values['unchecked_goals']!r}")
+        raise ConfigError(f"{path}, field 'unchecked_goals': must be a share in [0, 1], "
+                          f"got {values['unchecked_goals']!r}")
     if values.get("noise", "ou") not in ("ou", "gaussian"):
         raise ConfigError(f"{path}, field 'noise': must be 'ou' or 'gaussian', got {values['noise']!r}")
     for key in ("policy_delay", "updates_per_step"):

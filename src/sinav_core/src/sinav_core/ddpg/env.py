@@ -26,14 +26,12 @@ from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.episode import outcome, state_shaping
 from sinav_core.planner import NavParams, NavStatus
 from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, find_clusters, rl_state
+from sinav_core.preprocessing.state import L_MAX
 from sinav_core.stack import NavStack
 from sinav_sim.reachability import ReachabilityMap
 from sinav_sim.simulator import Simulator
 
 __all__ = ["SubgoalEnv", "SUBGOAL_NAV"]
-
-#: [m] farthest unchecked goal (config.unchecked_goals): l_max, the window reachable goals come from.
-UNCHECKED_GOAL_RANGE = 2.0
 
 #: Navigator settings for subgoals 2..35 cm away: a tolerance below the smallest offset (the lower
 #: bound exists so that the robot always moves), go-to-point control when the line is free with a
@@ -76,12 +74,12 @@ class SubgoalEnv(gym.Env):
         return math.hypot(self.goal_odom[0] - x, self.goal_odom[1] - y)
 
     def _unchecked_goal(self, start) -> tuple[float, float, float]:
-        """A goal 0.5..2 m away in the world's goal region, reachable or not (as test goals are drawn)."""
+        """A goal 0.5 m..l_max away in the world's goal region, reachable or not (as test goals are drawn)."""
         for _ in range(2000):
             x, y, yaw = self.sim.world.goal.sample(self.sim.rng)
-            if 0.5 <= math.hypot(x - start[0], y - start[1]) <= UNCHECKED_GOAL_RANGE:
+            if 0.5 <= math.hypot(x - start[0], y - start[1]) <= L_MAX:
                 return x, y, yaw
-        raise ValueError(f"no goal 0.5..{UNCHECKED_GOAL_RANGE} m from {tuple(start[:2])} in {self.sim.world.goal}")
+        raise ValueError(f"no goal 0.5..{L_MAX} m from {tuple(start[:2])} in {self.sim.world.goal}")
 
     # --- Gymnasium API ---------------------------------------------------------------------------------
 

@@ -13,24 +13,28 @@ import yaml
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.config import AgentConfig, load_config
 
-__all__ = ["SHIPPED_POLICY", "export_policy", "load_agent", "save_policy"]
+__all__ = ["SHIPPED_POLICY", "export_policy", "atomic_save", "load_agent", "save_policy"]
 
 #: The pretrained improved agent 4 (docs/training.md): sinav_core/models/sinav_agent4.pt.
 SHIPPED_POLICY = Path(__file__).resolve().parents[3] / "models" / "sinav_agent4.pt"
+
+
+def atomic_save(value: dict, path: str | Path) -> Path:
+    """torch.save to a temporary file, then renamed over the old one: a crash never leaves half a file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    torch.save(value, tmp)
+    os.replace(tmp, path)
+    return path
 
 
 def save_policy(path: str | Path, actor: dict, config: AgentConfig, episodes: int,
                 stats: dict | None = None) -> Path:
     """Write a policy file atomically: actor weights, the config, the training episodes behind it
     and (if evaluated during training) its evaluation."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    torch.save({"actor": actor, "episodes": episodes, "training_eval": stats,
-                "config": {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(config).items()}},
-               tmp)
-    os.replace(tmp, path)
-    return path
+    config_dict = {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(config).items()}
+    return atomic_save({"actor": actor, "episodes": episodes, "training_eval": stats, "config": config_dict}, path)
 
 
 def export_policy(run_dir: str | Path, out: str | Path, best: bool = False, episode: int | None = None) -> Path:

@@ -4,6 +4,7 @@ random reachable goals, no exploration noise)."""
 
 from __future__ import annotations
 
+import dataclasses
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -11,7 +12,8 @@ import numpy as np
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
 
-__all__ = ["EpisodeStats", "EVAL_SEED_BASE", "Policy", "RandomPolicy", "held_out_seed_base", "run_episodes"]
+__all__ = ["EpisodeStats", "EVAL_SEED_BASE", "Policy", "RandomPolicy", "evaluation_env", "held_out_seed_base",
+           "run_episodes"]
 
 #: Evaluation episodes use reset seeds EVAL_SEED_BASE + i: far from the training episodes' seeds
 #: (seed * 1_000_003 + episode), and the same for every evaluation, so scores compare.
@@ -22,6 +24,12 @@ def held_out_seed_base(seed: int) -> int:
     """Seed base of held-out episodes (`sinav eval-policy --seed`): never the selection episodes
     EVAL_SEED_BASE + i that pick the best actor during training."""
     return EVAL_SEED_BASE + (seed + 1) * 100_003
+
+
+def evaluation_env(config: AgentConfig, world: str | None = None, seed: int = 0) -> SubgoalEnv:
+    """The environment evaluations run in: the acceptance measure's reachable goals, whatever share
+    of unchecked goals the training drew (config.unchecked_goals)."""
+    return SubgoalEnv(dataclasses.replace(config, unchecked_goals=0.0), world=world, seed=seed)
 
 
 class Policy(Protocol):

@@ -18,11 +18,10 @@ from __future__ import annotations
 import contextlib
 import csv
 import logging
-import os
 import signal
 import threading
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -34,8 +33,8 @@ from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.buffer import ReplayBuffer
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
-from sinav_core.ddpg.policy import save_policy
-from sinav_core.ddpg.rollout import EpisodeStats, run_episodes
+from sinav_core.ddpg.policy import atomic_save, save_policy
+from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, run_episodes
 
 __all__ = ["TrainArgs", "CSV_FIELDS", "EVAL_FIELDS", "train", "save_checkpoint", "load_checkpoint"]
 
@@ -59,16 +58,9 @@ class TrainArgs:
     progress: bool = True
 
 
-def _atomic_save(value: dict, path: Path) -> None:
-    """Written to a temporary file, then renamed over the old one: a crash never leaves half a file."""
-    tmp = path.with_suffix(".tmp")
-    torch.save(value, tmp)
-    os.replace(tmp, path)
-
-
 def save_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer, episode: int,
                     best: dict | None = None) -> None:
-    _atomic_save({"agent": agent.state_dict(), "buffer": buffer.state_dict(), "episode": episode, "best": best},
+    atomic_save({"agent": agent.state_dict(), "buffer": buffer.state_dict(), "episode": episode, "best": best},
                  path)
 
 
@@ -123,8 +115,7 @@ def train(config: AgentConfig, args: TrainArgs) -> Path:
     env = SubgoalEnv(config, seed=args.seed)
     agent = DDPG(config, seed=args.seed)
     buffer = ReplayBuffer(config.buffer_size, config.state_size, 2, seed=args.seed)
-    # Evaluations measure what the acceptance test does: reachable goals only.
-    eval_env = SubgoalEnv(replace(config, unchecked_goals=0.0), seed=args.seed + 1) if args.eval_every > 0 else None
+    eval_env = evaluation_env(config, seed=args.seed + 1) if args.eval_every > 0 else None
     checkpoint = out / "checkpoint.pt"
     csv_path, eval_path = out / "episodes.csv", out / "evaluations.csv"
     start, best = 0, None
