@@ -1,0 +1,117 @@
+"""``sinav experiment si``: the shared-intelligence experiment (thesis Table 5.9) in fast mode."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+__all__ = ["register"]
+
+log = logging.getLogger("sinav.experiment")
+
+_PARAM_SECTIONS = ("si", "user", "experiment")
+
+
+def _param_classes():
+    from sinav_core.si.experiment import ExperimentParams
+    from sinav_core.si.params import SIParams, UserParams
+
+    return dict(zip(_PARAM_SECTIONS, (SIParams, UserParams, ExperimentParams)))
+
+
+def _print_params() -> int:
+    import dataclasses
+
+    from sinav_core.params import field_help
+
+    for section, cls in _param_classes().items():
+        print(f"{section}:")
+        docs = field_help(cls)
+        for f in dataclasses.fields(cls):
+            print(f"  {f.name}: {f.default!r:<10}  # {docs[f.name]}")
+    return 0
+
+
+def _floats(text: str, flag: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ValueError(f"{flag}: expected comma-separated numbers, got {text!r}") from None
+
+
+def _handle_si(args: argparse.Namespace) -> int:
+    if args.print_params:
+        return _print_params()
+    from sinav_core.ddpg.policy import SHIPPED_POLICY
+    from sinav_core.params import ParamsError, from_mapping, from_yaml
+    from sinav_core.si.campaign import parse_systems, run_campaign
+
+    try:
+        systems = parse_systems(args.systems, str(SHIPPED_POLICY))
+        accuracies = _floats(args.user_accuracy, "--user-accuracy")
+        if not accuracies or not all(0.0 <= a <= 1.0 for a in accuracies):
+            raise ValueError(f"--user-accuracy: each value must be in [0, 1], got {args.user_accuracy!r}")
+        times = tuple(_floats(args.grids_at, "--grids-at")) if args.grids_at else ()
+        if args.runs < 1:
+            raise ValueError(f"--runs must be >= 1, got {args.runs}")
+        if args.workers < 1:
+            raise ValueError(f"--workers must be >= 1, got {args.workers}")
+        classes = _param_classes()
+        if args.params:
+            params = {name: from_yaml(cls, args.params, section=name) for name, cls in classes.items()}
+        else:
+            params = {name: cls() for name, cls in classes.items()}
+        if args.world:
+            params["experiment"] = from_mapping(classes["experiment"], {**params["experiment"].__dict__,
+                                                                         "world": args.world}, "--world")
+    except (ValueError, ParamsError) as exc:
+        raise SystemExit(f"sinav experiment si: {exc}") from None
+    out = Path(args.out)
+    written = run_campaign(systems, args.runs, args.seed, accuracies, params["si"], params["user"],
+                           params["experiment"], out, workers=args.workers, snapshot_times=times)
+    tables = [p for p in written if p.name == "table5_9.md"]
+    for table in tables:
+        print(table.read_text().split("\n\nDefinitions:")[0])
+        print()
+    log.info("wrote %d files under %s (tables: %s)", len(written), out, ", ".join(map(str, tables)))
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("experiment", help="experiments: si (shared intelligence, thesis Table 5.9)",
+                                   description="Experiments that run the whole system in fast mode.")
+    experiments = parser.add_subparsers(title="experiments", metavar="EXPERIMENT")
+    si = experiments.add_parser(
+        "si", help="the shared-intelligence experiment: a simulated user takes the robot through the targets",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="""\
+The thesis' shared-intelligence experiment (Table 5.9) in fast mode. A simulated user knows the
+world's targets and gives LEFT / RIGHT commands (noisy at --user-accuracy < 1); the shared
+intelligence fuses its policy grids (obstacle, distance, direction, user and, for si+NAME
+systems, a DDPG policy) into subgoals for the planner. A target leg that collides or needs too
+many decisions fails and the run restarts at that target. Writes table5_9.md/.csv/.json (GA_P,
+SA, APL, MD, AT_P, ANUI with their definitions), trajectories.png (all systems, first seed),
+runs.jsonl (every leg of every run), decision pictures for --grids-at, and with several
+accuracies one folder per accuracy plus accuracy.md/.csv/.json/.png. Same seeds, same results.
+
+Parameters: --params FILE.yaml with sections si:, user:, experiment: (see --print-params for
+every parameter, its default and why; docs/shared_intelligence.md).""")
+    si.add_argument("--systems", default="si,si+rl",
+                    help="comma-separated: si (no RL), si+NAME (the shipped policy), si+NAME=POLICY.pt "
+                         "(default: si,si+rl)")
+    si.add_argument("--runs", type=int, default=3, help="runs per system (seeds SEED..SEED+RUNS-1; thesis: 3)")
+    si.add_argument("--seed", type=int, default=0, help="first seed")
+    si.add_argument("--user", choices=["simulated"], default="simulated",
+                    help="who commands: the simulated user (the keyboard user runs in ROS: si_experiment.launch)")
+    si.add_argument("--user-accuracy", default="1.0",
+                    help="probability that a command has the intended side; several (1.0,0.9,0.8) sweep it")
+    si.add_argument("--world", help="world with targets (default: si_experiment)")
+    si.add_argument("--params", help="YAML file with si:, user:, experiment: sections overriding the defaults")
+    si.add_argument("--grids-at", help="simulated times [s] (comma-separated) at which the first run of each "
+                                       "system saves a picture of its decision grids (thesis Fig. 4.2)")
+    si.add_argument("--workers", type=int, default=1, help="processes running runs in parallel")
+    si.add_argument("--out", default="runs/si_experiment", help="output directory")
+    si.add_argument("--print-params", action="store_true", help="print every parameter with its default and exit")
+    si.set_defaults(handler=_handle_si)
+    parser.set_defaults(handler=lambda args: parser.print_help() or 2)
