@@ -11,3 +11,9 @@ uint32 step
 float32[] state            # the state the decision was made from
 float32[] action           # (dx, dy) subgoal offset [m], world-aligned, relative to the robot
 geometry_msgs/Pose subgoal # subgoal pose in header.frame_id
+# Shared intelligence (source si): the policies that shaped the decision (obstacle, distance,
+# direction, user, rl), the normalised fused grid's maximum, and the user's intent point u_i
+# (the RL policy's goal), in header.frame_id.
+string[] policies
+float32 fused_max
+geometry_msgs/Point intent

@@ -1,0 +1,160 @@
+"""Shared-intelligence node: fuses the policy grids into subgoals and sends them to ``move_base``.
+
+Subscribes /move_base/local_costmap/costmap (nav_msgs/OccupancyGrid; its geometry is taken from each
+message), /mobile_base_controller/odom and /sinav/user_command (sinav_msgs/UserCommand). Publishes
+/sinav/policy_grids (sinav_msgs/PolicyGrids: obstacle, distance, direction, user, rl, fused) and
+/sinav/decision (sinav_msgs/Decision, source "si"), and sends each new subgoal to the ``move_base``
+action server (any move_base-compatible server). With ``~policy`` (a DDPG policy file or training
+checkpoint) the node evaluates the actor itself on the pre-processing state built from the same
+costmap, with the user's intent point as the goal.
+
+Parameters (private): every field of sinav_core.si.params.SIParams under its own name (defaults
+and reasons: docs/shared_intelligence.md), ~policy ("" or "none": no RL), ~odom_frame ("odom"),
+~costmap_timeout (1.0 s: older costmaps are stale; no decision is made on them).
+
+Bad input never stops the node: an unknown command value, a malformed or stale costmap are logged
+(throttled) and dropped. A policy file that cannot be used stops it at start with the reason.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import actionlib
+import rospy
+from actionlib_msgs.msg import GoalStatus
+from geometry_msgs.msg import Point
+from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+from nav_msgs.msg import MapMetaData, OccupancyGrid, Odometry
+from sinav_msgs.msg import Decision, FloatGrid, PolicyGrids, UserCommand
+
+from sinav_core.params import ParamsError
+from sinav_core.preprocessing import PreprocessingError, ProbabilityGrid
+from sinav_core.ros.conversions import pose_xyyaw, quaternion_of
+from sinav_core.ros.params import private_params
+from sinav_core.si.params import SIParams
+from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence, SIDecision, SubgoalHandover
+
+__all__ = ["SharedIntelligenceNode", "load_rl", "main"]
+
+_EXECUTING = (GoalStatus.PENDING, GoalStatus.ACTIVE)
+
+
+def load_rl(path: str) -> RLProposal | None:
+    """The RL proposal of a policy file; None for "" or "none". Raises ValueError naming the file."""
+    if path in ("", "none"):
+        return None
+    from sinav_core.ddpg.policy import load_agent
+
+    try:
+        agent = load_agent(path)
+    except FileNotFoundError as exc:
+        raise ValueError(str(exc)) from exc
+    except (RuntimeError, KeyError, EOFError, OSError) as exc:
+        raise ValueError(f"{path}: not a usable policy file: {exc}") from exc
+    return RLProposal(agent)
+
+
+class SharedIntelligenceNode:
+    def __init__(self) -> None:
+        self.params = private_params(SIParams)
+        self.frame = rospy.get_param("~odom_frame", "odom")
+        self.costmap_timeout = float(rospy.get_param("~costmap_timeout", 1.0))
+        self.rl = load_rl(str(rospy.get_param("~policy", "")))
+        self.si = SharedIntelligence(self.params, self.rl)
+        self.handover = SubgoalHandover(self.params.subgoal_min_change)
+        self.lock = threading.Lock()
+        self.grid: ProbabilityGrid | None = None
+        self.grid_info: MapMetaData | None = None
+        self.grid_stamp = rospy.Time(0)
+        self.robot: tuple[float, float, float] | None = None
+        self.decisions = 0
+        self.grids_pub = rospy.Publisher("/sinav/policy_grids", PolicyGrids, queue_size=2)
+        self.decision_pub = rospy.Publisher("/sinav/decision", Decision, queue_size=10)
+        self.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+        rospy.Subscriber("/move_base/local_costmap/costmap", OccupancyGrid, self._on_costmap, queue_size=1)
+        rospy.Subscriber("/mobile_base_controller/odom", Odometry, self._on_odom, queue_size=1)
+        rospy.Subscriber("/sinav/user_command", UserCommand, self._on_command, queue_size=10)
+        self.timer = rospy.Timer(rospy.Duration(1.0 / self.params.decision_rate), self._decide)
+        rospy.loginfo("shared intelligence: %s, deciding at %.1f Hz", "with RL policy" if self.rl else "without RL",
+                      self.params.decision_rate)
+
+    # --- inputs ----------------------------------------------------------------------------------------
+
+    def _on_odom(self, msg: Odometry) -> None:
+        with self.lock:
+            self.robot = pose_xyyaw(msg.pose.pose)
+
+    def _on_costmap(self, msg: OccupancyGrid) -> None:
+        info = msg.info
+        try:
+            grid = ProbabilityGrid.from_occupancy(msg.data, info.width, info.height, info.resolution,
+                                                  (info.origin.position.x, info.origin.position.y))
+        except PreprocessingError as exc:
+            rospy.logwarn_throttle(5.0, f"shared intelligence: dropped costmap: {exc}")
+            return
+        with self.lock:
+            self.grid, self.grid_info, self.grid_stamp = grid, info, msg.header.stamp
+
+    def _on_command(self, msg: UserCommand) -> None:
+        with self.lock:
+            robot = self.robot
+        if robot is None:
+            rospy.logwarn_throttle(5.0, "shared intelligence: user command before any odometry, dropped")
+            return
+        try:
+            self.si.command(msg.command, rospy.Time.now().to_sec(), robot)
+        except ValueError as exc:
+            rospy.logwarn_throttle(2.0, f"shared intelligence: dropped /sinav/user_command: {exc}")
+
+    # --- decisions -------------------------------------------------------------------------------------
+
+    def _decide(self, _event) -> None:
+        with self.lock:
+            grid, info, stamp, robot = self.grid, self.grid_info, self.grid_stamp, self.robot
+        if grid is None or robot is None:
+            return
+        now = rospy.Time.now()
+        age = (now - stamp).to_sec()
+        if age > self.costmap_timeout:
+            rospy.logwarn_throttle(5.0, f"shared intelligence: costmap is {age:.1f} s old (> ~costmap_timeout "
+                                        f"{self.costmap_timeout:.1f} s); no decision")
+            return
+        try:
+            decision = self.si.decide(grid, robot, now.to_sec())
+        except (PreprocessingError, ValueError) as exc:
+            rospy.logwarn_throttle(5.0, f"shared intelligence: no decision: {exc}")
+            return
+        self.decisions += 1
+        self._publish(decision, info, now)
+        executing = self.client.get_state() in _EXECUTING if self.client.gh is not None else False
+        if self.handover.offer(decision.subgoal, executing):
+            goal = MoveBaseGoal()
+            goal.target_pose.header.stamp, goal.target_pose.header.frame_id = now, self.frame
+            goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = decision.subgoal[:2]
+            goal.target_pose.pose.orientation = quaternion_of(decision.subgoal[2])
+            self.client.send_goal(goal)
+
+    def _publish(self, decision: SIDecision, info: MapMetaData, stamp: rospy.Time) -> None:
+        grids = PolicyGrids(info=info, names=[*POLICY_NAMES, "fused"],
+                            grids=[FloatGrid(data=decision.grids[n].ravel().tolist()) for n in (*POLICY_NAMES, "fused")])
+        grids.header.stamp, grids.header.frame_id = stamp, self.frame
+        self.grids_pub.publish(grids)
+        msg = Decision(source=Decision.SOURCE_SI, step=self.decisions, state=list(decision.state),
+                       action=list(decision.action), policies=list(decision.active), fused_max=decision.fused_max,
+                       intent=Point(x=decision.intent[0], y=decision.intent[1]))
+        msg.header.stamp, msg.header.frame_id = stamp, self.frame
+        if decision.subgoal is not None:
+            msg.subgoal.position.x, msg.subgoal.position.y = decision.subgoal[:2]
+            msg.subgoal.orientation = quaternion_of(decision.subgoal[2])
+        self.decision_pub.publish(msg)
+
+
+def main() -> None:
+    rospy.init_node("shared_intelligence")
+    try:
+        SharedIntelligenceNode()
+    except (ParamsError, ValueError) as exc:
+        rospy.logfatal(f"shared intelligence: {exc}")
+        raise SystemExit(1) from exc
+    rospy.spin()
