@@ -1,6 +1,8 @@
-"""Navigation: global planner (Dijkstra navigation function) and a DWA-style local controller."""
+"""Navigation: global planner (Dijkstra navigation function), a DWA-style local controller with
+base_local_planner-style critics, and the move_base-like navigator that runs them."""
 
 from sinav_core.planner.global_planner import GridGraph, Plan
-from sinav_core.planner.navigator import NavParams, NavStatus, Navigator
+from sinav_core.planner.navigator import NavStatus, Navigator
+from sinav_core.planner.params import NavParams
 
 __all__ = ["GridGraph", "NavParams", "NavStatus", "Navigator", "Plan"]

@@ -31,6 +31,32 @@ class Plan:
     cells: np.ndarray          # (K, 2) (col, row) from start to goal
     potential: np.ndarray      # (n, n) cost-to-go in metres, rows = y (unreached cells: see _fill_unreached)
     goal_cell: tuple[int, int]
+    origin: tuple[float, float]   # world coordinates of the lower-left corner of cell (0, 0)
+    resolution: float             # [m] per cell
+
+    def waypoints(self) -> np.ndarray:
+        """The path's cell centres in world coordinates, (K, 2)."""
+        return self.origin + (self.cells + 0.5) * self.resolution
+
+    def potential_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The navigation function (cost-to-go [m]) at world points, bilinearly interpolated between
+        cell centres (so that the controller's critics see progress within a cell); inf outside the
+        planned area."""
+        n = self.potential.shape[0]
+        u = (np.asarray(x, dtype=float) - self.origin[0]) / self.resolution - 0.5
+        v = (np.asarray(y, dtype=float) - self.origin[1]) / self.resolution - 0.5
+        inside = (u >= -0.5) & (u <= n - 0.5) & (v >= -0.5) & (v <= n - 0.5)
+        u, v = np.clip(u, 0.0, n - 1.0), np.clip(v, 0.0, n - 1.0)
+        c0, r0 = np.minimum(u.astype(int), n - 2), np.minimum(v.astype(int), n - 2)
+        fu, fv = u - c0, v - r0
+        grid = self.potential
+        value = ((1 - fu) * (1 - fv) * grid[r0, c0] + fu * (1 - fv) * grid[r0, c0 + 1]
+                 + (1 - fu) * fv * grid[r0 + 1, c0] + fu * fv * grid[r0 + 1, c0 + 1])
+        return np.where(inside, value, np.inf)
+
+    def cost_to_go(self, x: float, y: float) -> float:
+        """:meth:`potential_at` of one point."""
+        return float(self.potential_at(np.array([x]), np.array([y]))[0])
 
 
 class GridGraph:
@@ -56,8 +82,9 @@ class GridGraph:
         self._indptr = np.searchsorted(self._sources, np.arange(count + 1))
 
     def plan(self, costs: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
-             escape_radius_cells: int = 4) -> Plan | None:
-        """Cheapest path from ``start`` to ``goal`` (both (col, row)); None if there is none.
+             origin: tuple[float, float] = (0.0, 0.0), escape_radius_cells: int = 4) -> Plan | None:
+        """Cheapest path from ``start`` to ``goal`` (both (col, row)) on a grid whose cell (0, 0) has
+        its lower-left corner at ``origin`` (world); None if there is none.
 
         Impassable cells within ``escape_radius_cells`` of the start are made passable (but costly),
         so that a robot that ended up inside the inflation can still leave it."""
@@ -84,7 +111,8 @@ class GridGraph:
         while path[-1] != goal_index:
             path.append(int(predecessor[path[-1]]))
         rows, cols = np.divmod(np.array(path), n)
-        return Plan(np.stack([cols, rows], axis=1), self._fill_unreached(distance.reshape(n, n)), goal)
+        return Plan(np.stack([cols, rows], axis=1), self._fill_unreached(distance.reshape(n, n)), goal,
+                    origin, self.resolution)
 
     def _fill_unreached(self, potential: np.ndarray) -> np.ndarray:
         """Give cells the search did not reach (obstacles, their inflation, beyond the limit) the

@@ -1,0 +1,42 @@
+"""The navigator's parameters (move_base's, base_local_planner's and navfn's, by their ROS names
+where one exists), shared by the navigator and the local controller."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["NavParams"]
+
+
+@dataclass(frozen=True)
+class NavParams:
+    controller_frequency: float = 10.0   # [Hz]
+    planner_frequency: float = 5.0       # [Hz]
+    xy_goal_tolerance: float = 0.1       # [m]
+    yaw_goal_tolerance: float = 0.2      # [rad]; >= pi ignores the goal orientation
+    max_vel_x: float = 0.6               # [m/s]
+    min_vel_x: float = 0.0               # [m/s] (no reversing by default)
+    escape_vel_x: float = 0.15           # [m/s] speed limit while inside the inscribed radius
+    creep_after: float = 2.0             # [s] standing still before creeping through inscribed cost
+    max_vel_theta: float = 1.5           # [rad/s]
+    acc_lim_x: float = 1.0               # [m/s^2] (TIAGo's limit)
+    acc_lim_theta: float = 2.09          # [rad/s^2]
+    sim_time: float = 1.5                # rollout horizon [s]
+    sim_step: float = 0.1                # rollout resolution [s]
+    vx_samples: int = 7
+    vth_samples: int = 15
+    lookahead: float = 0.3               # [m]
+    rotate_to_plan_angle: float = 1.2    # [rad] turn in place first when the plan is further off the heading
+    direct_range: float = 0.0            # [m] go-to-point control for goals this close with a free line (0: off)
+    direct_turn_angle: float = 0.35      # [rad] go-to-point: turn in place first beyond this heading error
+    direct_min_vel: float = 0.05         # [m/s] go-to-point: slowest approach speed
+    occdist_scale: float = 0.1           # weight of the highest cost met [m per 252 cost]
+    cost_factor: float = 3.0             # planner: how much cost lengthens an edge
+    planner_downsample: int = 2          # plan on cells this many costmap cells wide (max-pooled costs)
+    approach_gain: float = 1.2           # speed limit near the goal: v <= gain x distance
+    planner_patience: float = 2.0        # [s] without a path before aborting
+    goal_blocked_patience: float = 3.0   # [s] with the goal inside inscribed/lethal cost before aborting
+    progress_timeout: float = 8.0        # [s] without 5 cm of progress (along the plan) before aborting
+    route_change: float = 0.3            # [m] a plan this much longer than the best so far restarts the progress clock
+    goal_timeout: float = 0.0            # [s] per goal, 0 = none
+    window_margin: float = 0.15          # goals beyond the window are pulled this far inside [m]
