@@ -53,8 +53,9 @@ class Arcs:
 
 def dynamic_window(params: NavParams, velocity: tuple[float, float], v_cap: float) -> tuple[np.ndarray, np.ndarray]:
     """The (v, w) samples reachable from ``velocity`` within one control period under the
-    acceleration limits (Fox et al.'s dynamic window), speeds up to ``v_cap``; driving straight
-    (w = 0) is always among them when the window allows it. Flat arrays of equal length."""
+    acceleration limits (Fox et al.'s dynamic window), speeds up to ``v_cap`` (only ``v_cap`` when
+    braking to it takes longer: the cap wins); the turn rate nearest to 0 (straight where the window
+    allows) is always among them. Flat arrays of equal length."""
     p, dt = params, 1.0 / params.controller_frequency
     v_lo = max(p.min_vel_x, velocity[0] - p.acc_lim_x * dt)
     v_hi = min(v_cap, velocity[0] + p.acc_lim_x * dt)
