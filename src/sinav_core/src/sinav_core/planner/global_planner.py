@@ -28,6 +28,8 @@ _NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1,
 
 @dataclass(frozen=True)
 class Plan:
+    """One search's path and navigation function, placed in the world by ``origin`` and ``resolution``."""
+
     cells: np.ndarray          # (K, 2) (col, row) from start to goal
     potential: np.ndarray      # (n, n) cost-to-go in metres, rows = y (unreached cells: see _fill_unreached)
     goal_cell: tuple[int, int]

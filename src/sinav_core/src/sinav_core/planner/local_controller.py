@@ -29,7 +29,7 @@ __all__ = ["Arcs", "DwaController", "admissible", "arc_ends", "dynamic_window", 
            "plan_heading_error", "potential_cost", "rotate_in_place", "segment_free", "select_best"]
 
 #: The highest cost below inscribed (costmap_2d's scale): the obstacle critic's unit.
-_MAX_FREE_COST = 252.0
+_MAX_FREE_COST = float(INSCRIBED - 1)
 #: Weights of the look-ahead and goal distance critics relative to the potential at the arc's end [1].
 LOOKAHEAD_SCALE = 0.5
 GOAL_DISTANCE_SCALE = 0.5
