@@ -5,15 +5,16 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import pickle
 from pathlib import Path
 
 import torch
 import yaml
 
 from sinav_core.ddpg.agent import DDPG
-from sinav_core.ddpg.config import AgentConfig, load_config
+from sinav_core.ddpg.config import AgentConfig, ConfigError, load_config
 
-__all__ = ["SHIPPED_POLICY", "export_policy", "atomic_save", "load_agent", "save_policy"]
+__all__ = ["SHIPPED_POLICY", "PolicyFileError", "export_policy", "atomic_save", "load_agent", "save_policy"]
 
 #: The pretrained improved agent 4 (docs/training.md): sinav_core/models/sinav_agent4.pt.
 SHIPPED_POLICY = Path(__file__).resolve().parents[3] / "models" / "sinav_agent4.pt"
@@ -53,12 +54,25 @@ def export_policy(run_dir: str | Path, out: str | Path, best: bool = False, epis
     return save_policy(out, state["agent"]["actor"], config, state["episode"])
 
 
+class PolicyFileError(ValueError):
+    """A policy or checkpoint file that cannot be loaded; names the file and the reason."""
+
+
 def load_agent(path: str | Path, **overrides) -> DDPG:
     """A DDPG agent from a policy file or a training checkpoint (for inference)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such policy or checkpoint file")
+    try:
+        return _load_agent(path, overrides)
+    except (RuntimeError, KeyError, TypeError, EOFError, pickle.UnpicklingError, ConfigError) as exc:
+        raise PolicyFileError(f"{path}: not a usable policy or checkpoint file: {exc}") from exc
+
+
+def _load_agent(path: Path, overrides: dict) -> DDPG:
     state = torch.load(path, weights_only=False)
+    if not isinstance(state, dict):
+        raise TypeError(f"expected a dict of tensors and config, got {type(state).__name__}")
     if "actor" in state:
         values = {**state["config"], **{k: v for k, v in overrides.items() if v is not None}}
         for key in ("actor_hidden", "critic_hidden"):

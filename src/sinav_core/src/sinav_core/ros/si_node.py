@@ -47,12 +47,9 @@ def load_rl(path: str) -> RLProposal | None:
     from sinav_core.ddpg.policy import load_agent
 
     try:
-        agent = load_agent(path)
+        return RLProposal(load_agent(path))
     except FileNotFoundError as exc:
         raise ValueError(str(exc)) from exc
-    except (RuntimeError, KeyError, EOFError, OSError) as exc:
-        raise ValueError(f"{path}: not a usable policy file: {exc}") from exc
-    return RLProposal(agent)
 
 
 class SharedIntelligenceNode:

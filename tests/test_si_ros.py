@@ -1,0 +1,65 @@
+"""The shared-intelligence graph on a real roscore: simulator + costmap + move_base + pre-processing
++ the SI node with the shipped RL policy + the simulated user. The SI node publishes every policy
+grid and its decisions, sends subgoals through move_base, and the robot reaches the first target."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import time
+
+import pytest
+
+from sinav_core.testing import RosLaunch
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope="module")
+def si_graph(roscore, tmp_path_factory):
+    log = tmp_path_factory.mktemp("si_launch") / "roslaunch.log"
+    with RosLaunch(roscore, "sinav_core", "si_experiment.launch", log, user="simulated", rate=3, seed=0) as launch:
+        launch.wait_for_topics("/sinav/policy_grids", "/sinav/decision", "/sinav/user_command", timeout_s=90)
+        yield launch
+
+
+def test_si_node_publishes_grids_decides_and_drives_to_the_first_target(rospy_node, si_graph):
+    rospy = rospy_node
+    from nav_msgs.msg import Odometry
+    from sinav_msgs.msg import Decision, Event, PolicyGrids, UserCommand
+
+    grids, decisions, commands, events, truth = [], [], [], [], []
+    subs = [rospy.Subscriber("/sinav/policy_grids", PolicyGrids, grids.append),
+            rospy.Subscriber("/sinav/decision", Decision, decisions.append),
+            rospy.Subscriber("/sinav/user_command", UserCommand, commands.append),
+            rospy.Subscriber("/sinav/event", Event, events.append),
+            rospy.Subscriber("/sinav/ground_truth", Odometry, truth.append)]
+    deadline = time.monotonic() + 120
+    while not any(e.type == Event.GOAL_REACHED for e in events):
+        assert time.monotonic() < deadline, (f"first target not reached: {len(decisions)} decisions, "
+                                             f"{len(commands)} commands\n{si_graph.output()[-3000:]}")
+        time.sleep(0.2)
+    for sub in subs:
+        sub.unregister()
+    last = grids[-1]
+    assert last.names == ["obstacle", "distance", "direction", "user", "rl", "fused"]
+    cells = last.info.width * last.info.height
+    assert cells == 160 * 160 and all(len(g.data) == cells for g in last.grids)
+    assert all(0.0 <= min(g.data) and max(g.data) <= 1.0 for g in last.grids)
+    assert sum(last.grids[-1].data) == pytest.approx(1.0, rel=1e-3)
+    decision = decisions[-1]
+    assert decision.source == Decision.SOURCE_SI and decision.header.frame_id == "odom"
+    assert {"obstacle", "distance", "direction", "rl"} <= set(decision.policies)
+    assert len(decision.state) == 18 and len(decision.action) == 2 and decision.fused_max > 0
+    assert commands, "the simulated user never commanded"
+    first, final = truth[0].pose.pose.position, truth[-1].pose.pose.position
+    assert math.hypot(final.x - first.x, final.y - first.y) > 1.0
+
+
+def test_si_node_refuses_an_unusable_policy_file(roscore, tmp_path):
+    broken = tmp_path / "broken.pt"
+    broken.write_bytes(b"not a policy")
+    result = subprocess.run(["rosrun", "sinav_core", "si_node", f"_policy:={broken}", "__name:=si_broken"],
+                            env=roscore.client_env(), capture_output=True, text=True, timeout=60)
+    assert result.returncode == 1
+    assert str(broken) in result.stdout + result.stderr and "Traceback" not in result.stderr
