@@ -61,6 +61,12 @@ def _ddpg(args: argparse.Namespace) -> int:
     return _print(bench_ddpg(args.config, args.updates, args.env_steps, args.seed), args.json)
 
 
+def _fusion(args: argparse.Namespace) -> int:
+    from sinav_core.benchmarks.fusion import bench_fusion
+
+    return _print(bench_fusion(args.policy, args.repeats, args.seed), args.json)
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("bench", help="benchmarks that print their figures (JSON)",
                                    description="Benchmarks. Each prints its figures; --json prints one JSON "
@@ -119,3 +125,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ddpg.add_argument("--env-steps", type=int, default=60,
                       help="timed environment steps (an untrained agent acting with exploration noise)")
     ddpg.add_argument("--seed", type=int, default=0, help="seeds the networks, the synthetic buffer and the episodes")
+    fusion = _bench(
+        bench_sub, "fusion", _fusion,
+        help="shared-intelligence fusion and whole-decision time on the 160 x 160 window",
+        description="Time the five policy grids + fusion + argmax (fusion_ms_median, with a live user command "
+                    "and an RL subgoal) and a whole decision including the pre-processing state and the RL "
+                    "actor (decision_ms_median), on costmaps recorded from a fast-mode run of the "
+                    "shared-intelligence experiment.")
+    fusion.add_argument("--policy", default=None, help="DDPG policy for the RL proposal (default: the shipped one)")
+    fusion.add_argument("--repeats", type=int, default=5, help="timed passes over the recorded costmaps")
+    fusion.add_argument("--seed", type=int, default=0)

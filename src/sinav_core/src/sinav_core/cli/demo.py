@@ -1,8 +1,9 @@
-"""``sinav demo``: the most complete job available, end to end in fast mode.
+"""``sinav demo``: the whole system end to end in fast mode.
 
-The shipped DDPG policy (improved agent 4) chooses subgoals for the planner through a sequence of
-random reachable goals in a world (``--planner``: the planner alone), with a metrics table and a
-trajectory picture. The shared-intelligence demo replaces it when the fusion issue lands.
+By default the shared-intelligence demo: a simulated user takes the robot through the 7 targets of
+``si_experiment`` with SI alone and with SI + the shipped DDPG policy; the side-by-side table and
+the trajectory picture. ``--goal-driven``: the DDPG policy (or ``--planner`` alone) drives through
+random reachable goals that the program knows.
 """
 
 from __future__ import annotations
@@ -18,6 +19,26 @@ log = logging.getLogger("sinav.demo")
 
 
 def _handle(args: argparse.Namespace) -> int:
+    return _goal_driven(args) if args.goal_driven or args.planner else _shared_intelligence(args)
+
+
+def _shared_intelligence(args: argparse.Namespace) -> int:
+    from sinav_core.si.campaign import SystemSpec, run_campaign
+    from sinav_core.si.experiment import ExperimentParams
+    from sinav_core.si.params import SIParams, UserParams
+
+    if args.runs < 1:
+        raise SystemExit(f"sinav demo: --runs must be >= 1, got {args.runs}")
+    systems = [SystemSpec("si", None), SystemSpec(f"si+{Path(args.policy).stem}", args.policy)]
+    out = Path(args.out)
+    written = run_campaign(systems, args.runs, args.seed, [args.user_accuracy], SIParams(), UserParams(),
+                           ExperimentParams(world=args.world or "si_experiment"), out)
+    print((out / "table5_9.md").read_text().split("\n\nDefinitions:")[0])
+    print(f"\nwrote {', '.join(str(p) for p in written if p.suffix in ('.md', '.png'))}")
+    return 0
+
+
+def _goal_driven(args: argparse.Namespace) -> int:
     import numpy as np
 
     from sinav_core.stack import NavStack
@@ -34,11 +55,11 @@ def _handle(args: argparse.Namespace) -> int:
         from sinav_core.ddpg.policy import load_agent
 
         agent = load_agent(args.policy)
-        env = SubgoalEnv(agent.config, world=args.world, seed=args.seed)
+        env = SubgoalEnv(agent.config, world=args.world or "office", seed=args.seed)
         sim = env.sim
         env.reset(seed=args.seed, options={"sim_seed": args.seed})
     else:
-        sim = Simulator(args.world, seed=args.seed)
+        sim = Simulator(args.world or "office", seed=args.seed)
         stack = NavStack(sim)
     rows, trajectories, goals = [], [], []
     for index in range(args.goals):
@@ -98,19 +119,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     from sinav_core.ddpg.policy import SHIPPED_POLICY
 
     parser = subparsers.add_parser(
-        "demo", help="end-to-end demo: the shipped DDPG policy drives through random goals",
-        description="Drive the simulated TIAGo through a sequence of random reachable goals (1-2 m apart, "
-                    "in the local window) in fast mode: the DDPG policy picks each subgoal, the costmap "
-                    "and planner execute it (--planner: the planner alone). Prints a Markdown table of "
-                    "the results and writes demo.csv, trajectory.csv and trajectory.png. Exits 1 if a "
-                    "goal was not reached.")
-    parser.add_argument("--world", default="office", help="shipped world name or YAML path")
-    parser.add_argument("--goals", type=int, default=5, help="number of goals in sequence")
+        "demo", help="end-to-end demo: shared intelligence with and without RL, with a simulated user",
+        description="Shared intelligence in fast mode: a simulated user takes the robot through the targets of "
+                    "si_experiment with LEFT / RIGHT commands, once with SI alone and once with SI + the DDPG "
+                    "policy (--policy); prints the thesis' Table 5.9 side by side and writes table5_9.md/.csv/"
+                    ".json, trajectories.png and runs.jsonl (the full experiment: `sinav experiment si`). "
+                    "--goal-driven instead drives through random reachable goals (1-2 m apart) that the "
+                    "program knows: the DDPG policy picks each subgoal (--planner: the planner alone), with "
+                    "demo.csv, trajectory.csv and trajectory.png; it exits 1 if a goal was not reached.")
+    parser.add_argument("--goal-driven", action="store_true",
+                        help="the goal-driven demo (random goals, the policy or --planner drives)")
+    parser.add_argument("--world", help="world: si_experiment (shared intelligence) or office (--goal-driven) "
+                                        "by default")
+    parser.add_argument("--runs", type=int, default=1, help="shared intelligence: runs per system")
+    parser.add_argument("--user-accuracy", type=float, default=1.0,
+                        help="shared intelligence: probability that a user command has the intended side")
+    parser.add_argument("--goals", type=int, default=5, help="--goal-driven: number of goals in sequence")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per goal")
     parser.add_argument("--policy", default=str(SHIPPED_POLICY),
                         help="DDPG policy (exported .pt or training checkpoint) that picks the subgoals "
                              "(default: the shipped improved agent 4)")
-    parser.add_argument("--planner", action="store_true", help="drive with the planner alone (no RL)")
+    parser.add_argument("--planner", action="store_true", help="--goal-driven with the planner alone (no RL)")
     parser.add_argument("--out", default="runs/demo", help="output directory")
     parser.set_defaults(handler=_handle)

@@ -21,11 +21,11 @@ import numpy as np
 from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, find_clusters, rl_state
 from sinav_core.si.params import SIParams
 from sinav_core.si.policies import (Window, attractor_policy, direction_policy, distance_policy, fuse,
-                                    obstacle_policy, uniform_policy)
+                                    obstacle_policy)
 from sinav_sim.se2 import wrap_angle
 
-__all__ = ["Command", "RLProposal", "SharedIntelligence", "SIDecision", "SubgoalHandover", "UserIntent",
-           "POLICY_NAMES"]
+__all__ = ["Command", "POLICY_NAMES", "RLProposal", "SharedIntelligence", "SIDecision", "SubgoalHandover",
+           "UserIntent", "fuse_policies"]
 
 #: Grid names in PolicyGrids messages and pictures, in fusion order (then "fused").
 POLICY_NAMES = ("obstacle", "distance", "direction", "user", "rl")
@@ -126,33 +126,40 @@ class SharedIntelligence:
         self.intent.reset()
 
     def decide(self, grid: ProbabilityGrid, robot: tuple[float, float, float], now: float) -> SIDecision:
-        p = self.params
-        window = Window.around(grid, robot[:2])
         goal = self.intent.goal(now, robot)
         user_active = self.intent.active(now)
-        grids = {
-            "obstacle": obstacle_policy(window, p.obstacle_lambda, p.safety_radius, p.reachable_only),
-            "distance": distance_policy(window, p.d_min, p.d_max),
-            "direction": direction_policy(window, robot[2], p.sigma_direction),
-            "user": attractor_policy(window, goal, p.sigma_user) if user_active else uniform_policy(window),
-        }
-        active = ["obstacle", "distance", "direction"] + (["user"] if user_active else [])
         state = action = np.zeros(0, np.float32)
+        rl_point = None
         if self.rl is not None:
             state, action = self.rl.propose(grid, robot[:2], goal)
-            grids["rl"] = attractor_policy(window, (robot[0] + float(action[0]), robot[1] + float(action[1])),
-                                           p.sigma_rl)
-            active.append("rl")
-        else:
-            grids["rl"] = uniform_policy(window)
-        fused = fuse(window, [grids[name] for name in POLICY_NAMES])
-        grids["fused"] = fused.grid
-        subgoal = None
-        if fused.cell is not None:
-            x, y = window.point_of(*fused.cell)
-            subgoal = (x, y, math.atan2(y - robot[1], x - robot[0]))
-        return SIDecision(subgoal, grids, tuple(active), fused.maximum, goal,
+            rl_point = (robot[0] + float(action[0]), robot[1] + float(action[1]))
+        grids, subgoal, fused_max = fuse_policies(self.params, grid, robot, goal if user_active else None, rl_point)
+        active = ["obstacle", "distance", "direction"] + (["user"] if user_active else []) + (["rl"] if rl_point else [])
+        return SIDecision(subgoal, grids, tuple(active), fused_max, goal,
                           self.intent.command if user_active else Command.NONE, state, action)
+
+
+def fuse_policies(params: SIParams, grid: ProbabilityGrid, robot: tuple[float, float, float],
+                  user_point: tuple[float, float] | None, rl_point: tuple[float, float] | None
+                  ) -> tuple[dict[str, np.ndarray], tuple[float, float, float] | None, float]:
+    """Every policy grid (user and RL uniform without their point) and "fused", the subgoal (odom
+    frame, yaw along robot -> subgoal; None when every cell scores 0) and the fused maximum."""
+    p = params
+    window = Window.around(grid, robot[:2])
+    grids = {
+        "obstacle": obstacle_policy(window, p.obstacle_lambda, p.safety_radius, p.reachable_only),
+        "distance": distance_policy(window, p.d_min, p.d_max),
+        "direction": direction_policy(window, robot[2], p.sigma_direction),
+        "user": attractor_policy(window, user_point, p.sigma_user),
+        "rl": attractor_policy(window, rl_point, p.sigma_rl),
+    }
+    fused = fuse(window, [grids[name] for name in POLICY_NAMES])
+    grids["fused"] = fused.grid
+    subgoal = None
+    if fused.cell is not None:
+        x, y = window.point_of(*fused.cell)
+        subgoal = (x, y, math.atan2(y - robot[1], x - robot[0]))
+    return grids, subgoal, fused.maximum
 
 
 class SubgoalHandover:
