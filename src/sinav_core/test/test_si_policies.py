@@ -19,7 +19,7 @@ from sinav_core.si.policies import (Window, attractor_policy, direction_policy, 
 RES = 0.05
 N = 40                        # 40 x 40 cells at 0.05 m: x, y in [-1, 1]
 ORIGIN = (-1.0, -1.0)
-CENTRE = 20                   # the robot's cell (row = col = 20), centre (0.025, 0.025)
+# the robot sits at the centre of cell (row 20, col 20)
 ROBOT = (0.025, 0.025)
 
 
