@@ -94,9 +94,7 @@ def test_an_unknown_command_raises_naming_the_valid_values(value):
         UserIntent(P).on_command(value, 0.0, ROBOT)
 
 
-@pytest.mark.xfail(strict=True, reason="on_command converts with int(): 1.5 is silently taken as LEFT (1), "
-                                       "2.9 as RIGHT, instead of raising ValueError for an unknown value")
-@pytest.mark.parametrize("value", [1.5, 2.9])
+@pytest.mark.parametrize("value", [1.5, 2.9, True])
 def test_a_non_integral_command_raises(value):
     with pytest.raises(ValueError):
         UserIntent(P).on_command(value, 0.0, ROBOT)
@@ -190,31 +188,24 @@ def test_no_free_cell_gives_no_subgoal():
     assert np.all(decision.grids["fused"] == 0.0)
 
 
-class FixedActor:
-    """Stands in for RLProposal: a fixed action, remembering the goal it was given."""
-
-    def __init__(self, action) -> None:
-        self.action = np.asarray(action, np.float32)
-        self.goals = []
-
-    def propose(self, grid, robot, goal):
-        self.goals.append(goal)
-        return np.zeros(4, np.float32), self.action
-
-
 def test_rl_grid_is_a_gaussian_around_robot_plus_action_and_its_goal_is_u_i():
-    actor = FixedActor([0.25, -0.25])
-    si = SharedIntelligence(P, rl=actor)
+    from sinav_core.ddpg.policy import SHIPPED_POLICY, load_agent
+    from sinav_core.si.system import RLProposal
+
+    si = SharedIntelligence(P, rl=RLProposal(load_agent(SHIPPED_POLICY)))
     si.command(Command.LEFT, 0.0, CENTRE)
     decision = si.decide(empty_grid(), CENTRE, 0.1)
-    rl = decision.grids["rl"]
-    # robot + action = (0.275, -0.225): the centre of cell (row 35, col 45)
-    assert rl[35, 45] == pytest.approx(1.0)
-    assert rl[39, 48] == pytest.approx(math.exp(-0.25 ** 2 / (2 * P.sigma_rl ** 2)), rel=1e-5)
-    assert actor.goals == [pytest.approx(decision.intent)]
+    # The actor's goal is u_i: the state starts with the offset robot -> u_i.
     assert decision.intent == pytest.approx(ahead(CENTRE, math.pi / 4))
+    assert decision.state[:2] == pytest.approx(np.subtract(decision.intent, CENTRE[:2]), abs=1e-5)
+    assert decision.action.shape == (2,) and np.all(np.abs(decision.action) <= 0.25 + 1e-6)
+    target = (CENTRE[0] + decision.action[0], CENTRE[1] + decision.action[1])
+    rl = decision.grids["rl"]
+    for row, col in [(40, 40), (35, 45), (50, 30)]:
+        x, y = ORIGIN[0] + (col + 0.5) * RES, ORIGIN[1] + (row + 0.5) * RES
+        expected = math.exp(-((x - target[0]) ** 2 + (y - target[1]) ** 2) / (2 * P.sigma_rl ** 2))
+        assert rl[row, col] == pytest.approx(expected, rel=1e-4)
     assert decision.active == ("obstacle", "distance", "direction", "user", "rl")
-    assert decision.action == pytest.approx([0.25, -0.25])
 
 
 def test_without_rl_the_rl_grid_is_uniform():

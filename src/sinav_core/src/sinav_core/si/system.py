@@ -56,10 +56,10 @@ class UserIntent:
     def on_command(self, command: int, now: float, robot: tuple[float, float, float]) -> None:
         """Record a command given at time ``now`` with the robot at ``robot``; NONE changes nothing
         (a keyboard or decoder may repeat it as a heartbeat). Raises ValueError for unknown values."""
-        try:
-            command = Command(int(command))
-        except ValueError:
-            raise ValueError(f"unknown user command {command!r}; valid: 0 (NONE), 1 (LEFT), 2 (RIGHT)") from None
+        valid = isinstance(command, (int, np.integer)) and not isinstance(command, bool) and command in iter(Command)
+        if not valid:
+            raise ValueError(f"unknown user command {command!r}; valid: 0 (NONE), 1 (LEFT), 2 (RIGHT)")
+        command = Command(int(command))
         if command is Command.NONE:
             return
         side = 1.0 if command is Command.LEFT else -1.0
