@@ -1,6 +1,7 @@
 """The shared-intelligence graph on a real roscore: simulator + costmap + move_base + pre-processing
-+ the SI node with the shipped RL policy + the simulated user. The SI node publishes every policy
-grid and its decisions, sends subgoals through move_base, and the robot reaches the first target."""
++ the SI node with the shipped RL policy + the simulated user, recorded with native rosbag. The SI
+node publishes every policy grid and its decisions, sends subgoals through move_base, and the robot
+reaches the first target; the recorded bag renders one decision with `sinav si render`."""
 
 from __future__ import annotations
 
@@ -17,9 +18,11 @@ pytestmark = pytest.mark.ros
 
 @pytest.fixture(scope="module")
 def si_graph(roscore, tmp_path_factory):
-    log = tmp_path_factory.mktemp("si_launch") / "roslaunch.log"
-    with RosLaunch(roscore, "sinav_core", "si_experiment.launch", log, user="simulated", rate=3, seed=0) as launch:
+    folder = tmp_path_factory.mktemp("si_launch")
+    with RosLaunch(roscore, "sinav_core", "si_experiment.launch", folder / "roslaunch.log", user="simulated",
+                   rate=3, seed=0, record="true", bag=folder / "si_run.bag") as launch:
         launch.wait_for_topics("/sinav/policy_grids", "/sinav/decision", "/sinav/user_command", timeout_s=90)
+        launch.bag = folder / "si_run.bag"
         yield launch
 
 
@@ -54,6 +57,19 @@ def test_si_node_publishes_grids_decides_and_drives_to_the_first_target(rospy_no
     assert commands, "the simulated user never commanded"
     first, final = truth[0].pose.pose.position, truth[-1].pose.pose.position
     assert math.hypot(final.x - first.x, final.y - first.y) > 1.0
+
+
+def test_the_recorded_run_renders_a_decision(si_graph, tmp_path):
+    from sinav_core.cli import main
+    from sinav_core.si.recorded import read_decision
+
+    si_graph.stop()   # SIGINT: rosbag record closes the bag
+    assert si_graph.bag.is_file(), si_graph.output()[-2000:]
+    recorded = read_decision(si_graph.bag, at=5.0)
+    assert set(recorded.grids) == {"obstacle", "distance", "direction", "user", "rl", "fused"}
+    assert recorded.subgoal is not None and recorded.occupancy is not None
+    assert main(["si", "render", str(si_graph.bag), "--time", "5", "--out", str(tmp_path / "d.png")]) == 0
+    assert (tmp_path / "d.png").read_bytes().startswith(b"\x89PNG")
 
 
 def test_si_node_refuses_an_unusable_policy_file(roscore, tmp_path):

@@ -11,6 +11,8 @@
   <arg name="seed" default="0"/>
   <arg name="accuracy" default="1.0" doc="simulated user: probability of the intended side"/>
   <arg name="keyboard_prefix" default="" doc="e.g. 'xterm -e' to read the keyboard in its own window"/>
+  <arg name="record" default="false" doc="true: rosbag record the run's topics into $(arg bag)"/>
+  <arg name="bag" default="$(env PWD)/si_run.bag" doc="bag file for record:=true"/>
   <include file="$(find sinav_core)/launch/sim_navigation.launch">
     <arg name="world" value="$(arg world)"/>
     <arg name="rate" value="$(arg rate)"/>
@@ -26,4 +28,6 @@
   </node>
   <node if="$(eval user == 'keyboard')" pkg="sinav_core" type="keyboard_user" name="keyboard_user" output="screen"
         launch-prefix="$(arg keyboard_prefix)"/>
+  <node if="$(arg record)" pkg="sinav_core" type="record_run" name="record_run" output="screen"
+        args="$(arg bag)"/>
 </launch>

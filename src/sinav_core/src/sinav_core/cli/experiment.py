@@ -1,4 +1,5 @@
-"""``sinav experiment si``: the shared-intelligence experiment (thesis Table 5.9) in fast mode."""
+"""``sinav experiment si``: the shared-intelligence experiment (thesis Table 5.9) in fast mode, and
+``sinav si render``: a picture of one decision from a recorded bag (thesis Fig. 4.2)."""
 
 from __future__ import annotations
 
@@ -78,7 +79,36 @@ def _handle_si(args: argparse.Namespace) -> int:
     return 0
 
 
+def _render(args: argparse.Namespace) -> int:
+    from sinav_core.si.recorded import RecordingError, read_decision
+    from sinav_core.si.render import render_decision
+
+    try:
+        recorded = read_decision(args.bag, args.time)
+    except RecordingError as exc:
+        raise SystemExit(f"sinav si render: {exc}") from None
+    out = render_decision(args.out, recorded.grids, recorded.extent, recorded.pose, recorded.subgoal,
+                          recorded.intent, recorded.occupancy,
+                          f"{Path(args.bag).name}: decision at t = {recorded.time:.1f} s")
+    log.info("wrote %s (decision at %.2f s of the bag)", out, recorded.time)
+    return 0
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
+    si_parser = subparsers.add_parser("si", help="shared intelligence: render a recorded decision",
+                                      description="Shared-intelligence tools.")
+    si_tools = si_parser.add_subparsers(title="tools", metavar="TOOL")
+    render = si_tools.add_parser(
+        "render", help="picture of one decision's policy grids from a recorded bag (thesis Fig. 4.2)",
+        description="Read /sinav/policy_grids (and the nearest /sinav/decision, odometry and costmap) from a "
+                    "bag recorded in ROS mode (si_experiment.launch record:=true, or any rosbag record of "
+                    "those topics) and draw every policy grid, the fused grid and the subgoal.")
+    render.add_argument("bag", help="ROS1 bag file")
+    render.add_argument("--time", type=float, help="seconds after the bag's start (default: the last decision)")
+    render.add_argument("--out", default="decision.png", help="PNG file to write")
+    render.set_defaults(handler=_render)
+    si_parser.set_defaults(handler=lambda args: si_parser.print_help() or 2)
+
     parser = subparsers.add_parser("experiment", help="experiments: si (shared intelligence, thesis Table 5.9)",
                                    description="Experiments that run the whole system in fast mode.")
     experiments = parser.add_subparsers(title="experiments", metavar="EXPERIMENT")
