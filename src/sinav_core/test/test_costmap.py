@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from sinav_core.costmap import (FREE, INSCRIBED, LETHAL, UNKNOWN, Costmap, Observation, occupancy_from_costs,
-                                sonar_reading)
+from sinav_core.costmap import (FREE, INSCRIBED, LETHAL, UNKNOWN, Costmap, CostmapParams, Observation,
+                                occupancy_from_costs, sonar_reading)
 
 
 def wall_scan(distance: float, beams: int = 361, fov: float = math.pi) -> Observation:
@@ -38,7 +38,7 @@ def test_lethal_inscribed_and_decay():
     # Distance between cell centres: the query's and the nearest lethal cell's.
     wall_x = costmap.cell_to_world(*costmap.world_to_cell(1.01, 0.0))[0]
     query_x = costmap.cell_to_world(*costmap.world_to_cell(0.65, 0.0))[0]
-    expected = math.floor(252 * math.exp(-5.0 * (wall_x - query_x - 0.275)))
+    expected = math.floor(252 * math.exp(-5.0 * (wall_x - query_x - CostmapParams.inscribed_radius)))
     assert beyond_inscribed == pytest.approx(expected, abs=3)
     assert costmap.cost_at(1.0 - 0.4, 0.0) < beyond_inscribed              # exponential decay
     assert costmap.cost_at(1.0 - 0.7, 0.0) == FREE                         # beyond the inflation radius

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from sinav_sim.robot import OdometryNoise, SimConfig
+from sinav_sim.robot import OdometryNoise, RobotParams, SimConfig
 from sinav_sim.simulator import Simulator, SimulatorError
 from sinav_sim.world import parse_world
 
@@ -91,7 +91,7 @@ def test_wall_collision_reported_at_place_and_time():
     hit = collisions[0]
     assert hit.obstacle == "east"
     assert hit.point[0] == pytest.approx(2.95, abs=0.03)     # wall face (3 - thickness/2)
-    assert hit.pose.x == pytest.approx(2.95 - 0.27, abs=0.03)
+    assert hit.pose.x == pytest.approx(2.95 - RobotParams.radius, abs=0.03)
     # 1 s ramp covers 0.5 m at the acceleration limit, then 1 m/s for the remaining 2.18 m.
     assert hit.time == pytest.approx(3.18, abs=0.06)
     assert sim.pose.x < 2.70, "the wall must stop the robot"

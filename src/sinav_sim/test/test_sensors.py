@@ -46,9 +46,9 @@ def test_scan_layout():
 
 def test_known_geometry_gives_expected_ranges():
     scan = sim_at((0, 0, 0)).laser_scan()
-    laser_x = 0.202
+    laser_x = LaserParams.mount_x
     assert scan.ranges[beam_for(scan, 0.0)] == pytest.approx(2.95 - laser_x, abs=1e-6)   # east wall face
-    # The beam towards the pole's centre from the laser at (0.202, 0): distance to centre minus radius.
+    # The beam towards the pole's centre from the laser at (laser_x, 0): distance to centre minus radius.
     bearing = math.atan2(2.0, -laser_x)
     expected = math.hypot(laser_x, 2.0) - 0.3
     assert scan.ranges[beam_for(scan, bearing)] == pytest.approx(expected, abs=0.01)
@@ -62,7 +62,7 @@ def test_rotated_box_corner_facing_robot():
     # Facing west, the crate rotated 45 deg shows its corner at x = -1.5 + 0.2*sqrt(2).
     scan = sim_at((0, 0, math.pi)).laser_scan()
     corner_x = -1.5 + 0.2 * math.sqrt(2)
-    assert scan.ranges[beam_for(scan, 0.0)] == pytest.approx(abs(corner_x - (-0.202)), abs=0.01)
+    assert scan.ranges[beam_for(scan, 0.0)] == pytest.approx(abs(corner_x - (-LaserParams.mount_x)), abs=0.01)
 
 
 def test_noise_is_gaussian_with_configured_std():
@@ -85,10 +85,10 @@ def test_moving_obstacle_appears_where_it_is():
     sim.advance(2.0)   # the cart is now at (1.5, 0.0), right in front of the robot
     assert sim.pose.x == pytest.approx(0.0, abs=1e-6)
     scan = sim.laser_scan()
-    ranges, owners = sim.scene.cast((0.202, 0.0), scan.angle_min, scan.angle_increment, 667, 10.0)
+    ranges, owners = sim.scene.cast((LaserParams.mount_x, 0.0), scan.angle_min, scan.angle_increment, 667, 10.0)
     b = beam_for(scan, 0.0)
     assert sim.scene.names[owners[b]] == "cart"
-    assert scan.ranges[b] == pytest.approx(1.5 - 0.25 - 0.202, abs=1e-3)
+    assert scan.ranges[b] == pytest.approx(1.5 - 0.25 - LaserParams.mount_x, abs=1e-3)
     sim.advance(2.0)   # gone again: back at (1.5, -1.0)... via the far end and back
     assert sim.laser_scan().ranges[b] == pytest.approx(2.748, abs=1e-3)
 

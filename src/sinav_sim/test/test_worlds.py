@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from sinav_sim.geometry import Scene
+from sinav_sim.robot import RobotParams
 from sinav_sim.simulator import Simulator
 from sinav_sim.world import WorldError, load_world, parse_world, shipped_worlds
 
@@ -24,7 +25,7 @@ def test_shipped_world_is_usable(name):
     world = load_world(name)
     sim = Simulator(world, seed=1)
     start = sim.pose
-    assert sim.scene.clearance(np.array([start[:2]]))[0][0] >= 0.27
+    assert sim.scene.clearance(np.array([start[:2]]))[0][0] >= RobotParams.radius
     assert world.is_dynamic == name.startswith("dynamic") or name == "si_experiment"
     # The start sits inside walls: (nearly) every laser beam hits something within 10 m.
     assert np.isfinite(sim.laser_scan().ranges).mean() > 0.9

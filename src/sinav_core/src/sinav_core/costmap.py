@@ -26,6 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from sinav_sim.se2 import wrap_angle
+
 __all__ = ["CostmapParams", "Observation", "Costmap", "LETHAL", "INSCRIBED", "UNKNOWN", "FREE",
            "SONAR_MARK_RANGE", "occupancy_from_costs", "sonar_reading"]
 
@@ -187,7 +189,7 @@ class Costmap:
         rel_y = self._cy[r0:r1, c0:c1] + np.float32(oy - obs.origin[1])
         distance = np.hypot(rel_x, rel_y)
         count = len(obs.ranges)
-        beam = np.rint(((np.arctan2(rel_y, rel_x) - obs.angle_min + math.pi) % (2 * math.pi) - math.pi)
+        beam = np.rint(wrap_angle(np.arctan2(rel_y, rel_x) - obs.angle_min)
                        / (obs.angle_increment if count > 1 else 1.0)).astype(int)
         in_fan = (beam >= 0) & (beam < count)
         reach = np.where(np.isfinite(obs.ranges), np.minimum(obs.ranges, clear_max), clear_max)

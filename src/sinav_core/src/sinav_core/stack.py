@@ -18,6 +18,7 @@ import numpy as np
 from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
 from sinav_core.planner import NavParams, NavStatus, Navigator
 from sinav_sim.robot import Pose2D
+from sinav_sim.se2 import path_length, relative
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan
 
 __all__ = ["NavOutcome", "NavStack", "laser_observation", "sonar_observations"]
@@ -41,13 +42,6 @@ def sonar_observations(sonar: SonarScan, pose: Pose2D, yaws, mount_radius: float
     return observations
 
 
-def _to_frame(origin: Pose2D, x: float, y: float, yaw: float) -> tuple[float, float, float]:
-    """(x, y, yaw) given in the parent frame, expressed in the frame whose pose is ``origin``."""
-    c, s = math.cos(origin.yaw), math.sin(origin.yaw)
-    dx, dy = x - origin.x, y - origin.y
-    return c * dx + s * dy, -s * dx + c * dy, yaw - origin.yaw
-
-
 @dataclass
 class NavOutcome:
     status: NavStatus
@@ -58,7 +52,7 @@ class NavOutcome:
 
     @property
     def path_length(self) -> float:
-        return float(np.hypot(*np.diff(self.trajectory[:, 1:], axis=0).T).sum()) if len(self.trajectory) > 1 else 0.0
+        return path_length(self.trajectory[:, 1:])
 
     @property
     def succeeded(self) -> bool:
@@ -89,7 +83,7 @@ class NavStack:
         self.update_costmap()
 
     def goal_in_odom(self, goal_map: tuple[float, float, float]) -> tuple[float, float, float]:
-        return _to_frame(self.sim.odom_origin, *goal_map)
+        return relative(self.sim.odom_origin, goal_map)
 
     def _sense(self, scan: LaserScan | None, sonar: SonarScan | None) -> None:
         """Turn fresh sensor data into costmap observations, posed at the current odometry."""

@@ -13,15 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sinav_sim.se2 import wrap_angle
 from sinav_sim.world import Box, Circle, World
 
 __all__ = ["Scene"]
 
 _TWO_PI = 2.0 * math.pi
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (angle + math.pi) % _TWO_PI - math.pi
 
 
 @dataclass
@@ -112,7 +109,7 @@ class Scene:
         # the origin is a back face: the box's front edges are always hit first.
         seg_far = (np.hypot(px + u_near * ex, py + u_near * ey) > max_range) | (px * ey - py * ex >= 0)
         a0 = np.arctan2(py, px)
-        turn = _wrap(np.arctan2(py + ey, px + ex) - a0)
+        turn = wrap_angle(np.arctan2(py + ey, px + ex) - a0)
         cx, cy, r = circ[:, 0] - ox, circ[:, 1] - oy, circ[:, 2]
         d = np.hypot(cx, cy)
         inside = d <= r

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sinav_sim.robot import Pose2D
+from sinav_sim.robot import LaserParams, Pose2D, RobotParams
 from sinav_sim.simulator import LaserScan
 from sinav_sim.world import Box, Circle, World
 
@@ -73,8 +73,8 @@ def render_world(world: World, out: str | Path, *, pose: Pose2D | None = None, s
     for i, (x, y) in enumerate(goals):
         ax.plot(x, y, marker="x", markersize=8, color="#2a5d9d", label="goals" if i == 0 else None)
     if pose is not None and scan is not None:
-        laser_x = pose.x + 0.202 * math.cos(pose.yaw)
-        laser_y = pose.y + 0.202 * math.sin(pose.yaw)
+        laser_x = pose.x + LaserParams.mount_x * math.cos(pose.yaw)
+        laser_y = pose.y + LaserParams.mount_x * math.sin(pose.yaw)
         angles = pose.yaw + scan.angle_min + scan.angle_increment * np.arange(len(scan.ranges))
         hit = np.isfinite(scan.ranges)
         xs = laser_x + scan.ranges[hit] * np.cos(angles[hit])
@@ -86,7 +86,7 @@ def render_world(world: World, out: str | Path, *, pose: Pose2D | None = None, s
         ax.plot(points[:, 0], points[:, 1], "-", linewidth=1.6, label=label, color=f"C{i}")
         ax.plot(points[-1, 0], points[-1, 1], "o", color=f"C{i}", markersize=4)
     if pose is not None:
-        ax.add_patch(CirclePatch((pose.x, pose.y), 0.27, facecolor="#3498db", edgecolor="#1b4f72", alpha=0.8,
+        ax.add_patch(CirclePatch((pose.x, pose.y), RobotParams.radius, facecolor="#3498db", edgecolor="#1b4f72", alpha=0.8,
                                  label="robot"))
         ax.annotate("", xy=(pose.x + 0.45 * math.cos(pose.yaw), pose.y + 0.45 * math.sin(pose.yaw)),
                     xytext=(pose.x, pose.y), arrowprops={"arrowstyle": "->", "color": "#1b4f72", "lw": 1.5})

@@ -18,8 +18,8 @@ Pose = Sequence[float]
 
 
 def wrap_angle(angle):
-    """``angle`` wrapped to [-pi, pi) (floats or arrays)."""
-    wrapped = (np.asarray(angle, dtype=float) + math.pi) % (2 * math.pi) - math.pi
+    """``angle`` wrapped to [-pi, pi) (floats or arrays; a float32 array stays float32)."""
+    wrapped = (np.asarray(angle) + math.pi) % (2 * math.pi) - math.pi
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
 
 
@@ -46,8 +46,11 @@ def inverse(a: Pose) -> tuple[float, float, float]:
 
 
 def relative(origin: Pose, pose: Pose) -> tuple[float, float, float]:
-    """``pose`` (given in the parent frame) expressed in the frame whose pose is ``origin``."""
-    return compose(inverse(origin), pose)
+    """``pose`` (given in the parent frame) expressed in the frame whose pose is ``origin``:
+    compose(inverse(origin), pose), with the offset taken first (fewer rounding steps)."""
+    c, s = math.cos(origin[2]), math.sin(origin[2])
+    dx, dy = pose[0] - origin[0], pose[1] - origin[1]
+    return c * dx + s * dy, -s * dx + c * dy, pose[2] - origin[2]
 
 
 def path_length(points) -> float:

@@ -19,6 +19,7 @@ import ode
 
 from sinav_sim.geometry import Scene
 from sinav_sim.robot import Pose2D, SimConfig
+from sinav_sim.se2 import wrap_angle, yaw_to_quaternion
 from sinav_sim.world import Box, Circle, World, load_world
 
 __all__ = ["CollisionEvent", "LaserScan", "SonarScan", "Tick", "Simulator", "SimulatorError"]
@@ -66,12 +67,10 @@ class Tick:
     sonar: SonarScan | None = None
 
 
-def _yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
-    return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
+def _ode_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    """ODE orders quaternions (w, x, y, z)."""
+    x, y, z, w = yaw_to_quaternion(yaw)
+    return w, x, y, z
 
 
 class Simulator:
@@ -164,7 +163,7 @@ class Simulator:
             raise SimulatorError(f"cannot teleport to ({pose.x:.2f}, {pose.y:.2f}): the footprint overlaps "
                                  f"'{self.scene.names[owner[0]]}'")
         self._body.setPosition((pose.x, pose.y, self.config.robot.height / 2))
-        self._body.setQuaternion(_yaw_quaternion(pose.yaw))
+        self._body.setQuaternion(_ode_quaternion(pose.yaw))
         self._body.setLinearVel((0.0, 0.0, 0.0))
         self._body.setAngularVel((0.0, 0.0, 0.0))
         self._velocity = (0.0, 0.0)
@@ -269,7 +268,7 @@ class Simulator:
     def _keep_planar(self) -> None:
         # Plane2DJoint does not stop numerical drift of the roll/pitch axes: re-project every tick.
         yaw = self.pose.yaw
-        self._body.setQuaternion(_yaw_quaternion(yaw))
+        self._body.setQuaternion(_ode_quaternion(yaw))
         self._body.setAngularVel((0.0, 0.0, self._body.getAngularVel()[2]))
         x, y, _ = self._body.getPosition()
         self._body.setPosition((x, y, self.config.robot.height / 2))
@@ -294,7 +293,7 @@ class Simulator:
         c, s = math.cos(previous.yaw), math.sin(previous.yaw)
         dx, dy = now.x - previous.x, now.y - previous.y
         forward, lateral = c * dx + s * dy, -s * dx + c * dy
-        turn = _wrap(now.yaw - previous.yaw)
+        turn = wrap_angle(now.yaw - previous.yaw)
         if noise.linear_std:
             scale = 1.0 + noise.linear_std * self.rng.standard_normal()
             forward, lateral = forward * scale, lateral * scale
@@ -303,7 +302,7 @@ class Simulator:
         turn += noise.yaw_drift * dt
         x, y, yaw = self.odom_pose
         c, s = math.cos(yaw), math.sin(yaw)
-        self.odom_pose = Pose2D(x + c * forward - s * lateral, y + s * forward + c * lateral, _wrap(yaw + turn))
+        self.odom_pose = Pose2D(x + c * forward - s * lateral, y + s * forward + c * lateral, wrap_angle(yaw + turn))
         self.odom_velocity = (forward / dt, turn / dt)
 
     # --- sensors ---------------------------------------------------------------------------------------

@@ -15,11 +15,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from sinav_core.preprocessing.state import L_MAX
+
 __all__ = ["shaping"]
 
 
 def shaping(goal_distance: float, cluster_distances: Sequence[float], attraction: float, repulsion: float,
-            k: float = 0.8, l_max: float = 2.0) -> float:
+            k: float = 0.8, l_max: float = L_MAX) -> float:
     """sh_t = -U_att - U_rep for the robot's distance to the goal and to each cluster (clipped to l_max)."""
     d_infl = 0.75 * l_max
     beta = repulsion if goal_distance > d_infl else repulsion / math.exp(4.0 * (d_infl - goal_distance))

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sinav_sim.se2 import path_length
+
 __all__ = ["STATIC_WEIGHT", "DYNAMIC_WEIGHT", "TrialRecord", "WorldMetrics", "world_metrics", "weighted_summary"]
 
 STATIC_WEIGHT = 1.0
@@ -37,8 +39,7 @@ class TrialRecord:
 
     @property
     def path_length(self) -> float:
-        steps = np.diff(np.asarray(self.trajectory, dtype=float).reshape(-1, 2), axis=0)
-        return float(np.hypot(steps[:, 0], steps[:, 1]).sum())
+        return path_length(np.asarray(self.trajectory, dtype=float).reshape(-1, 2))
 
 
 @dataclass(frozen=True)

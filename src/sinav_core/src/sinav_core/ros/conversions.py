@@ -5,30 +5,30 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from geometry_msgs.msg import Pose, Quaternion
+from geometry_msgs.msg import Pose, Quaternion, Transform
 from nav_msgs.msg import OccupancyGrid
 
 from sinav_core.costmap import Costmap, INSCRIBED, LETHAL, UNKNOWN
+from sinav_sim.se2 import quaternion_to_yaw, yaw_to_quaternion
 
-__all__ = ["yaw_of", "quaternion_of", "pose_xyyaw", "costmap_to_msg", "costmap_from_msg", "compose"]
+__all__ = ["yaw_of", "quaternion_of", "pose_xyyaw", "transform_xyyaw", "costmap_to_msg", "costmap_from_msg"]
 
 
 def yaw_of(q: Quaternion) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return quaternion_to_yaw(q.x, q.y, q.z, q.w)
 
 
 def quaternion_of(yaw: float) -> Quaternion:
-    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+    return Quaternion(*yaw_to_quaternion(yaw))
 
 
 def pose_xyyaw(pose: Pose) -> tuple[float, float, float]:
     return pose.position.x, pose.position.y, yaw_of(pose.orientation)
 
 
-def compose(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
-    """a (+) b: pose b given in frame a, expressed in a's parent frame."""
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], a[2] + b[2]
+def transform_xyyaw(transform: Transform) -> tuple[float, float, float]:
+    """A tf transform as the (x, y, yaw) pose of the child frame in the parent frame."""
+    return transform.translation.x, transform.translation.y, yaw_of(transform.rotation)
 
 
 def costmap_to_msg(costmap: Costmap, msg: OccupancyGrid) -> OccupancyGrid:

@@ -1,8 +1,8 @@
 """Local costmap node: /scan + /sonar_base + odom/tf -> /move_base/local_costmap/costmap.
 
-Parameters (private): ~update_rate (5.0 Hz), ~obstacle_range (3.0), ~raytrace_range (4.0),
-~inflation_radius (0.55), ~cost_scaling_factor (5.0), ~robot_radius (0.275), ~width (4.0),
-~resolution (0.025), ~odom_frame ("odom").
+Parameters (private; defaults from CostmapParams): ~update_rate [Hz], ~obstacle_range,
+~raytrace_range, ~inflation_radius, ~cost_scaling_factor, ~robot_radius (the inscribed radius),
+~width, ~resolution [m]; ~odom_frame ("odom").
 
 Sensor poses come from tf (odom -> the scan's / range's frame at its stamp), so the node works
 with any robot that publishes them. A RESET on /sinav/event (simulator reset or teleport) clears
@@ -22,22 +22,23 @@ from sensor_msgs.msg import LaserScan, Range
 from sinav_msgs.msg import Event
 
 from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
-from sinav_core.ros.conversions import costmap_to_msg, pose_xyyaw, yaw_of
+from sinav_core.ros.conversions import costmap_to_msg, pose_xyyaw, transform_xyyaw
 
 __all__ = ["CostmapNode", "main"]
 
 
 class CostmapNode:
     def __init__(self) -> None:
+        defaults = CostmapParams()
         self.params = CostmapParams(
-            width_m=float(rospy.get_param("~width", 4.0)),
-            resolution=float(rospy.get_param("~resolution", 0.025)),
-            obstacle_range=float(rospy.get_param("~obstacle_range", 3.0)),
-            raytrace_range=float(rospy.get_param("~raytrace_range", 4.0)),
-            inscribed_radius=float(rospy.get_param("~robot_radius", 0.275)),
-            inflation_radius=float(rospy.get_param("~inflation_radius", 0.55)),
-            cost_scaling_factor=float(rospy.get_param("~cost_scaling_factor", 5.0)),
-            update_rate=float(rospy.get_param("~update_rate", 5.0)))
+            width_m=float(rospy.get_param("~width", defaults.width_m)),
+            resolution=float(rospy.get_param("~resolution", defaults.resolution)),
+            obstacle_range=float(rospy.get_param("~obstacle_range", defaults.obstacle_range)),
+            raytrace_range=float(rospy.get_param("~raytrace_range", defaults.raytrace_range)),
+            inscribed_radius=float(rospy.get_param("~robot_radius", defaults.inscribed_radius)),
+            inflation_radius=float(rospy.get_param("~inflation_radius", defaults.inflation_radius)),
+            cost_scaling_factor=float(rospy.get_param("~cost_scaling_factor", defaults.cost_scaling_factor)),
+            update_rate=float(rospy.get_param("~update_rate", defaults.update_rate)))
         self.frame = rospy.get_param("~odom_frame", "odom")
         self.costmap = Costmap(self.params)
         self.lock = threading.Lock()
@@ -59,7 +60,7 @@ class CostmapNode:
         except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
             rospy.logwarn_throttle(5.0, f"costmap: no transform {self.frame} -> {frame}: {exc}")
             return None
-        return t.transform.translation.x, t.transform.translation.y, yaw_of(t.transform.rotation)
+        return transform_xyyaw(t.transform)
 
     def _on_scan(self, msg: LaserScan) -> None:
         pose = self._sensor_pose(msg.header.frame_id, msg.header.stamp)

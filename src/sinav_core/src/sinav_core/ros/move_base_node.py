@@ -26,7 +26,8 @@ from nav_msgs.msg import OccupancyGrid, Odometry, Path
 
 from sinav_core.costmap import Costmap
 from sinav_core.planner import NavParams, NavStatus, Navigator
-from sinav_core.ros.conversions import compose, costmap_from_msg, pose_xyyaw, quaternion_of, yaw_of
+from sinav_core.ros.conversions import costmap_from_msg, pose_xyyaw, quaternion_of, transform_xyyaw
+from sinav_sim.se2 import compose
 
 __all__ = ["MoveBaseNode", "main"]
 
@@ -89,8 +90,7 @@ class MoveBaseNode:
         except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
             rospy.logwarn(f"move_base: cannot transform goal from '{frame}' to '{self.frame}': {exc}")
             return None
-        transform = (t.transform.translation.x, t.transform.translation.y, yaw_of(t.transform.rotation))
-        return compose(transform, pose_xyyaw(target.pose))
+        return compose(transform_xyyaw(t.transform), pose_xyyaw(target.pose))
 
     def _on_goal(self) -> None:
         goal = self.server.accept_new_goal()
@@ -135,7 +135,7 @@ class MoveBaseNode:
         feedback.base_position.header.frame_id = self.frame
         try:
             t = self.tf_buffer.lookup_transform(self.goal_frame, self.frame, rospy.Time(0))
-            robot = compose((t.transform.translation.x, t.transform.translation.y, yaw_of(t.transform.rotation)), robot)
+            robot = compose(transform_xyyaw(t.transform), robot)
             feedback.base_position.header.frame_id = self.goal_frame
         except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException):
             pass

@@ -20,8 +20,9 @@ from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
 from sinav_msgs.msg import ObstacleCluster, ObstacleClusters
 
-from sinav_core.preprocessing import ClusterParams, PreprocessingError, ProbabilityGrid, find_clusters, rl_state
-from sinav_core.ros.conversions import compose, pose_xyyaw, yaw_of
+from sinav_core.preprocessing import L_MAX, ClusterParams, PreprocessingError, ProbabilityGrid, find_clusters, rl_state
+from sinav_core.ros.conversions import pose_xyyaw, transform_xyyaw
+from sinav_sim.se2 import compose
 
 __all__ = ["PreprocessingNode", "main"]
 
@@ -56,8 +57,7 @@ class PreprocessingNode:
         except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
             rospy.logwarn(f"preprocessing: dropped /sinav/goal: no transform {frame} -> {self.frame}: {exc}")
             return
-        x, y, _ = compose((t.transform.translation.x, t.transform.translation.y, yaw_of(t.transform.rotation)),
-                          pose_xyyaw(msg.pose))
+        x, y, _ = compose(transform_xyyaw(t.transform), pose_xyyaw(msg.pose))
         with self.lock:
             self.goal = (x, y)
 
@@ -82,7 +82,7 @@ class PreprocessingNode:
         out.header = msg.header
         out.clusters = [ObstacleCluster(closest_point=Point(x=c.closest_point[0], y=c.closest_point[1]),
                                         centroid=Point(x=c.centroid[0], y=c.centroid[1]), size=c.size,
-                                        distance=min(c.distance, 2.0)) for c in clusters]
+                                        distance=min(c.distance, L_MAX)) for c in clusters]
         self.publisher.publish(out)
 
 

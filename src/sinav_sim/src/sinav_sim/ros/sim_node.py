@@ -32,6 +32,7 @@ from sinav_msgs.srv import Reset, ResetResponse, Teleport, TeleportResponse
 from tf2_msgs.msg import TFMessage
 
 from sinav_sim.robot import LaserParams, OdometryNoise, Pose2D, SimConfig
+from sinav_sim.se2 import yaw_to_quaternion
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SimulatorError, SonarScan
 from sinav_sim.world import WorldError, load_world
 
@@ -39,7 +40,7 @@ __all__ = ["SimNode", "main"]
 
 
 def _quaternion(yaw: float) -> Quaternion:
-    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+    return Quaternion(*yaw_to_quaternion(yaw))
 
 
 def _transform(stamp: rospy.Time, parent: str, child: str, x: float, y: float, yaw: float) -> TransformStamped:
