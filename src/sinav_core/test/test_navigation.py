@@ -9,7 +9,7 @@ import pytest
 
 from sinav_core.planner import NavStatus
 from sinav_core.stack import NavStack
-from sinav_sim.reachability import ReachabilityMap
+from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.simulator import Simulator
 
 
@@ -39,7 +39,7 @@ def test_random_reachable_goals(world, trials):
     for trial in range(trials):
         start = sim.reset(seed=100 + trial)
         stack.reset_perception()
-        goal = ReachabilityMap(sim.world, start[:2]).sample_goal(start[:2], sim.world.goal, sim.rng, min_distance=1.0)
+        goal = sample_reachable_goal(sim.world, start, sim.rng, min_distance=1.0)
         outcome = stack.navigate(goal, timeout=60)
         assert not outcome.collisions
         successes += outcome.succeeded

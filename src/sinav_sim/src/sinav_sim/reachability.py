@@ -8,10 +8,10 @@ import numpy as np
 from scipy import ndimage
 
 from sinav_sim.geometry import Scene
-from sinav_sim.robot import Pose2D
+from sinav_sim.robot import Pose2D, RobotParams
 from sinav_sim.world import Region, World
 
-__all__ = ["ReachabilityMap"]
+__all__ = ["ReachabilityMap", "sample_reachable_goal"]
 
 
 class ReachabilityMap:
@@ -19,7 +19,7 @@ class ReachabilityMap:
     ``center``, split into connected components."""
 
     def __init__(self, world: World, center: tuple[float, float], half_width: float = 2.0,
-                 resolution: float = 0.05, radius: float = 0.27, margin: float = 0.1) -> None:
+                 resolution: float = 0.05, radius: float = RobotParams.radius, margin: float = 0.1) -> None:
         static = World(world.name, world.boxes, world.circles, (), world.start, world.goal)
         self.scene = Scene(static)
         self.resolution, self.clearance_needed = resolution, radius + margin
@@ -57,3 +57,10 @@ class ReachabilityMap:
             if np.hypot(x - start[0], y - start[1]) >= min_distance and self.reachable(start, (x, y)):
                 return Pose2D(x, y, yaw)
         raise ValueError(f"no reachable goal in {region} from {start} after {attempts} tries")
+
+
+def sample_reachable_goal(world: World, start: tuple[float, float], rng: np.random.Generator,
+                          min_distance: float = 0.5) -> Pose2D:
+    """A random goal in the world's goal region that the robot at ``start`` can drive to (within
+    the default map around it) and at least ``min_distance`` away."""
+    return ReachabilityMap(world, start[:2]).sample_goal(start[:2], world.goal, rng, min_distance=min_distance)

@@ -32,6 +32,7 @@ from sinav_core.paths import WORKSPACE_ROOT
 from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, build_state, find_clusters
 from sinav_core.preprocessing.clusters import ALGORITHMS, BOUNDARIES, describe_clusters, label_cells
 from sinav_sim.geometry import Scene
+from sinav_sim.seeding import pilot_map_seed
 from sinav_sim.world import load_world
 
 __all__ = ["DATASET", "make_dataset", "load_dataset", "bench_clusters", "bench_preprocess"]
@@ -52,7 +53,7 @@ def make_dataset(path: Path = DATASET, seed: int = 0, per_world: int = 3) -> Pat
         sim = Simulator(name, seed=seed)
         stack = NavStack(sim)
         for k in range(per_world):
-            start = sim.reset(seed=seed * 1000 + w * 10 + k)
+            start = sim.reset(seed=pilot_map_seed(seed, w, k))
             reach = ReachabilityMap(sim.world, start[:2], half_width=1.5)
             for _ in range(100):   # reachability knows static obstacles only; moving ones may stand there
                 try:

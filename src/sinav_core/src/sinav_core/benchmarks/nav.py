@@ -13,7 +13,8 @@ import numpy as np
 from tqdm import tqdm
 
 from sinav_core.stack import NavStack
-from sinav_sim.reachability import ReachabilityMap
+from sinav_sim.reachability import sample_reachable_goal
+from sinav_sim.seeding import nav_benchmark_seed
 from sinav_sim.simulator import Simulator
 
 __all__ = ["STATIC_WORLDS", "DYNAMIC_WORLDS", "bench_nav"]
@@ -36,10 +37,9 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
         stack = NavStack(sim, profile=True)
         outcomes = []
         for trial in range(trials):
-            trial_seed = seed * 100_000 + world_index * 1000 + trial
-            start = sim.reset(seed=trial_seed)
+            start = sim.reset(seed=nav_benchmark_seed(seed, world_index, trial))
             stack.reset_perception()
-            goal = ReachabilityMap(sim.world, start[:2]).sample_goal(start[:2], sim.world.goal, sim.rng, min_distance=1.0)
+            goal = sample_reachable_goal(sim.world, start, sim.rng, min_distance=1.0)
             outcome = stack.navigate(goal, timeout=timeout)
             outcomes.append(outcome)
             bar.update()

@@ -21,8 +21,9 @@ def _handle(args: argparse.Namespace) -> int:
     import numpy as np
 
     from sinav_core.stack import NavStack
-    from sinav_sim.reachability import ReachabilityMap
+    from sinav_sim.reachability import sample_reachable_goal
     from sinav_sim.render import render_world
+    from sinav_sim.se2 import path_length
     from sinav_sim.simulator import Simulator
 
     out = Path(args.out)
@@ -43,7 +44,7 @@ def _handle(args: argparse.Namespace) -> int:
     rows, trajectories, goals = [], [], []
     for index in range(args.goals):
         start = sim.pose
-        goal = ReachabilityMap(sim.world, start[:2]).sample_goal(start[:2], sim.world.goal, sim.rng, min_distance=1.0)
+        goal = sample_reachable_goal(sim.world, start, sim.rng, min_distance=1.0)
         if args.policy:
             result, reason, duration, trajectory, collisions = _drive_policy(env, agent, goal)
         else:
@@ -53,9 +54,8 @@ def _handle(args: argparse.Namespace) -> int:
         goals.append(goal[:2])
         trajectories.append((f"goal {index + 1}: {result}", trajectory))
         clearance = sim.scene.clearance(trajectory)[0] - sim.config.robot.radius
-        path = float(np.hypot(*np.diff(trajectory, axis=0).T).sum()) if len(trajectory) > 1 else 0.0
         rows.append({"goal": index + 1, "x": round(goal.x, 2), "y": round(goal.y, 2), "result": result,
-                     "reason": reason, "time_s": round(duration, 2), "path_m": round(path, 2),
+                     "reason": reason, "time_s": round(duration, 2), "path_m": round(path_length(trajectory), 2),
                      "min_clearance_m": round(float(clearance.min()), 3), "collisions": collisions})
         if collisions and args.policy:
             env.reset(seed=args.seed + index + 1, options={"sim_seed": args.seed + index + 1})

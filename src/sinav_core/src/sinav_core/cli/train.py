@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import logging
 from pathlib import Path
 
@@ -49,12 +50,13 @@ def _eval_policy(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from sinav_core.ddpg.policy import load_agent
-    from sinav_core.ddpg.rollout import evaluation_env, held_out_seed_base, run_episodes
+    from sinav_core.ddpg.rollout import evaluation_env, run_episodes
+    from sinav_sim.seeding import held_out_seed
 
     agent = load_agent(args.policy)
     env = evaluation_env(agent.config, world=args.world, seed=args.seed)
     with tqdm(total=args.episodes, desc="episodes", unit="ep") as bar:
-        stats = run_episodes(agent, env, args.episodes, seed_base=held_out_seed_base(args.seed), progress=bar)
+        stats = run_episodes(agent, env, args.episodes, seed_of=functools.partial(held_out_seed, args.seed), progress=bar)
     result = {"policy": str(args.policy), "world": args.world or agent.config.world, "seed": args.seed,
               **stats.as_dict()}
     print(json.dumps(result))

@@ -28,7 +28,7 @@ from sinav_core.planner import NavParams, NavStatus
 from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, find_clusters, rl_state
 from sinav_core.preprocessing.state import L_MAX
 from sinav_core.stack import NavStack
-from sinav_sim.reachability import ReachabilityMap
+from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.simulator import Simulator
 
 __all__ = ["SubgoalEnv", "SUBGOAL_NAV"]
@@ -99,8 +99,7 @@ class SubgoalEnv(gym.Env):
         elif self.config.unchecked_goals > 0 and self.sim.rng.random() < self.config.unchecked_goals:
             goal = self._unchecked_goal(start)
         else:
-            goal = ReachabilityMap(self.sim.world, start[:2]).sample_goal(start[:2], self.sim.world.goal,
-                                                                          self.sim.rng, min_distance=0.5)
+            goal = sample_reachable_goal(self.sim.world, start, self.sim.rng, min_distance=0.5)
         self.goal_map = (float(goal[0]), float(goal[1]))
         gx, gy, _ = self.stack.goal_in_odom((*self.goal_map, 0.0))
         self.goal_odom = (gx, gy)

@@ -1,29 +1,20 @@
 """Noise-free episodes of a policy in the training environment: the periodic evaluation during
-training (best-policy selection) and the issue's acceptance measure (office, 100 episodes with
-random reachable goals, no exploration noise)."""
+training (best-policy selection) and the acceptance measure (office, 100 episodes with random
+reachable goals, no exploration noise)."""
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from typing import NamedTuple, Protocol
 
 import numpy as np
 
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
+from sinav_sim.seeding import selection_seed
 
-__all__ = ["EpisodeStats", "EVAL_SEED_BASE", "Policy", "RandomPolicy", "evaluation_env", "held_out_seed_base",
-           "run_episodes"]
-
-#: Evaluation episodes use reset seeds EVAL_SEED_BASE + i: far from the training episodes' seeds
-#: (seed * 1_000_003 + episode), and the same for every evaluation, so scores compare.
-EVAL_SEED_BASE = 2**30
-
-
-def held_out_seed_base(seed: int) -> int:
-    """Seed base of held-out episodes (`sinav eval-policy --seed`): never the selection episodes
-    EVAL_SEED_BASE + i that pick the best actor during training."""
-    return EVAL_SEED_BASE + (seed + 1) * 100_003
+__all__ = ["EpisodeStats", "Policy", "RandomPolicy", "evaluation_env", "run_episodes"]
 
 
 def evaluation_env(config: AgentConfig, world: str | None = None, seed: int = 0) -> SubgoalEnv:
@@ -63,12 +54,13 @@ class EpisodeStats(NamedTuple):
         return {k: round(v, 4) if isinstance(v, float) else v for k, v in self._asdict().items()}
 
 
-def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_base: int = EVAL_SEED_BASE,
+def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_of: Callable[[int], int] = selection_seed,
                  progress=None) -> EpisodeStats:
-    """``episodes`` episodes with the deterministic policy, reset seeds ``seed_base + i``."""
+    """``episodes`` episodes with the deterministic policy, reset seeds ``seed_of(i)`` (default:
+    the selection episodes)."""
     goals, collisions, steps, rewards = [], [], [], []
     for i in range(episodes):
-        state, _ = env.reset(seed=seed_base + i)
+        state, _ = env.reset(seed=seed_of(i))
         total, done = 0.0, False
         while not done:
             state, reward, terminated, truncated, info = env.step(agent.act(state, explore=False))

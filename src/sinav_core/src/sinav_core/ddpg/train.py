@@ -35,6 +35,7 @@ from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
 from sinav_core.ddpg.policy import atomic_save, save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, run_episodes
+from sinav_sim.seeding import episode_seed
 
 __all__ = ["TrainArgs", "CSV_FIELDS", "EVAL_FIELDS", "train", "save_checkpoint", "load_checkpoint"]
 
@@ -139,7 +140,7 @@ def train(config: AgentConfig, args: TrainArgs) -> Path:
         try:
             for episode in bar:
                 wall = time.perf_counter()
-                state, _ = env.reset(seed=args.seed * 1_000_003 + episode)
+                state, _ = env.reset(seed=episode_seed(args.seed, episode))
                 agent.noise.reset()
                 total, qs, losses, done = 0.0, [], [], False
                 while not done:

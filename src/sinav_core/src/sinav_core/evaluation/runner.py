@@ -18,10 +18,10 @@ import numpy as np
 from tqdm import tqdm
 
 from sinav_core.evaluation.metrics import TrialRecord
+from sinav_sim.seeding import trial_seed
 
 __all__ = ["AgentSpec", "TrialSpec", "run_trial", "run_trials"]
 
-GOAL_TOLERANCE = 0.2         # [m], as for training
 PLANNER_TIMEOUT = 120.0      # [s] simulated, for the planner baseline
 CLEARANCE_PERIOD = 0.2       # [s] between ground-truth clearance samples along a trajectory
 
@@ -47,10 +47,6 @@ class TrialSpec:
     @property
     def key(self) -> str:
         return f"{self.agent.name}|{self.world}|{self.trial}"
-
-
-def _trial_seed(seed: int, world: str, trial: int) -> int:
-    return (seed * 1_000_003 + sum(map(ord, world)) * 7919 + trial) % 2**31
 
 
 def _goal(world, start, seed: int) -> tuple[tuple[float, float], bool]:
@@ -84,7 +80,7 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
     from sinav_core.stack import NavStack
     from sinav_sim.simulator import Simulator
 
-    seed = _trial_seed(spec.seed, spec.world, spec.trial)
+    seed = trial_seed(spec.seed, spec.world, spec.trial)
     if spec.agent.kind == "planner":
         sim = Simulator(spec.world, seed=seed)
         start = sim.reset(seed=seed)
@@ -114,7 +110,8 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
             done = terminated or truncated
         trajectory = np.array(env.trajectory)
     end = trajectory[-1, 1:]
-    reached = bool(np.hypot(end[0] - goal[0], end[1] - goal[1]) <= GOAL_TOLERANCE) and not collided
+    # Every agent, the planner too, is judged by the training's goal criterion.
+    reached = bool(np.hypot(end[0] - goal[0], end[1] - goal[1]) <= AgentConfig.goal_tolerance) and not collided
     return TrialRecord(spec.world, spec.trial, goal, feasible, reached, collided,
                        float(trajectory[-1, 0] - trajectory[0, 0]), trajectory[:, 1:], _clearance(sim, trajectory))
 

@@ -36,7 +36,8 @@ from sinav_core.ddpg.episode import outcome, state_shaping
 from sinav_core.ddpg.policy import load_agent
 from sinav_core.ddpg.train import CSV_FIELDS, save_checkpoint
 from sinav_core.ros.conversions import costmap_from_msg, pose_xyyaw, quaternion_of
-from sinav_sim.reachability import ReachabilityMap
+from sinav_sim.reachability import sample_reachable_goal
+from sinav_sim.seeding import episode_seed
 from sinav_sim.world import load_world
 
 __all__ = ["DDPGNode", "main"]
@@ -122,12 +123,12 @@ class DDPGNode:
 
     def _start_episode(self, episode: int) -> ObstacleClusters:
         self.move_base.cancel_all_goals()
-        self.reset_service(seed=self.seed * 1_000_003 + episode)
+        self.reset_service(seed=episode_seed(self.seed, episode))
         rospy.sleep(0.5)
         with self.lock:
             self.collided = False
             start = self.truth
-        goal = ReachabilityMap(self.world, start[:2]).sample_goal(start[:2], self.world.goal, self.rng, min_distance=0.5)
+        goal = sample_reachable_goal(self.world, start, self.rng, min_distance=0.5)
         msg = PoseStamped()
         msg.header.stamp, msg.header.frame_id = rospy.Time.now(), "map"
         msg.pose.position.x, msg.pose.position.y = goal.x, goal.y

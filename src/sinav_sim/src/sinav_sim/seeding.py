@@ -1,0 +1,57 @@
+"""Every seed sinav derives from a user's ``--seed``, one named function per stream.
+
+A run's seed fans out into reset seeds: training episodes, the noise-free evaluation episodes that
+select the best actor, held-out evaluation episodes, the trials of the evaluation grid and the
+benchmarks' trials. Each stream is one function here, so no two places derive the same stream
+differently and the streams that must not overlap are checked together (test_seeding.py).
+
+The formulas are plain integer arithmetic and are kept exactly as they are: the shipped policy,
+the training logs and the evaluation tables in docs/ were produced with these seeds, and a re-run
+reproduces them only if the seeds stay the same. A new stream should derive its seed with
+:class:`numpy.random.SeedSequence` (e.g. ``SeedSequence([seed, stream, index])``) instead of
+inventing another formula.
+"""
+
+from __future__ import annotations
+
+__all__ = ["SELECTION_SEED_BASE", "episode_seed", "held_out_seed", "nav_benchmark_seed", "pilot_map_seed",
+           "selection_seed", "trial_seed"]
+
+#: First reset seed of the selection episodes: training episode seeds stay below it for any
+#: ``--seed`` under ~1000, so training never sees an evaluation episode.
+SELECTION_SEED_BASE = 2**30
+
+
+def episode_seed(seed: int, episode: int) -> int:
+    """Reset seed of training episode ``episode`` of a run with ``seed`` (a function of both, so a
+    resumed run replays exactly the episodes an uninterrupted one would have)."""
+    return seed * 1_000_003 + episode
+
+
+def selection_seed(episode: int) -> int:
+    """Reset seed of evaluation episode ``episode`` of the best-actor selection during training:
+    the same for every run and every evaluation, so their scores compare."""
+    return SELECTION_SEED_BASE + episode
+
+
+def held_out_seed(seed: int, episode: int) -> int:
+    """Reset seed of held-out evaluation episode ``episode`` (``sinav eval-policy --seed``): apart
+    from the selection episodes (fewer than 100 003 of them) and from other held-out seeds."""
+    return SELECTION_SEED_BASE + (seed + 1) * 100_003 + episode
+
+
+def trial_seed(seed: int, world: str, trial: int) -> int:
+    """Seed of trial ``trial`` in ``world`` of the evaluation grid (``sinav evaluate --seed``): the
+    start pose, goal and sensor noise of the trial, the same for every agent."""
+    return (seed * 1_000_003 + sum(map(ord, world)) * 7919 + trial) % 2**31
+
+
+def nav_benchmark_seed(seed: int, world_index: int, trial: int) -> int:
+    """Reset seed of trial ``trial`` in the ``world_index``-th world of ``sinav bench nav``."""
+    return seed * 100_000 + world_index * 1000 + trial
+
+
+def pilot_map_seed(seed: int, world_index: int, index: int) -> int:
+    """Reset seed of the ``index``-th costmap in the ``world_index``-th world of the clustering
+    pilot dataset (``sinav bench clusters --make-dataset``)."""
+    return seed * 1000 + world_index * 10 + index
