@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from sinav_core.benchmarks.clusters import DATASET, bench_preprocess, load_dataset, make_dataset, quality
 from sinav_core.preprocessing import ClusterParams
@@ -18,11 +19,18 @@ def test_dataset_is_repeatable(tmp_path):
 
 
 def test_quality_against_ground_truth():
-    entry = load_dataset()[3]                      # static_1
-    perfect = quality(entry, ClusterParams(algorithm="dbscan", threshold=0.95))
-    assert perfect["objects"] >= 2
-    assert perfect["closest_error_m"] >= 0.0
-    assert perfect["merged"] <= perfect["objects"]
+    entry = load_dataset()[3]                      # static_1: three obstacles in view
+    good = quality(entry, ClusterParams(algorithm="dbscan", threshold=0.95))
+    assert (good["objects"], good["merged"], good["split"]) == (3, 0, 0)
+    assert good["closest_error_m"] == pytest.approx(0.0, abs=0.01)
+    # Broken clusterings must score badly: one cluster for everything (5 m BIRCH subclusters)
+    # merges every object and reports the far ones at the nearest one's distance; a tiny DBSCAN
+    # neighbourhood splits the objects into fragments.
+    lumped = quality(entry, ClusterParams(algorithm="birch", birch_threshold=5.0))
+    assert lumped["merged"] == 3 and lumped["closest_error_m"] > 0.3
+    fragmented = quality(entry, ClusterParams(algorithm="dbscan", threshold=0.95, dbscan_eps=0.03,
+                                              dbscan_min_samples=1))
+    assert fragmented["split"] > 10
 
 
 def test_bench_preprocess_figures():

@@ -72,15 +72,27 @@ def test_buffer_masks_and_sampling():
 
 
 def test_terminal_transitions_do_not_bootstrap():
-    agent = DDPG(TINY, seed=0)
-    states = torch.zeros(2, 14)
+    """update()'s critic loss is against r for a terminal transition and against
+    r + discount * Q'(s', mu'(s')) (the agent's own target networks) for any other."""
     from sinav_core.ddpg import Batch
 
-    batch = Batch(states, torch.zeros(2, 2), torch.tensor([1.0, 1.0]), states, torch.tensor([0.0, 1.0]))
-    with torch.no_grad():
-        next_q = agent.critic_target(states, agent.actor_target(states))
-    target = batch.rewards + TINY.discount * batch.not_terminated * next_q
-    assert target[0] == pytest.approx(1.0) and target[1] == pytest.approx(1.0 + 0.99 * float(next_q[1]))
+    generator = torch.Generator().manual_seed(0)
+    states, next_states = torch.randn(2, 14, generator=generator), torch.randn(2, 14, generator=generator)
+    actions, rewards = torch.full((2, 2), 0.1), torch.tensor([1.0, -2.0])
+
+    def critic_loss_and_expected(not_terminated: torch.Tensor) -> tuple[float, float]:
+        agent = DDPG(TINY, seed=0)
+        with torch.no_grad():
+            # A fresh critic outputs ~0; lift the target critic so that bootstrapping is visible.
+            [m for m in agent.critic_target.modules() if isinstance(m, torch.nn.Linear)][-1].bias.fill_(3.0)
+            q = agent.critic(states, actions)
+            bootstrap = TINY.discount * agent.critic_target(next_states, agent.actor_target(next_states))
+        expected = float(((q - (rewards + not_terminated * bootstrap)) ** 2).mean())
+        return agent.update(Batch(states, actions, rewards, next_states, not_terminated)).critic_loss, expected
+
+    for not_terminated in (torch.tensor([0.0, 0.0]), torch.tensor([0.0, 1.0]), torch.tensor([1.0, 1.0])):
+        loss, expected = critic_loss_and_expected(not_terminated)
+        assert loss == pytest.approx(expected, rel=1e-5)
 
 
 def test_td3_twin_critic_target_is_the_minimum_and_actor_is_delayed():
@@ -273,11 +285,14 @@ def test_bench_ddpg_and_training_cli(tmp_path, capsys):
     scores = json.loads(capsys.readouterr().out)
     assert scores["episodes"] == 2 and 0 <= scores["goal_rate"] <= 1 and scores["world"] == "static_1"
     demo = tmp_path / "demo"
-    assert main(["demo", "--policy", str(tmp_path / "policy.pt"), "--goals", "1", "--out", str(demo)]) in (0, 1)
-    assert (demo / "trajectory.png").is_file() and (demo / "demo.csv").read_text().count("\n") == 2
+    # The two-episode policy does not reach the goal in its three actions (deterministic): exit 1.
+    assert main(["demo", "--policy", str(tmp_path / "policy.pt"), "--goals", "1", "--out", str(demo)]) == 1
+    rows = list(csv.DictReader((demo / "demo.csv").open()))
+    assert len(rows) == 1 and rows[0]["result"] == "action limit" and (demo / "trajectory.png").is_file()
     assert all((out / name).read_bytes().startswith(b"\x89PNG") for name in ("reward.png", "q.png", "ratios.png"))
 
 
+@pytest.mark.slow
 def test_short_training_beats_random_policy(tmp_path):
     """A short TD3 training with small networks in an easy world (an empty room) reaches clearly
     more goals than uniform random subgoals on the same evaluation episodes."""

@@ -59,7 +59,7 @@ def test_goal_inside_obstacle_is_aborted_quickly_with_reason(static_1):
 def test_unreachable_goal_outside_walls_is_aborted(static_1):
     outcome = static_1.navigate((0.0, 4.6, 0.0), timeout=60)         # beyond the north wall
     assert outcome.status is NavStatus.ABORTED
-    assert outcome.reason
+    assert outcome.reason == f"no path to the goal for {static_1.navigator.params.planner_patience:.1f} s"
 
 
 def test_new_goal_preempts_without_stopping(static_1):
