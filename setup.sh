@@ -35,7 +35,7 @@ logs="$root/logs"
 build_stamp="$root/devel/.sinav-built"
 pip_stamp="$venv/.sinav-requirements.sha256"
 
-# --- 1. Debian packages (DESIGN.md §2) ------------------------------------------------------------
+# --- 1. Debian packages (docs/design.md, Workspace and runtime) ----------------------------------
 apt_packages=(
   ros-core python3-rospy python3-rosbag python3-actionlib python3-rostest python3-tf2-ros
   python3-genpy python3-genmsg python3-rosmsg rosbash catkin ros-message-generation

@@ -1,4 +1,4 @@
-# Thesis Table 5.1, agent 9 (DESIGN.md §7). Fixed hyperparameters are the defaults
+# Thesis Table 5.1, agent 9. Fixed hyperparameters are the defaults
 # of sinav_core.ddpg.AgentConfig: batch 64, buffer 50000, discount 0.99, tau 0.001, Adam 1e-3,
 # OU noise sigma 0.008 / theta 0.15, 70 actions per episode, 1250 episodes.
 name: table5_1_agent9

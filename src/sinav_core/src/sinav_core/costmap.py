@@ -1,4 +1,4 @@
-"""A rolling local costmap from laser and sonar, with costmap_2d's semantics (DESIGN.md §5).
+"""A rolling local costmap from laser and sonar, with costmap_2d's semantics (docs/design.md).
 
 The window is aligned with the odom axes and centred on the robot (costmap_2d's ``rolling_window``):
 its origin snaps to whole cells, so rolling shifts the grid by whole cells and never resamples it.

@@ -1,4 +1,4 @@
-"""The TIAGo (PMB2) base and its sensors, as numbers (DESIGN.md §3)."""
+"""The TIAGo (PMB2) base and its sensors, as numbers (docs/design.md "Simulator")."""
 
 from __future__ import annotations
 

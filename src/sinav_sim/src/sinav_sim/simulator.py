@@ -25,7 +25,7 @@ from sinav_sim.world import Box, Circle, World, load_world
 __all__ = ["CollisionEvent", "LaserScan", "SonarScan", "Tick", "Simulator", "SimulatorError"]
 
 # pyode's joint parameter constants from ParamFMax on are off by 2 against libode 0.16
-# (dParamLoVel and dParamHiVel were inserted): the right number for FMax is 5 (DESIGN.md §2).
+# (dParamLoVel and dParamHiVel were inserted): the right number for FMax is 5 (docs/design.md).
 _PARAM_VEL = ode.ParamVel
 _PARAM_FMAX = 5
 _OBSTACLE_HEIGHT = 1.0

@@ -1,4 +1,4 @@
-"""Worlds as data: YAML files with a validated schema (DESIGN.md §8).
+"""Worlds as data: YAML files with a validated schema (docs/design.md "Simulator").
 
 A world file looks like::
 

@@ -1,8 +1,8 @@
 """A rosbags typestore that knows every message type sinav records.
 
 rosbags' ROS1_NOETIC store lacks ``tf2_msgs``, ``move_base_msgs`` and of course ``sinav_msgs``
-(DESIGN.md §2); they are registered here from the same .msg files catkin generates genpy code from,
-so definitions and md5 sums agree with what rospy publishes.
+(docs/design.md, "Workspace and runtime"); they are registered here from the same .msg files
+catkin generates genpy code from, so definitions and md5 sums agree with what rospy publishes.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The ``sinav`` command line: one entry point, one subcommand per job (DESIGN.md §12).
+"""The ``sinav`` command line: one entry point, one subcommand per job (listed in README.md).
 
 Each subcommand lives in its own module with a ``register(subparsers)`` function that adds its
 parser and sets ``handler``; heavy imports (torch, ODE) happen inside the handlers so that

@@ -2,7 +2,7 @@
 
 The shipped DDPG policy (improved agent 4) chooses subgoals for the planner through a sequence of
 random reachable goals in a world (``--planner``: the planner alone), with a metrics table and a
-trajectory picture. The shared-intelligence demo replaces it when the fusion issue lands.
+trajectory picture.
 """
 
 from __future__ import annotations

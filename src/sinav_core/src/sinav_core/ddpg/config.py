@@ -1,5 +1,6 @@
 """Agent configuration: one typed dataclass, loadable from YAML (the 13 thesis agents ship as files
-in sinav_core/config/agents/). Field comments document the meaning; DESIGN.md §7 the values."""
+in sinav_core/config/agents/). Field comments document the meaning; the defaults are the thesis'
+plain DDPG."""
 
 from __future__ import annotations
 

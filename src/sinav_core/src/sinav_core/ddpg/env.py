@@ -1,6 +1,6 @@
 """The training environment (Gymnasium API): one action = one subgoal offset for the planner.
 
-Fast mode: simulator + costmap + navigator + pre-processing in one process (DESIGN.md §7).
+Fast mode: simulator + costmap + navigator + pre-processing in one process (docs/design.md "DDPG").
 An episode starts the robot at a random free pose of the world's start region with a random goal
 reachable inside the local window (0.5..2 m away) — or, for the config's ``unchecked_goals`` share
 of episodes, a goal as the tests draw them, which may lie on or behind an obstacle. Each step sends

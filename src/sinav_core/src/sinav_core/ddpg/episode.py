@@ -1,4 +1,4 @@
-"""Episode rules shared by the fast-mode environment and the live ROS node (DESIGN.md §7)."""
+"""Episode rules shared by the fast-mode environment and the live ROS node (docs/design.md "DDPG")."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Actor and critic networks (thesis §4.2.3, DESIGN.md §7).
+"""Actor and critic networks (thesis §4.2.3, docs/design.md "DDPG").
 
 Hidden layers: Linear (He-normal init, zero bias) -> optional BatchNorm1d -> ReLU. The output layers
 start small (uniform ±3e-3, as in Lillicrap et al. 2016) so that the initial policy and Q are near

@@ -1,4 +1,4 @@
-"""The artificial-potential-field reward (thesis eqs. 4.14-4.18, DESIGN.md §7).
+"""The artificial-potential-field reward (thesis eqs. 4.14-4.18).
 
     U_att = alpha * ||p_g - p_r||
     U_rep = beta * sum_i ( 1 / (k + l_i) - 1 / (k + l_max) )     over the clusters of the state

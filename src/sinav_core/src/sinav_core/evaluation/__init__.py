@@ -1,4 +1,4 @@
-"""Evaluation (thesis §5.3, DESIGN.md §10): trial records, the GA/SA/APL/MD/AT metrics and the
+"""Evaluation (thesis §5.3; docs/design.md): trial records, the GA/SA/APL/MD/AT metrics and the
 weighted summary of Table 5.8."""
 
 from sinav_core.evaluation.metrics import (DYNAMIC_WEIGHT, STATIC_WEIGHT, TrialRecord, WorldMetrics, world_metrics,

@@ -1,4 +1,4 @@
-"""The thesis' metrics, defined once (DESIGN.md §10):
+"""The thesis' metrics, defined once (docs/evaluation.md):
 
 - GA  (goal achievement)  = trials whose goal was reached / trials            [%]
   (also over feasible goals only: test goals may lie on obstacles on purpose)

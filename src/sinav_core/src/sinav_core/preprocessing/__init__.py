@@ -1,4 +1,4 @@
-"""Pre-processing (DESIGN.md §6, thesis §4.2.2): costmap -> occupied cells -> clusters -> closest
+"""Pre-processing (thesis §4.2.2; docs/design.md): costmap -> occupied cells -> clusters -> closest
 point per cluster -> RL state."""
 
 from sinav_core.preprocessing.clusters import Cluster, ClusterParams, find_clusters

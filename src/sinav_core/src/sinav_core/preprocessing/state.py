@@ -1,4 +1,5 @@
-"""The RL state (DESIGN.md §6): goal offset, then the N = 6 nearest clusters, nearest first.
+"""The RL state (docs/design.md, "Pre-processing"): goal offset, then the N = 6 nearest clusters,
+nearest first.
 
 - 8 elements: (dx_goal, dy_goal, l_1 .. l_6), l_i = distance to cluster i's closest point;
 - 14 elements: (dx_goal, dy_goal, dx_1 .. dx_6, dy_1 .. dy_6).
