@@ -19,7 +19,7 @@ import ode
 
 from sinav_sim.geometry import Scene
 from sinav_sim.robot import Pose2D, SimConfig
-from sinav_sim.se2 import wrap_angle, yaw_to_quaternion
+from sinav_sim.se2 import compose, relative, wrap_angle, yaw_to_quaternion
 from sinav_sim.world import Box, Circle, World, load_world
 
 __all__ = ["CollisionEvent", "LaserScan", "SonarScan", "Tick", "Simulator", "SimulatorError"]
@@ -289,20 +289,16 @@ class Simulator:
         """Wheel odometry: the tick's true displacement in the body frame (what encoders measure),
         with relative noise and yaw drift, composed onto the odometry pose."""
         noise = self.config.odometry
-        now = self.pose
-        c, s = math.cos(previous.yaw), math.sin(previous.yaw)
-        dx, dy = now.x - previous.x, now.y - previous.y
-        forward, lateral = c * dx + s * dy, -s * dx + c * dy
-        turn = wrap_angle(now.yaw - previous.yaw)
+        forward, lateral, turn = relative(previous, self.pose)
+        turn = wrap_angle(turn)
         if noise.linear_std:
             scale = 1.0 + noise.linear_std * self.rng.standard_normal()
             forward, lateral = forward * scale, lateral * scale
         if noise.angular_std:
             turn *= 1.0 + noise.angular_std * self.rng.standard_normal()
         turn += noise.yaw_drift * dt
-        x, y, yaw = self.odom_pose
-        c, s = math.cos(yaw), math.sin(yaw)
-        self.odom_pose = Pose2D(x + c * forward - s * lateral, y + s * forward + c * lateral, wrap_angle(yaw + turn))
+        x, y, yaw = compose(self.odom_pose, (forward, lateral, turn))
+        self.odom_pose = Pose2D(x, y, wrap_angle(yaw))
         self.odom_velocity = (forward / dt, turn / dt)
 
     # --- sensors ---------------------------------------------------------------------------------------
