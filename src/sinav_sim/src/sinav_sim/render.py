@@ -86,8 +86,8 @@ def render_world(world: World, out: str | Path, *, pose: Pose2D | None = None, s
         ax.plot(points[:, 0], points[:, 1], "-", linewidth=1.6, label=label, color=f"C{i}")
         ax.plot(points[-1, 0], points[-1, 1], "o", color=f"C{i}", markersize=4)
     if pose is not None:
-        ax.add_patch(CirclePatch((pose.x, pose.y), RobotParams.radius, facecolor="#3498db", edgecolor="#1b4f72", alpha=0.8,
-                                 label="robot"))
+        ax.add_patch(CirclePatch((pose.x, pose.y), RobotParams.radius, facecolor="#3498db", edgecolor="#1b4f72",
+                                 alpha=0.8, label="robot"))
         ax.annotate("", xy=(pose.x + 0.45 * math.cos(pose.yaw), pose.y + 0.45 * math.sin(pose.yaw)),
                     xytext=(pose.x, pose.y), arrowprops={"arrowstyle": "->", "color": "#1b4f72", "lw": 1.5})
     ax.set_xlim(xmin - 0.3, xmax + 0.3)

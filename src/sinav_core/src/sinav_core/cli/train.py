@@ -56,7 +56,8 @@ def _eval_policy(args: argparse.Namespace) -> int:
     agent = load_agent(args.policy)
     env = evaluation_env(agent.config, world=args.world, seed=args.seed)
     with tqdm(total=args.episodes, desc="episodes", unit="ep") as bar:
-        stats = run_episodes(agent, env, args.episodes, seed_of=functools.partial(held_out_seed, args.seed), progress=bar)
+        stats = run_episodes(agent, env, args.episodes, seed_of=functools.partial(held_out_seed, args.seed),
+                             progress=bar)
     result = {"policy": str(args.policy), "world": args.world or agent.config.world, "seed": args.seed,
               **stats.as_dict()}
     print(json.dumps(result))
