@@ -9,7 +9,7 @@ import pytest
 
 from sinav_core.planner import NavStatus
 from sinav_core.stack import NavStack
-from sinav_sim.reachability import ReachabilityMap
+from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.simulator import Simulator
 
 
@@ -39,7 +39,7 @@ def test_random_reachable_goals(world, trials):
     for trial in range(trials):
         start = sim.reset(seed=100 + trial)
         stack.reset_perception()
-        goal = ReachabilityMap(sim.world, start[:2]).sample_goal(start[:2], sim.world.goal, sim.rng, min_distance=1.0)
+        goal = sample_reachable_goal(sim.world, start, sim.rng, min_distance=1.0)
         outcome = stack.navigate(goal, timeout=60)
         assert not outcome.collisions
         successes += outcome.succeeded
@@ -59,7 +59,7 @@ def test_goal_inside_obstacle_is_aborted_quickly_with_reason(static_1):
 def test_unreachable_goal_outside_walls_is_aborted(static_1):
     outcome = static_1.navigate((0.0, 4.6, 0.0), timeout=60)         # beyond the north wall
     assert outcome.status is NavStatus.ABORTED
-    assert outcome.reason
+    assert outcome.reason == f"no path to the goal for {static_1.navigator.params.planner_patience:.1f} s"
 
 
 def test_new_goal_preempts_without_stopping(static_1):

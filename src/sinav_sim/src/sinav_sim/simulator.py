@@ -19,12 +19,13 @@ import ode
 
 from sinav_sim.geometry import Scene
 from sinav_sim.robot import Pose2D, SimConfig
+from sinav_sim.se2 import compose, relative, wrap_angle, yaw_to_quaternion
 from sinav_sim.world import Box, Circle, World, load_world
 
 __all__ = ["CollisionEvent", "LaserScan", "SonarScan", "Tick", "Simulator", "SimulatorError"]
 
 # pyode's joint parameter constants from ParamFMax on are off by 2 against libode 0.16
-# (dParamLoVel and dParamHiVel were inserted): the right number for FMax is 5 (DESIGN.md §2).
+# (dParamLoVel and dParamHiVel were inserted): the right number for FMax is 5 (docs/design.md).
 _PARAM_VEL = ode.ParamVel
 _PARAM_FMAX = 5
 _OBSTACLE_HEIGHT = 1.0
@@ -66,12 +67,10 @@ class Tick:
     sonar: SonarScan | None = None
 
 
-def _yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
-    return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
+def _ode_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    """ODE orders quaternions (w, x, y, z)."""
+    x, y, z, w = yaw_to_quaternion(yaw)
+    return w, x, y, z
 
 
 class Simulator:
@@ -164,7 +163,7 @@ class Simulator:
             raise SimulatorError(f"cannot teleport to ({pose.x:.2f}, {pose.y:.2f}): the footprint overlaps "
                                  f"'{self.scene.names[owner[0]]}'")
         self._body.setPosition((pose.x, pose.y, self.config.robot.height / 2))
-        self._body.setQuaternion(_yaw_quaternion(pose.yaw))
+        self._body.setQuaternion(_ode_quaternion(pose.yaw))
         self._body.setLinearVel((0.0, 0.0, 0.0))
         self._body.setAngularVel((0.0, 0.0, 0.0))
         self._velocity = (0.0, 0.0)
@@ -269,7 +268,7 @@ class Simulator:
     def _keep_planar(self) -> None:
         # Plane2DJoint does not stop numerical drift of the roll/pitch axes: re-project every tick.
         yaw = self.pose.yaw
-        self._body.setQuaternion(_yaw_quaternion(yaw))
+        self._body.setQuaternion(_ode_quaternion(yaw))
         self._body.setAngularVel((0.0, 0.0, self._body.getAngularVel()[2]))
         x, y, _ = self._body.getPosition()
         self._body.setPosition((x, y, self.config.robot.height / 2))
@@ -290,20 +289,16 @@ class Simulator:
         """Wheel odometry: the tick's true displacement in the body frame (what encoders measure),
         with relative noise and yaw drift, composed onto the odometry pose."""
         noise = self.config.odometry
-        now = self.pose
-        c, s = math.cos(previous.yaw), math.sin(previous.yaw)
-        dx, dy = now.x - previous.x, now.y - previous.y
-        forward, lateral = c * dx + s * dy, -s * dx + c * dy
-        turn = _wrap(now.yaw - previous.yaw)
+        forward, lateral, turn = relative(previous, self.pose)
+        turn = wrap_angle(turn)
         if noise.linear_std:
             scale = 1.0 + noise.linear_std * self.rng.standard_normal()
             forward, lateral = forward * scale, lateral * scale
         if noise.angular_std:
             turn *= 1.0 + noise.angular_std * self.rng.standard_normal()
         turn += noise.yaw_drift * dt
-        x, y, yaw = self.odom_pose
-        c, s = math.cos(yaw), math.sin(yaw)
-        self.odom_pose = Pose2D(x + c * forward - s * lateral, y + s * forward + c * lateral, _wrap(yaw + turn))
+        x, y, yaw = compose(self.odom_pose, (forward, lateral, turn))
+        self.odom_pose = Pose2D(x, y, wrap_angle(yaw))
         self.odom_velocity = (forward / dt, turn / dt)
 
     # --- sensors ---------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""The thesis' metrics, defined once (DESIGN.md §10):
+"""The thesis' metrics, defined once (docs/evaluation.md):
 
 - GA  (goal achievement)  = trials whose goal was reached / trials            [%]
   (also over feasible goals only: test goals may lie on obstacles on purpose)
@@ -16,6 +16,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from sinav_sim.se2 import path_length
 
 __all__ = ["STATIC_WEIGHT", "DYNAMIC_WEIGHT", "TrialRecord", "WorldMetrics", "world_metrics", "weighted_summary"]
 
@@ -37,8 +39,7 @@ class TrialRecord:
 
     @property
     def path_length(self) -> float:
-        steps = np.diff(np.asarray(self.trajectory, dtype=float).reshape(-1, 2), axis=0)
-        return float(np.hypot(steps[:, 0], steps[:, 1]).sum())
+        return path_length(np.asarray(self.trajectory, dtype=float).reshape(-1, 2))
 
 
 @dataclass(frozen=True)
