@@ -12,11 +12,13 @@ import signal
 import subprocess
 import termios
 import time
+import xmlrpc.client
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
 import pytest
+import rosgraph
 
 from sinav_core.ros.keyboard_user import NO_TERMINAL
 from sinav_core.si.system import Command
@@ -74,6 +76,21 @@ def start_in(terminal: Terminal, roscore, stderr: IO[str] | None = None) -> subp
                             stderr=stderr or terminal.slave, env=roscore.client_env())
 
 
+def publishing_to(subscriber: str) -> bool:
+    """True once the node's publisher holds the connection to ``subscriber``.
+
+    The subscriber side counts the connection a little earlier; a message published in between is
+    dropped, so the publisher's own bus info is asked."""
+    probe = "/sinav_keyboard_probe"
+    try:
+        uri = rosgraph.Master(probe).lookupNode("/keyboard_user")
+        code, _, connections = xmlrpc.client.ServerProxy(uri).getBusInfo(probe)
+    except (rosgraph.MasterError, OSError, xmlrpc.client.Error):
+        return False
+    return code == 1 and any(c[1] == subscriber and c[2] == "o" and c[4] == "/sinav/user_command"
+                             for c in connections)
+
+
 @pytest.mark.parametrize("ending", ["q", "ctrl-c", "sigterm"])
 def test_keys_are_published_in_order_and_the_terminal_is_restored(rospy_node, roscore, terminal, ending):
     from sinav_msgs.msg import UserCommand
@@ -87,7 +104,7 @@ def test_keys_are_published_in_order_and_the_terminal_is_restored(rospy_node, ro
         assert node.poll() is None, terminal.text()
         assert "/sinav/user_command" in terminal.text()
         assert not termios.tcgetattr(terminal.slave)[3] & termios.ECHO, "the node runs the terminal without echo"
-        terminal.wait(lambda: sub.get_num_connections() > 0, 30, "the node's publisher connected")
+        terminal.wait(lambda: publishing_to(rospy_node.get_name()), 30, "the node's publisher connected")
         for key in KEYS:
             os.write(terminal.master, key)
             time.sleep(0.05)
