@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sinav_core.costmap import CostmapParams
 from sinav_core.params import param
 from sinav_core.planner import NavStatus
 from sinav_core.preprocessing import ProbabilityGrid
@@ -35,6 +36,8 @@ class ExperimentParams:
     world: str = param("si_experiment", "world with a target list (shipped name or YAML path)")
     max_decisions: int = param(600, "decisions allowed per target before the leg fails (600 at 5 Hz: 120 s)")
     restart_clearance: float = param(0.1, "free margin around the footprint when restarting at a target [m]")
+    inscribed_radius: float = param(CostmapParams().inscribed_radius,
+                                    "the costmap's inscribed radius [m] (robot radius + footprint padding)")
 
     def __post_init__(self) -> None:
         if self.max_decisions < 1:
@@ -119,7 +122,7 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
     if not targets:
         raise ValueError(f"world '{sim.world.name}' has no targets (the experiment needs a 'targets' list)")
     sim.reset(seed=seed)
-    stack = NavStack(sim)
+    stack = NavStack(sim, CostmapParams(inscribed_radius=params.inscribed_radius))
     navigator = stack.navigator
     si = SharedIntelligence(si_params, rl)
     handover = SubgoalHandover(si_params.subgoal_min_change)

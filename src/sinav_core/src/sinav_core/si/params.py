@@ -33,6 +33,8 @@ class SIParams:
                                          "45 deg turn and 2 m of driving)")
     sigma_rl: float = param(0.5, "sigma of the RL policy's Gaussian around robot + action [m] (the action is "
                                  "at most 0.25 m per axis, so the grid is a directional preference)")
+    rl_reach: float = param(0.0, "0: the RL attractor sits at robot + action (thesis); > 0: at this distance [m] "
+                                 "along the action's direction (the action as a direction vote)")
     decision_rate: float = param(5.0, "decisions per second [Hz] (the costmap's update rate)")
     subgoal_min_change: float = param(0.3, "a new subgoal is sent only when it moved at least this far [m] "
                                            "or the previous one ended")

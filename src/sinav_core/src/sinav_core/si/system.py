@@ -132,7 +132,11 @@ class SharedIntelligence:
         rl_point = None
         if self.rl is not None:
             state, action = self.rl.propose(grid, robot[:2], goal)
-            rl_point = (robot[0] + float(action[0]), robot[1] + float(action[1]))
+            dx, dy = float(action[0]), float(action[1])
+            if self.params.rl_reach > 0:
+                scale = self.params.rl_reach / max(math.hypot(dx, dy), 1e-9)
+                dx, dy = dx * scale, dy * scale
+            rl_point = (robot[0] + dx, robot[1] + dy)
         grids, subgoal, fused_max = fuse_policies(self.params, grid, robot, goal if user_active else None, rl_point)
         active = ["obstacle", "distance", "direction"] + (["user"] if user_active else []) + (["rl"] if rl_point else [])
         return SIDecision(subgoal, grids, tuple(active), fused_max, goal,
