@@ -87,3 +87,32 @@ def test_cli_writes_table_5_9_and_repeats_itself(world, tmp_path):
     again = tmp_path / "again"
     assert main([*args, "--out", str(again)]) == 0       # in process this time: the same result
     assert (again / "runs.jsonl").read_text() == (out / "runs.jsonl").read_text()
+
+
+@pytest.mark.slow
+def test_accuracy_sweep_with_rl_writes_one_table_per_accuracy_and_the_plot(world, tmp_path):
+    """Two user accuracies, SI and SI + the shipped policy, two worker processes: one Table 5.9 per
+    accuracy, the sweep table and plot, decision pictures, and the same results as one worker."""
+    out = tmp_path / "sweep"
+    args = ["experiment", "si", "--runs", "1", "--systems", "si,si+rl", "--world", str(world),
+            "--user-accuracy", "1.0,0.6", "--grids-at", "1.0"]
+    assert main([*args, "--workers", "2", "--out", str(out)]) == 0
+    for folder in ("accuracy_1.00", "accuracy_0.60"):
+        table = json.loads((out / folder / "table5_9.json").read_text())
+        assert [s["system"] for s in table["systems"]] == ["si", "si+rl"]
+        assert (out / folder / "decisions" / "si+rl_t0001.00.png").read_bytes().startswith(b"\x89PNG")
+    rows = list(csv.DictReader((out / "accuracy.csv").open()))
+    assert [(r["accuracy"], r["system"]) for r in rows] == [("1.0", "si"), ("1.0", "si+rl"), ("0.6", "si"),
+                                                            ("0.6", "si+rl")]
+    assert (out / "accuracy.png").read_bytes().startswith(b"\x89PNG")
+    assert main([*args, "--workers", "1", "--out", str(tmp_path / "serial")]) == 0
+    assert (tmp_path / "serial" / "runs.jsonl").read_text() == (out / "runs.jsonl").read_text()
+
+
+@pytest.mark.parametrize("systems, message", [("si,si", "duplicate"), ("rl", "cannot read 'rl'"),
+                                               ("si+x=/no/such.pt", "not found")])
+def test_bad_systems_are_one_clear_line(systems, message, capsys):
+    assert main(["experiment", "si", "--systems", systems, "--out", "/nonexistent/never_written"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not Path("/nonexistent/never_written").exists()

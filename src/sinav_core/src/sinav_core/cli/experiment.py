@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 from pathlib import Path
 
 __all__ = ["register"]
@@ -32,6 +33,12 @@ def _print_params() -> int:
         for f in dataclasses.fields(cls):
             print(f"  {f.name}: {f.default!r:<10}  # {docs[f.name]}")
     return 0
+
+
+def _usage_error(message: str) -> int:
+    """A user error: one line on stderr, exit code 2, nothing written."""
+    print(message, file=sys.stderr)
+    return 2
 
 
 def _floats(text: str, flag: str) -> list[float]:
@@ -67,7 +74,7 @@ def _handle_si(args: argparse.Namespace) -> int:
             params["experiment"] = from_mapping(classes["experiment"], {**params["experiment"].__dict__,
                                                                          "world": args.world}, "--world")
     except (ValueError, ParamsError) as exc:
-        raise SystemExit(f"sinav experiment si: {exc}") from None
+        return _usage_error(f"sinav experiment si: {exc}")
     out = Path(args.out)
     written = run_campaign(systems, args.runs, args.seed, accuracies, params["si"], params["user"],
                            params["experiment"], out, workers=args.workers, snapshot_times=times)
@@ -86,7 +93,7 @@ def _render(args: argparse.Namespace) -> int:
     try:
         recorded = read_decision(args.bag, args.time)
     except RecordingError as exc:
-        raise SystemExit(f"sinav si render: {exc}") from None
+        return _usage_error(f"sinav si render: {exc}")
     out = render_decision(args.out, recorded.grids, recorded.extent, recorded.pose, recorded.subgoal,
                           recorded.intent, recorded.occupancy,
                           f"{Path(args.bag).name}: decision at t = {recorded.time:.1f} s")

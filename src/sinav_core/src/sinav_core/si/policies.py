@@ -44,16 +44,16 @@ class Window:
 
     grid: ProbabilityGrid
     robot: tuple[float, float]
-    dx: np.ndarray          # (rows, cols) cell centre x - robot x [m]
-    dy: np.ndarray
-    distance: np.ndarray    # |cell - robot| [m]
+    dx: np.ndarray          # (1, cols) cell centre x - robot x [m]; broadcasts against dy
+    dy: np.ndarray          # (rows, 1)
+    distance: np.ndarray    # (rows, cols) |cell - robot| [m]
 
     @classmethod
     def around(cls, grid: ProbabilityGrid, robot: tuple[float, float]) -> Window:
         rows, cols = grid.p.shape
         xs = (grid.origin[0] + (np.arange(cols, dtype=np.float32) + 0.5) * grid.resolution) - np.float32(robot[0])
         ys = (grid.origin[1] + (np.arange(rows, dtype=np.float32) + 0.5) * grid.resolution) - np.float32(robot[1])
-        dx, dy = np.meshgrid(xs, ys)
+        dx, dy = xs[None, :], ys[:, None]
         return cls(grid, (float(robot[0]), float(robot[1])), dx, dy, np.hypot(dx, dy))
 
     def cell_of(self, x: float, y: float) -> tuple[int, int] | None:
@@ -64,7 +64,7 @@ class Window:
         return (row, col) if 0 <= row < rows and 0 <= col < cols else None
 
     def point_of(self, row: int, col: int) -> tuple[float, float]:
-        return self.robot[0] + float(self.dx[row, col]), self.robot[1] + float(self.dy[row, col])
+        return self.robot[0] + float(self.dx[0, col]), self.robot[1] + float(self.dy[row, 0])
 
 
 def uniform_policy(window: Window) -> np.ndarray:
@@ -131,7 +131,9 @@ class Fused:
 
 def fuse(window: Window, policies: list[np.ndarray]) -> Fused:
     """Eqs. 4.5-4.6: product, normalisation, argmax; ties to the cell furthest from the robot."""
-    product = np.prod(np.stack(policies), axis=0, dtype=np.float64)
+    product = policies[0].astype(np.float64)
+    for policy in policies[1:]:
+        product *= policy
     total = float(product.sum())
     if not total > 0.0:
         return Fused(np.zeros_like(window.distance), 0.0, None)
