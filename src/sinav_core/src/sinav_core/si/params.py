@@ -35,6 +35,8 @@ class SIParams:
                                  "at most 0.25 m per axis, so the grid is a directional preference)")
     rl_reach: float = param(0.0, "0: the RL attractor sits at robot + action (thesis); > 0: at this distance [m] "
                                  "along the action's direction (the action as a direction vote)")
+    rl_intent_memory: bool = param(False, "the RL goal keeps following the last command's direction after the "
+                                          "command aged out (until the next one); the user grid still ages out")
     decision_rate: float = param(5.0, "decisions per second [Hz] (the costmap's update rate)")
     subgoal_min_change: float = param(0.3, "a new subgoal is sent only when it moved at least this far [m] "
                                            "or the previous one ended")

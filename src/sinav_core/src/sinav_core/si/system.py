@@ -70,9 +70,10 @@ class UserIntent:
     def active(self, now: float) -> bool:
         return self.direction is not None and now - self.time <= self.params.command_lifetime
 
-    def goal(self, now: float, robot: tuple[float, float, float]) -> tuple[float, float]:
-        """u_i: ``user_distance`` ahead along the live command's direction, else along the heading."""
-        direction = self.direction if self.active(now) else robot[2]
+    def goal(self, now: float, robot: tuple[float, float, float], remember: bool = False) -> tuple[float, float]:
+        """u_i: ``user_distance`` ahead along the live command's direction, else along the heading
+        (with ``remember``: along the last command's direction, live or not, once there was one)."""
+        direction = self.direction if self.active(now) or (remember and self.direction is not None) else robot[2]
         d = self.params.user_distance
         return robot[0] + d * math.cos(direction), robot[1] + d * math.sin(direction)
 
@@ -131,7 +132,8 @@ class SharedIntelligence:
         state = action = np.zeros(0, np.float32)
         rl_point = None
         if self.rl is not None:
-            state, action = self.rl.propose(grid, robot[:2], goal)
+            rl_goal = self.intent.goal(now, robot, remember=True) if self.params.rl_intent_memory else goal
+            state, action = self.rl.propose(grid, robot[:2], rl_goal)
             dx, dy = float(action[0]), float(action[1])
             if self.params.rl_reach > 0:
                 scale = self.params.rl_reach / max(math.hypot(dx, dy), 1e-9)
