@@ -79,3 +79,57 @@ def test_si_node_refuses_an_unusable_policy_file(roscore, tmp_path):
                             env=roscore.client_env(), capture_output=True, text=True, timeout=60)
     assert result.returncode == 1
     assert str(broken) in result.stdout + result.stderr and "Traceback" not in result.stderr
+
+
+def test_si_node_drops_bad_input_and_keeps_deciding(rospy_node, roscore, tmp_path):
+    """Alone on the roscore (no simulator): a costmap whose data does not match its size, and an
+    unknown command value, are logged and dropped; a valid costmap then gives decisions."""
+    rospy = rospy_node
+    from nav_msgs.msg import OccupancyGrid, Odometry
+    from sinav_msgs.msg import Decision, UserCommand
+
+    log = open(tmp_path / "si_node.log", "wb")
+    node = subprocess.Popen(["rosrun", "sinav_core", "si_node", "_policy:=none", "__name:=si_alone",
+                             "_costmap_timeout:=1000000.0"],
+                            env=roscore.client_env(), stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        decisions = []
+        sub = rospy.Subscriber("/sinav/decision", Decision, decisions.append)
+        costmap_pub = rospy.Publisher("/move_base/local_costmap/costmap", OccupancyGrid, queue_size=1)
+        odom_pub = rospy.Publisher("/mobile_base_controller/odom", Odometry, queue_size=1)
+        command_pub = rospy.Publisher("/sinav/user_command", UserCommand, queue_size=1)
+        deadline = time.monotonic() + 30
+        while costmap_pub.get_num_connections() == 0 or command_pub.get_num_connections() == 0:
+            assert time.monotonic() < deadline and node.poll() is None, (tmp_path / "si_node.log").read_text()
+            time.sleep(0.1)
+        odom = Odometry()
+        odom.pose.pose.orientation.w = 1.0
+        grid = OccupancyGrid()
+        grid.header.stamp = rospy.Time.now()
+        grid.header.frame_id = "odom"
+        grid.info.width = grid.info.height = 80
+        grid.info.resolution = 0.05
+        grid.info.origin.position.x = grid.info.origin.position.y = -2.0
+        grid.data = [0] * 100                                  # does not match 80 x 80
+        for _ in range(3):
+            odom_pub.publish(odom)
+            costmap_pub.publish(grid)
+            command_pub.publish(UserCommand(command=7))
+            time.sleep(0.3)
+        assert node.poll() is None and not decisions
+        grid.data = [0] * (80 * 80)
+        deadline = time.monotonic() + 20
+        while not decisions:
+            odom_pub.publish(odom)
+            costmap_pub.publish(grid)
+            assert time.monotonic() < deadline, (tmp_path / "si_node.log").read_text()
+            time.sleep(0.2)
+        sub.unregister()
+        assert decisions[-1].subgoal.position.x == pytest.approx(0.8, abs=0.06)   # straight ahead at d_min
+        output = (tmp_path / "si_node.log").read_text()
+        assert "dropped costmap" in output and "unknown user command 7" in output
+    finally:
+        from sinav_core.testing.roscore import stop_process_group
+
+        stop_process_group(node, timeout_s=10)
+        log.close()
