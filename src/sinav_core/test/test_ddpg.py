@@ -286,7 +286,8 @@ def test_bench_ddpg_and_training_cli(tmp_path, capsys):
     assert scores["episodes"] == 2 and 0 <= scores["goal_rate"] <= 1 and scores["world"] == "static_1"
     demo = tmp_path / "demo"
     # The two-episode policy does not reach the goal in its three actions (deterministic): exit 1.
-    assert main(["demo", "--policy", str(tmp_path / "policy.pt"), "--goals", "1", "--out", str(demo)]) == 1
+    assert main(["demo", "--goal-driven", "--policy", str(tmp_path / "policy.pt"), "--goals", "1",
+                 "--out", str(demo)]) == 1
     rows = list(csv.DictReader((demo / "demo.csv").open()))
     assert len(rows) == 1 and rows[0]["result"] == "action limit" and (demo / "trajectory.png").is_file()
     assert all((out / name).read_bytes().startswith(b"\x89PNG") for name in ("reward.png", "q.png", "ratios.png"))

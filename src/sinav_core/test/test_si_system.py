@@ -188,11 +188,23 @@ def test_no_free_cell_gives_no_subgoal():
     assert np.all(decision.grids["fused"] == 0.0)
 
 
-def test_rl_grid_is_a_gaussian_around_robot_plus_action_and_its_goal_is_u_i():
+def _shipped_rl():
     from sinav_core.ddpg.policy import SHIPPED_POLICY, load_agent
     from sinav_core.si.system import RLProposal
 
-    si = SharedIntelligence(P, rl=RLProposal(load_agent(SHIPPED_POLICY)))
+    return RLProposal(load_agent(SHIPPED_POLICY))
+
+
+def _assert_gaussian_around(grid, target, sigma):
+    for row, col in [(40, 40), (35, 45), (50, 30), (60, 62)]:
+        x, y = ORIGIN[0] + (col + 0.5) * RES, ORIGIN[1] + (row + 0.5) * RES
+        expected = math.exp(-((x - target[0]) ** 2 + (y - target[1]) ** 2) / (2 * sigma ** 2))
+        assert grid[row, col] == pytest.approx(expected, rel=1e-4, abs=1e-7)
+
+
+def test_rl_grid_is_a_gaussian_around_robot_plus_action_and_its_goal_is_u_i():
+    params = SIParams(rl_reach=0.0)                      # the thesis' placement
+    si = SharedIntelligence(params, rl=_shipped_rl())
     si.command(Command.LEFT, 0.0, CENTRE)
     decision = si.decide(empty_grid(), CENTRE, 0.1)
     # The actor's goal is u_i: the state starts with the offset robot -> u_i.
@@ -200,12 +212,28 @@ def test_rl_grid_is_a_gaussian_around_robot_plus_action_and_its_goal_is_u_i():
     assert decision.state[:2] == pytest.approx(np.subtract(decision.intent, CENTRE[:2]), abs=1e-5)
     assert decision.action.shape == (2,) and np.all(np.abs(decision.action) <= 0.25 + 1e-6)
     target = (CENTRE[0] + decision.action[0], CENTRE[1] + decision.action[1])
-    rl = decision.grids["rl"]
-    for row, col in [(40, 40), (35, 45), (50, 30)]:
-        x, y = ORIGIN[0] + (col + 0.5) * RES, ORIGIN[1] + (row + 0.5) * RES
-        expected = math.exp(-((x - target[0]) ** 2 + (y - target[1]) ** 2) / (2 * P.sigma_rl ** 2))
-        assert rl[row, col] == pytest.approx(expected, rel=1e-4)
+    _assert_gaussian_around(decision.grids["rl"], target, params.sigma_rl)
     assert decision.active == ("obstacle", "distance", "direction", "user", "rl")
+
+
+def test_rl_reach_places_the_attractor_along_the_action_direction():
+    params = SIParams(rl_reach=1.2)
+    decision = SharedIntelligence(params, rl=_shipped_rl()).decide(empty_grid(), CENTRE, 0.0)
+    dx, dy = decision.action
+    scale = 1.2 / math.hypot(dx, dy)
+    _assert_gaussian_around(decision.grids["rl"], (CENTRE[0] + dx * scale, CENTRE[1] + dy * scale), params.sigma_rl)
+
+
+@pytest.mark.parametrize("memory", [True, False])
+def test_rl_intent_memory_keeps_the_last_command_direction_after_it_aged_out(memory):
+    params = SIParams(rl_intent_memory=memory)
+    si = SharedIntelligence(params, rl=_shipped_rl())
+    si.command(Command.LEFT, 0.0, CENTRE)
+    decision = si.decide(empty_grid(), CENTRE, params.command_lifetime + 1.0)
+    assert decision.command is Command.NONE and "user" not in decision.active
+    assert decision.intent == pytest.approx(ahead(CENTRE, 0.0))          # the user's u_i aged out
+    rl_goal = ahead(CENTRE, math.pi / 4) if memory else ahead(CENTRE, 0.0)
+    assert decision.state[:2] == pytest.approx(np.subtract(rl_goal, CENTRE[:2]), abs=1e-5)
 
 
 def test_without_rl_the_rl_grid_is_uniform():

@@ -13,7 +13,7 @@ float32[] action           # (dx, dy) subgoal offset [m], world-aligned, relativ
 geometry_msgs/Pose subgoal # subgoal pose in header.frame_id
 # Shared intelligence (source si): the policies that shaped the decision (obstacle, distance,
 # direction, user, rl), the normalised fused grid's maximum, and the user's intent point u_i
-# (the RL policy's goal), in header.frame_id.
+# (the RL goal is u_i, or with rl_intent_memory the last command's direction), in header.frame_id.
 string[] policies
 float32 fused_max
 geometry_msgs/Point intent

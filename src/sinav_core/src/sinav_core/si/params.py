@@ -31,12 +31,11 @@ class SIParams:
     sigma_user: float = param(0.6, "sigma_u of the user policy's Gaussian around u_i [m]")
     command_lifetime: float = param(4.0, "seconds a LEFT / RIGHT command keeps its influence (about one "
                                          "45 deg turn and 2 m of driving)")
-    sigma_rl: float = param(0.5, "sigma of the RL policy's Gaussian around robot + action [m] (the action is "
-                                 "at most 0.25 m per axis, so the grid is a directional preference)")
-    rl_reach: float = param(0.0, "0: the RL attractor sits at robot + action (thesis); > 0: at this distance [m] "
-                                 "along the action's direction (the action as a direction vote)")
-    rl_intent_memory: bool = param(False, "the RL goal keeps following the last command's direction after the "
-                                          "command aged out (until the next one); the user grid still ages out")
+    sigma_rl: float = param(0.5, "sigma of the RL policy's Gaussian around its attractor [m]")
+    rl_reach: float = param(1.2, "the RL attractor sits this far [m] along the action's direction (the action as "
+                                 "a direction vote); 0: at robot + action as in the thesis")
+    rl_intent_memory: bool = param(True, "the RL goal keeps following the last command's direction after the "
+                                         "command aged out (until the next one); the user grid still ages out")
     decision_rate: float = param(5.0, "decisions per second [Hz] (the costmap's update rate)")
     subgoal_min_change: float = param(0.3, "a new subgoal is sent only when it moved at least this far [m] "
                                            "or the previous one ended")
