@@ -15,33 +15,16 @@ import pytest
 
 from sinav_core.cli import main
 from sinav_core.si.experiment import ExperimentParams, run_si
+from sinav_core.testing import small_room
 
 ROOT = Path(__file__).resolve().parents[3]        # the workspace: ./sinav lives here
-
-WORLD = """\
-name: small_room
-description: a 6 x 4 m room with one box and two targets
-walls:
-  - {name: wall_south, from: [-3, -2], to: [3, -2]}
-  - {name: wall_north, from: [-3, 2], to: [3, 2]}
-  - {name: wall_west, from: [-3, -2], to: [-3, 2]}
-  - {name: wall_east, from: [3, -2], to: [3, 2]}
-boxes:
-  - {name: box_1, center: [0.5, 1.0], size: [0.6, 0.6]}
-start: {center: [-2.0, -1.0], size: [0.0, 0.0], yaw: [0.0, 0.0]}
-targets:
-  - [0.0, -1.0]
-  - [1.8, 0.6]
-"""
 
 METRICS = {"GA_P", "SA", "APL", "MD", "AT_P", "ANUI"}
 
 
 @pytest.fixture
 def world(tmp_path: Path) -> Path:
-    path = tmp_path / "small_room.yaml"
-    path.write_text(WORLD)
-    return path
+    return small_room(tmp_path)
 
 
 def test_run_si_reaches_both_targets_without_a_collision(world):

@@ -71,6 +71,9 @@ class NavStack:
         self._costmap_every = max(1, round(1.0 / (self.costmap.params.update_rate * dt)))
         self._plan_every = max(1, round(1.0 / (self.navigator.params.planner_frequency * dt)))
         self._control_every = max(1, round(1.0 / (self.navigator.params.controller_frequency * dt)))
+        #: How many times the costmap took in the sensors; a listener (the bag recorder) compares it
+        #: with what it saw last to publish each fresh costmap once, as the costmap node does.
+        self.costmap_updates = 0
         self.reset_perception()
 
     def reset_perception(self) -> None:
@@ -104,6 +107,7 @@ class NavStack:
 
     def update_costmap(self) -> None:
         self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2], [self._laser, *self._sonars])
+        self.costmap_updates += 1
 
     def replan(self) -> None:
         self._timed("plan", self.navigator.replan, self.sim.time, self.sim.odom_pose)

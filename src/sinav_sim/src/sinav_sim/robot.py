@@ -84,3 +84,12 @@ class SimConfig:
     sensors: bool = True                       # compute laser and sonar at their rates
     collision_ends_run: bool = False           # halt the robot at its first collision until reset
     start_clearance: float = 0.1               # free space around the footprint for sampled poses [m]
+
+    def sensor_mounts(self) -> list[tuple[str, float, float, float]]:
+        """Each sensor frame's (frame, x, y, yaw) on base_footprint: the static tf (REP-105 base frame)."""
+        laser, sonar = self.laser, self.sonar
+        mounts = [(laser.frame_id, laser.mount_x, 0.0, 0.0)]
+        for frame, yaw in zip(sonar.frame_ids, sonar.yaws):
+            r = sonar.mount_radius
+            mounts.append((frame, r * math.cos(yaw), r * math.sin(yaw), yaw))
+        return mounts

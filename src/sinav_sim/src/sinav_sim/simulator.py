@@ -42,6 +42,11 @@ class CollisionEvent:
     point: tuple[float, float]   # contact point in the world frame
     pose: Pose2D                  # robot ground-truth pose at contact
 
+    @property
+    def detail(self) -> str:
+        """The human-readable detail of its sinav_msgs/Event (the ROS node and fast-mode bags alike)."""
+        return f"hit '{self.obstacle}' at ({self.point[0]:.3f}, {self.point[1]:.3f})"
+
 
 @dataclass(frozen=True)
 class LaserScan:

@@ -19,10 +19,14 @@ log = logging.getLogger("sinav.demo")
 
 
 def _handle(args: argparse.Namespace) -> int:
-    return _goal_driven(args) if args.goal_driven or args.planner else _shared_intelligence(args)
+    goal_driven = args.goal_driven or args.planner
+    if goal_driven and (args.bag_dir or args.bag_bz2):
+        raise SystemExit("sinav demo: --bag-dir records the shared-intelligence demo only, not --goal-driven")
+    return _goal_driven(args) if goal_driven else _shared_intelligence(args)
 
 
 def _shared_intelligence(args: argparse.Namespace) -> int:
+    from sinav_core.cli.experiment import bag_options
     from sinav_core.si.campaign import SystemSpec, run_campaign
     from sinav_core.si.experiment import ExperimentParams
     from sinav_core.si.params import SIParams, UserParams
@@ -30,11 +34,15 @@ def _shared_intelligence(args: argparse.Namespace) -> int:
     if args.runs < 1:
         raise SystemExit(f"sinav demo: --runs must be >= 1, got {args.runs}")
     systems = [SystemSpec("si", None), SystemSpec(f"si+{Path(args.policy).stem}", args.policy)]
+    try:
+        bags = bag_options(args, systems, args.runs, args.seed, [args.user_accuracy])
+    except ValueError as exc:
+        raise SystemExit(f"sinav demo: {exc}") from None
     out = Path(args.out)
     written = run_campaign(systems, args.runs, args.seed, [args.user_accuracy], SIParams(), UserParams(),
-                           ExperimentParams(world=args.world or "si_experiment"), out)
+                           ExperimentParams(world=args.world or "si_experiment"), out, bags=bags)
     print((out / "table5_9.md").read_text().split("\n\nDefinitions:")[0])
-    print(f"\nwrote {', '.join(str(p) for p in written if p.suffix in ('.md', '.png'))}")
+    print(f"\nwrote {', '.join(str(p) for p in written if p.suffix in ('.md', '.png', '.bag'))}")
     return 0
 
 
@@ -116,6 +124,7 @@ def _drive_policy(env, agent, goal) -> tuple[str, str, float, "np.ndarray", int]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from sinav_core.cli.experiment import add_bag_arguments
     from sinav_core.ddpg.policy import SHIPPED_POLICY
 
     parser = subparsers.add_parser(
@@ -142,4 +151,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "(default: the shipped improved agent 4)")
     parser.add_argument("--planner", action="store_true", help="--goal-driven with the planner alone (no RL)")
     parser.add_argument("--out", default="runs/demo", help="output directory")
+    add_bag_arguments(parser)
     parser.set_defaults(handler=_handle)

@@ -8,7 +8,7 @@ import logging
 import sys
 from pathlib import Path
 
-__all__ = ["register"]
+__all__ = ["add_bag_arguments", "bag_options", "register"]
 
 log = logging.getLogger("sinav.experiment")
 
@@ -48,6 +48,29 @@ def _floats(text: str, flag: str) -> list[float]:
         raise ValueError(f"{flag}: expected comma-separated numbers, got {text!r}") from None
 
 
+def bag_options(args: argparse.Namespace, systems, runs: int, seed: int, accuracies: list[float]):
+    """The campaign's BagOptions from --bag-dir / --bag-bz2 (None without --bag-dir), checked before
+    anything runs. Raises ValueError naming the flag."""
+    from sinav_core.si.campaign import BagOptions, check_bag_dir
+
+    if args.bag_dir is None:
+        if args.bag_bz2:
+            raise ValueError("--bag-bz2 needs --bag-dir")
+        return None
+    folder = Path(args.bag_dir)
+    check_bag_dir(folder, systems, runs, seed, accuracies)
+    return BagOptions(folder, args.bag_bz2)
+
+
+def add_bag_arguments(parser: argparse.ArgumentParser) -> None:
+    """--bag-dir and --bag-bz2, the same for `sinav experiment si` and `sinav demo`."""
+    parser.add_argument("--bag-dir", help="also record every run as a ROS1 bag in this directory: SYSTEM_seedS.bag "
+                                          "(SYSTEM_accA_seedS.bag with several accuracies), the topics, types and "
+                                          "frames ROS mode records; existing bags are never overwritten")
+    parser.add_argument("--bag-bz2", action="store_true",
+                        help="BZ2-compress the bags (about 3x smaller, about 5x slower to write)")
+
+
 def _handle_si(args: argparse.Namespace) -> int:
     if args.print_params:
         return _print_params()
@@ -65,6 +88,7 @@ def _handle_si(args: argparse.Namespace) -> int:
             raise ValueError(f"--runs must be >= 1, got {args.runs}")
         if args.workers < 1:
             raise ValueError(f"--workers must be >= 1, got {args.workers}")
+        bags = bag_options(args, systems, args.runs, args.seed, accuracies)
         classes = _param_classes()
         if args.params:
             params = {name: from_yaml(cls, args.params, section=name) for name, cls in classes.items()}
@@ -77,7 +101,7 @@ def _handle_si(args: argparse.Namespace) -> int:
         return _usage_error(f"sinav experiment si: {exc}")
     out = Path(args.out)
     written = run_campaign(systems, args.runs, args.seed, accuracies, params["si"], params["user"],
-                           params["experiment"], out, workers=args.workers, snapshot_times=times)
+                           params["experiment"], out, workers=args.workers, snapshot_times=times, bags=bags)
     tables = [p for p in written if p.name == "table5_9.md"]
     for table in tables:
         print(table.read_text().split("\n\nDefinitions:")[0])
@@ -149,6 +173,7 @@ every parameter, its default and why; docs/shared_intelligence.md).""")
                                        "system saves a picture of its decision grids (thesis Fig. 4.2)")
     si.add_argument("--workers", type=int, default=1, help="processes running runs in parallel")
     si.add_argument("--out", default="runs/si_experiment", help="output directory")
+    add_bag_arguments(si)
     si.add_argument("--print-params", action="store_true", help="print every parameter with its default and exit")
     si.set_defaults(handler=_handle_si)
     parser.set_defaults(handler=lambda args: parser.print_help() or 2)

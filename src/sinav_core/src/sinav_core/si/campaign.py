@@ -19,7 +19,7 @@ from sinav_core.si.experiment import ExperimentParams, RunResult, run_si
 from sinav_core.si.params import SIParams, UserParams
 from sinav_core.si.report import SystemMetrics, system_metrics, write_table
 
-__all__ = ["Job", "SystemSpec", "parse_systems", "run_campaign"]
+__all__ = ["BagOptions", "Job", "SystemSpec", "bag_path", "check_bag_dir", "parse_systems", "run_campaign"]
 
 
 @dataclass(frozen=True)
@@ -50,6 +50,34 @@ def parse_systems(text: str, shipped_policy: str) -> list[SystemSpec]:
 
 
 @dataclass(frozen=True)
+class BagOptions:
+    """Record every run as a ROS1 bag in ``folder`` (see :func:`bag_path`), BZ2-compressed or not."""
+
+    folder: Path
+    bz2: bool = False
+
+
+def bag_path(folder: Path, system: str, seed: int, accuracy: float | None) -> Path:
+    """``SYSTEM_seedS.bag``, or ``SYSTEM_accA_seedS.bag`` when the campaign sweeps accuracies."""
+    accuracy_part = "" if accuracy is None else f"_acc{accuracy:.2f}"
+    return folder / f"{system}{accuracy_part}_seed{seed}.bag"
+
+
+def check_bag_dir(folder: Path, systems: list[SystemSpec], runs: int, seed: int, accuracies: list[float]) -> None:
+    """Before anything runs: ``folder`` can hold the bags and none of them exists yet (a bag is
+    never overwritten). Raises ValueError naming the problem."""
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"--bag-dir {folder}: not a directory")
+    several = len(accuracies) > 1
+    existing = [path for accuracy in accuracies for system in systems for i in range(runs)
+                if (path := bag_path(folder, system.name, seed + i, accuracy if several else None)).exists()]
+    if existing:
+        raise ValueError(f"--bag-dir {folder}: {existing[0].name} already exists"
+                         f"{f' (and {len(existing) - 1} more)' if len(existing) > 1 else ''}; bags are never "
+                         f"overwritten")
+
+
+@dataclass(frozen=True)
 class Job:
     system: SystemSpec
     seed: int
@@ -58,6 +86,8 @@ class Job:
     user: UserParams
     experiment: ExperimentParams
     snapshot_times: tuple[float, ...] = ()
+    bag: Path | None = None             # record the run as this ROS1 bag
+    bag_bz2: bool = False
 
 
 _AGENTS: dict[str, object] = {}
@@ -73,8 +103,14 @@ def _run(job: Job) -> tuple[Job, RunResult]:
 
             _AGENTS[job.system.policy] = load_agent(job.system.policy)
         rl = RLProposal(_AGENTS[job.system.policy], name=job.system.name)
-    return job, run_si(job.system.name, job.seed, rl, job.si, replace(job.user, accuracy=job.accuracy),
-                       job.experiment, job.snapshot_times)
+    arguments = (job.system.name, job.seed, rl, job.si, replace(job.user, accuracy=job.accuracy), job.experiment,
+                 job.snapshot_times)
+    if job.bag is None:
+        return job, run_si(*arguments)
+    from sinav_core.bags.recorder import BagRecorder
+
+    with BagRecorder(job.bag, bz2=job.bag_bz2) as recorder:
+        return job, run_si(*arguments, recorder=recorder)
 
 
 def _worker_init() -> None:
@@ -144,17 +180,22 @@ def _plot_sweep(rows: list[tuple[float, SystemMetrics]], out: Path) -> Path:
 
 def run_campaign(systems: list[SystemSpec], runs: int, seed: int, accuracies: list[float], si: SIParams,
                  user: UserParams, experiment: ExperimentParams, out: Path, workers: int = 1,
-                 snapshot_times: tuple[float, ...] = ()) -> list[Path]:
-    """Run everything and write the outputs; returns the written files."""
+                 snapshot_times: tuple[float, ...] = (), bags: BagOptions | None = None) -> list[Path]:
+    """Run everything and write the outputs; returns the written files (with the bags, if asked)."""
     from sinav_core.si.render import render_snapshot
     from sinav_sim.render import render_world
     from sinav_sim.world import load_world
 
-    jobs = [Job(system, seed + i, accuracy, si, user, experiment, snapshot_times if i == 0 else ())
+    several = len(accuracies) > 1
+    if bags is not None:
+        check_bag_dir(bags.folder, systems, runs, seed, accuracies)
+        bags.folder.mkdir(parents=True, exist_ok=True)
+    jobs = [Job(system, seed + i, accuracy, si, user, experiment, snapshot_times if i == 0 else (),
+                None if bags is None else bag_path(bags.folder, system.name, seed + i, accuracy if several else None),
+                bags is not None and bags.bz2)
             for accuracy in accuracies for system in systems for i in range(runs)]
     done = run_jobs(jobs, workers)
-    several = len(accuracies) > 1
-    written: list[Path] = []
+    written: list[Path] = [job.bag for job in jobs if job.bag is not None]
     out.mkdir(parents=True, exist_ok=True)
     with (out / "runs.jsonl").open("w") as handle:
         for job, run in done:

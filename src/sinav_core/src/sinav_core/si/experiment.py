@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,6 +28,9 @@ from sinav_core.si.user import SimulatedUser
 from sinav_core.stack import NavStack
 from sinav_sim.robot import Pose2D
 from sinav_sim.simulator import Simulator
+
+if TYPE_CHECKING:
+    from sinav_core.bags.recorder import BagRecorder
 
 __all__ = ["ExperimentParams", "LegResult", "RunResult", "Snapshot", "costmap_grid", "run_si"]
 
@@ -114,8 +118,13 @@ def _restart_pose(sim: Simulator, at: tuple[float, float], towards: tuple[float,
 
 def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIParams | None = None,
            user_params: UserParams | None = None, params: ExperimentParams | None = None,
-           snapshot_times: tuple[float, ...] = (), progress=None) -> RunResult:
-    """One run of the experiment: every target of the world once, in order."""
+           snapshot_times: tuple[float, ...] = (), progress=None,
+           recorder: BagRecorder | None = None) -> RunResult:
+    """One run of the experiment: every target of the world once, in order.
+
+    ``recorder`` (an open :class:`BagRecorder`) records what the ROS graph would publish, where it
+    would: sensors at their ticks, each costmap update, each decision and delivered command,
+    collisions, reached targets and restarts. It only reads; the results are the same without it."""
     si_params, user_params, params = si_params or SIParams(), user_params or UserParams(), params or ExperimentParams()
     sim = Simulator(params.world, seed=seed)
     targets = [tuple(t) for t in sim.world.targets]
@@ -134,12 +143,17 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
     pending_snapshots = sorted(snapshot_times)
     trajectory, clearance, commands, legs, snapshots = [(sim.time, *sim.pose[:2])], [], [], [], []
     ticks = 0
+    if recorder is not None:
+        recorder.tf_static(sim.time)
+        recorder.stack_step(stack)
     while not user.done:
         start_time, decisions, inputs_before = sim.time, 0, user.inputs
         outcome: tuple[bool, bool, str] | None = None
         while outcome is None:
             tick = stack.step()
             ticks += 1
+            if recorder is not None:
+                recorder.stack_step(stack, tick)
             pose = sim.pose
             trajectory.append((sim.time, pose.x, pose.y))
             if ticks % clearance_every == 0:
@@ -148,6 +162,8 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
                 outcome = (False, True, f"collision with {tick.collisions[0].obstacle}")
                 break
             if user.reached(pose):
+                if recorder is not None:
+                    recorder.event(sim.time, "GOAL_REACHED", pose, f"target {user.index + 1} of {len(targets)}")
                 outcome = (True, False, "reached")
                 break
             if ticks % user_every == 0:
@@ -155,6 +171,8 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
                 if command is not Command.NONE:
                     si.command(command, sim.time, sim.odom_pose)
                     commands.append((sim.time, int(command)))
+                    if recorder is not None:
+                        recorder.user_command(sim.time, command)
             if ticks % decide_every == 0:
                 decisions += 1
                 if decisions > params.max_decisions:
@@ -162,6 +180,9 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
                     break
                 grid, odom = costmap_grid(stack), sim.odom_pose
                 decision = si.decide(grid, odom, sim.time)
+                if recorder is not None:
+                    recorder.policy_grids(sim.time, decision, grid)
+                    recorder.decision(sim.time, decision)
                 if pending_snapshots and sim.time >= pending_snapshots[0]:
                     pending_snapshots.pop(0)
                     snapshots.append(Snapshot(sim.time, tuple(odom), grid, decision))
@@ -177,6 +198,9 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
             following = targets[user.index + 1] if user.index + 1 < len(targets) else None
             sim.teleport(_restart_pose(sim, targets[user.index], following, params.restart_clearance))
             stack.reset_perception()
+            if recorder is not None:
+                recorder.event(sim.time, "RESET", sim.pose, "teleport")
+                recorder.stack_step(stack)
             si.reset()
             handover.reset()
             ticks = 0

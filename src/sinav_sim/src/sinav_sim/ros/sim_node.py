@@ -18,7 +18,6 @@ teleport, which nodes see as a RESET event on /sinav/event.
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 
@@ -122,12 +121,9 @@ class SimNode:
         return rospy.Time.from_sec(self.clock_offset + self.sim.time)
 
     def _publish_static_tf(self) -> None:
-        config = self.sim.config
         stamp = rospy.Time(0)
-        transforms = [_transform(stamp, "base_footprint", config.laser.frame_id, config.laser.mount_x, 0.0, 0.0)]
-        for frame, yaw in zip(config.sonar.frame_ids, config.sonar.yaws):
-            r = config.sonar.mount_radius
-            transforms.append(_transform(stamp, "base_footprint", frame, r * math.cos(yaw), r * math.sin(yaw), yaw))
+        transforms = [_transform(stamp, "base_footprint", frame, x, y, yaw)
+                      for frame, x, y, yaw in self.sim.config.sensor_mounts()]
         self.static_tf_pub.publish(TFMessage(transforms=transforms))
 
     def _publish_event(self, kind: int, pose: Pose2D, detail: str) -> None:
@@ -170,8 +166,7 @@ class SimNode:
             self.sonar_pub.publish(msg)
 
     def _publish_collision(self, event: CollisionEvent) -> None:
-        self._publish_event(Event.COLLISION, event.pose,
-                            f"hit '{event.obstacle}' at ({event.point[0]:.3f}, {event.point[1]:.3f})")
+        self._publish_event(Event.COLLISION, event.pose, event.detail)
 
     def step(self) -> None:
         with self.lock:

@@ -1,0 +1,50 @@
+"""Small worlds for tests, written where a test wants them, and a shared-intelligence run in one
+recorded as a ROS1 bag."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from sinav_core.si.experiment import ExperimentParams, RunResult
+
+__all__ = ["SMALL_ROOM", "record_small_room", "small_room"]
+
+#: A 6 x 4 m room with one box and two targets 2.0 and 2.6 m apart: the shared-intelligence
+#: experiment reaches both without a collision in about 10 s of simulated time.
+SMALL_ROOM = """\
+name: small_room
+description: a 6 x 4 m room with one box and two targets
+walls:
+  - {name: wall_south, from: [-3, -2], to: [3, -2]}
+  - {name: wall_north, from: [-3, 2], to: [3, 2]}
+  - {name: wall_west, from: [-3, -2], to: [-3, 2]}
+  - {name: wall_east, from: [3, -2], to: [3, 2]}
+boxes:
+  - {name: box_1, center: [0.5, 1.0], size: [0.6, 0.6]}
+start: {center: [-2.0, -1.0], size: [0.0, 0.0], yaw: [0.0, 0.0]}
+targets:
+  - [0.0, -1.0]
+  - [1.8, 0.6]
+"""
+
+
+def small_room(folder: Path) -> Path:
+    """SMALL_ROOM written to ``folder/small_room.yaml``."""
+    path = folder / "small_room.yaml"
+    path.write_text(SMALL_ROOM)
+    return path
+
+
+def record_small_room(folder: Path, bz2: bool = False) -> tuple[ExperimentParams, RunResult, Path]:
+    """The shared-intelligence run (system si, seed 0) in SMALL_ROOM recorded as ``folder/run.bag``:
+    the experiment parameters, the result and the bag."""
+    from sinav_core.bags import BagRecorder
+    from sinav_core.si.experiment import ExperimentParams, run_si
+
+    params = ExperimentParams(world=str(small_room(folder)))
+    path = folder / "run.bag"
+    with BagRecorder(path, bz2=bz2) as recorder:
+        run = run_si("si", seed=0, params=params, recorder=recorder)
+    return params, run, path
