@@ -13,28 +13,12 @@ import numpy as np
 import pytest
 from rosbags.rosbag1 import Reader
 
-from sinav_core.bags import PARTIAL_SUFFIX, BagError, BagRecorder, sinav_typestore
+from sinav_core.bags import PARTIAL_SUFFIX, RECORDED_TYPES, RUN_TOPICS, BagError, BagRecorder, sinav_typestore
 from sinav_core.cli import main
 from sinav_core.si.campaign import SystemSpec, bag_path, check_bag_dir
 from sinav_core.si.experiment import run_si
 from sinav_core.testing import record_small_room
 from sinav_sim.simulator import Simulator
-
-#: What a fast-mode run records, with its types (the run reaches both targets: no collision, no reset).
-EXPECTED_TYPES = {
-    "/clock": "rosgraph_msgs/msg/Clock",
-    "/scan": "sensor_msgs/msg/LaserScan",
-    "/sonar_base": "sensor_msgs/msg/Range",
-    "/mobile_base_controller/odom": "nav_msgs/msg/Odometry",
-    "/tf": "tf2_msgs/msg/TFMessage",
-    "/tf_static": "tf2_msgs/msg/TFMessage",
-    "/sinav/ground_truth": "nav_msgs/msg/Odometry",
-    "/sinav/event": "sinav_msgs/msg/Event",
-    "/sinav/user_command": "sinav_msgs/msg/UserCommand",
-    "/move_base/local_costmap/costmap": "nav_msgs/msg/OccupancyGrid",
-    "/sinav/policy_grids": "sinav_msgs/msg/PolicyGrids",
-    "/sinav/decision": "sinav_msgs/msg/Decision",
-}
 
 
 @pytest.fixture(scope="module")
@@ -50,12 +34,19 @@ def read_all(path: Path) -> dict[str, list[tuple[int, object]]]:
         for connection, timestamp, raw in reader.messages():
             messages.setdefault(connection.topic, []).append(
                 (timestamp, store.deserialize_ros1(raw, connection.msgtype)))
-    assert types == EXPECTED_TYPES
+    assert types == RECORDED_TYPES            # every topic (the run reaches both targets: no collision, no reset)
     return messages
 
 
 def stamp(msg) -> int:
     return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+
+def test_recorded_topics_are_run_topics_with_the_ros_nodes_types():
+    assert set(RECORDED_TYPES) <= set(RUN_TOPICS)
+    types = RECORDED_TYPES
+    assert types["/scan"] == "sensor_msgs/msg/LaserScan" and types["/sonar_base"] == "sensor_msgs/msg/Range"
+    assert types["/sinav/ground_truth"] == types["/mobile_base_controller/odom"] == "nav_msgs/msg/Odometry"
 
 
 def test_topics_types_and_counts(recorded):

@@ -42,12 +42,14 @@ if TYPE_CHECKING:
     from sinav_sim.robot import Pose2D
     from sinav_sim.simulator import LaserScan, Simulator, SonarScan, Tick
 
-__all__ = ["BagError", "BagRecorder", "PARTIAL_SUFFIX", "stamp_ns"]
+__all__ = ["BagError", "BagRecorder", "PARTIAL_SUFFIX", "RECORDED_TYPES", "stamp_ns"]
 
 #: Appended to the bag's name while it is written, and kept when the run was interrupted.
 PARTIAL_SUFFIX = ".partial"
 
-_TYPES = {
+#: The topics of RUN_TOPICS a fast-mode run has, with their types (fast mode has no move_base action,
+#: clusters or cmd_vel topics: the planner and controller are called, not messaged).
+RECORDED_TYPES = {
     "/clock": "rosgraph_msgs/msg/Clock",
     "/scan": "sensor_msgs/msg/LaserScan",
     "/sonar_base": "sensor_msgs/msg/Range",
@@ -78,7 +80,9 @@ class BagRecorder:
     """Writes one fast-mode run as a ROS1 bag (a context manager; see the module docstring).
 
     ``config`` is the simulator's (default: the default one, as fast mode uses): sensor frames,
-    rates and ranges go into the messages as the simulator node fills them. Every method takes the simulated time ``t`` [s] of what it records."""
+    rates and ranges go into the messages as the simulator node fills them. Every method takes the
+    simulated time ``t`` [s] of what it records; each message's header stamp and bag time are that
+    time (what ``rosbag record`` stores with ``use_sim_time``)."""
 
     def __init__(self, path: str | Path, config: SimConfig | None = None, bz2: bool = False,
                  odom_frame: str = "odom") -> None:
@@ -121,7 +125,7 @@ class BagRecorder:
     def _write(self, topic: str, t: float, message) -> None:
         if self._writer is None:
             raise BagError(f"{self.path}: not open (use the recorder in a with block)")
-        msgtype = _TYPES[topic]
+        msgtype = RECORDED_TYPES[topic]
         connection = self._connections.get(topic)
         if connection is None:
             msgdef, md5sum = self._definition(msgtype)
