@@ -1,8 +1,8 @@
 """The fast-mode bag recorder: a shared-intelligence run in the small room recorded into a bag
 (sinav_core.testing.record_small_room), read back with rosbags: the topics and types ROS mode
 records, stamps at the simulator's ticks in whole nanoseconds, one /sinav/decision per decision,
-the same results as without a recorder; an exception inside the ``with`` leaves no bag under the
-final name; the CLI flag is checked before anything runs. (Native rosbag reads the same bag:
+the same results as without a recorder; collisions and restarts as events; an exception inside the
+``with`` leaves no bag under the final name; the CLI flag is checked before anything runs. (Native rosbag reads the same bag:
 tests/test_bag_recorder_rosbag.py.)"""
 
 from __future__ import annotations
@@ -26,16 +26,16 @@ def recorded(tmp_path_factory):
     return record_small_room(tmp_path_factory.mktemp("bag"))
 
 
-def read_all(path: Path) -> dict[str, list[tuple[int, object]]]:
+def read_all(path: Path, topic: str | None = None):
+    """Every (bag time, message) by topic, or of one topic; rosbags' types are the recorder's."""
     store = sinav_typestore()
     messages: dict[str, list[tuple[int, object]]] = {}
     with Reader(path) as reader:
-        types = {c.topic: c.msgtype for c in reader.connections}
+        assert all(RECORDED_TYPES[c.topic] == c.msgtype for c in reader.connections)
         for connection, timestamp, raw in reader.messages():
             messages.setdefault(connection.topic, []).append(
                 (timestamp, store.deserialize_ros1(raw, connection.msgtype)))
-    assert types == RECORDED_TYPES            # every topic (the run reaches both targets: no collision, no reset)
-    return messages
+    return messages if topic is None else messages[topic]
 
 
 def stamp(msg) -> int:
@@ -52,6 +52,7 @@ def test_recorded_topics_are_run_topics_with_the_ros_nodes_types():
 def test_topics_types_and_counts(recorded):
     _, run, path = recorded
     messages = read_all(path)
+    assert set(messages) == set(RECORDED_TYPES)     # every topic (the run reaches both targets: no collision)
     assert [leg.reason for leg in run.legs] == ["reached", "reached"]
     assert len(messages["/sinav/decision"]) == sum(leg.decisions for leg in run.legs)
     assert len(messages["/sinav/policy_grids"]) == len(messages["/sinav/decision"])
@@ -111,6 +112,49 @@ def test_bz2_bags_of_a_few_ticks_open_in_native_rosbag(tmp_path):
         scans = [(msg, t.to_nsec()) for _, msg, t in bag.read_messages(topics=["/scan"])]
     assert [t for _, t in scans] == [100_000_000, 200_000_000]
     assert scans[0][0].header.frame_id == "base_laser_link" and len(scans[0][0].ranges) == sim.config.laser.beams
+
+
+def test_a_collision_is_an_event_in_the_map_frame(tmp_path):
+    from sinav_core.testing import small_room
+    from sinav_sim.robot import Pose2D
+
+    sim = Simulator(str(small_room(tmp_path)), seed=0)
+    sim.teleport(Pose2D(2.5, -1.0, 0.0))                               # 0.5 m before wall_east, facing it
+    path = tmp_path / "crash.bag"
+    with BagRecorder(path, sim.config) as recorder:
+        for _ in range(200):
+            sim.set_command(0.5, 0.0)
+            tick = sim.step()
+            recorder.simulator_tick(sim, tick)
+            if tick.collisions:
+                break
+    assert tick.collisions
+    events = read_all(path, "/sinav/event")
+    assert len(events) == 1
+    t, event = events[0]
+    assert t == stamp(event) == round(tick.time * 1e9) and event.header.frame_id == "map"
+    assert event.type == 3 and event.detail == tick.collisions[0].detail
+    assert event.detail.startswith("hit 'wall_east' at (")
+    assert event.pose.position.x == tick.collisions[0].pose.x
+
+
+def test_a_failed_leg_records_the_restart(tmp_path):
+    from sinav_core.si.experiment import ExperimentParams
+    from sinav_core.testing import small_room
+
+    path = tmp_path / "restarts.bag"
+    with BagRecorder(path) as recorder:
+        run = run_si("si", seed=0, params=ExperimentParams(world=str(small_room(tmp_path)), max_decisions=3),
+                     recorder=recorder)
+    assert [leg.reason for leg in run.legs] == ["too many decisions"] * 2
+    messages = read_all(path)
+    events = [(msg.type, msg.detail) for _, msg in messages["/sinav/event"]]
+    assert events == [(6, "teleport")] * 2                          # RESET, as the simulator node's teleport
+    # A leg counts the decision it was refused (3 + 1): the bag holds the 3 made.
+    assert len(messages["/sinav/decision"]) == sum(leg.decisions - 1 for leg in run.legs) == 6
+    resets = [t for t, _ in messages["/sinav/event"]]
+    costmaps = [t for t, _ in messages["/move_base/local_costmap/costmap"]]
+    assert all(t in costmaps for t in resets)                        # the costmap rebuilt after each restart
 
 
 def test_an_exception_inside_the_with_leaves_only_a_partial_bag(tmp_path):
