@@ -1,5 +1,6 @@
 """Many runs of the shared-intelligence experiment: systems x user accuracies x seeds, in worker
-processes, written out as Table 5.9 per accuracy, the accuracy sweep, per-run details and pictures.
+processes, written out as Table 5.9 per accuracy, the accuracy sweep, per-run details and pictures;
+with :class:`BagOptions`, each run also as a ROS1 bag (sinav_core.bags.BagRecorder).
 
 A system is ``si`` (the four model-based policies) or ``si+NAME`` with a DDPG policy file. Run
 ``i`` of every system uses seed ``seed + i``: the same start, sensor noise and simulated user's
