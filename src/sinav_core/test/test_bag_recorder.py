@@ -150,8 +150,8 @@ def test_a_failed_leg_records_the_restart(tmp_path):
     messages = read_all(path)
     events = [(msg.type, msg.detail) for _, msg in messages["/sinav/event"]]
     assert events == [(6, "teleport")] * 2                          # RESET, as the simulator node's teleport
-    # A leg counts the decision it was refused (3 + 1): the bag holds the 3 made.
-    assert len(messages["/sinav/decision"]) == sum(leg.decisions - 1 for leg in run.legs) == 6
+    assert [leg.decisions for leg in run.legs] == [3, 3]
+    assert len(messages["/sinav/decision"]) == 6
     resets = [t for t, _ in messages["/sinav/event"]]
     costmaps = [t for t, _ in messages["/move_base/local_costmap/costmap"]]
     assert all(t in costmaps for t in resets)                        # the costmap rebuilt after each restart

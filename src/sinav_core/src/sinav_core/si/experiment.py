@@ -174,10 +174,10 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
                     if recorder is not None:
                         recorder.user_command(sim.time, command)
             if ticks % decide_every == 0:
-                decisions += 1
-                if decisions > params.max_decisions:
+                if decisions == params.max_decisions:
                     outcome = (False, False, "too many decisions")
                     break
+                decisions += 1
                 grid, odom = costmap_grid(stack), sim.odom_pose
                 decision = si.decide(grid, odom, sim.time)
                 if recorder is not None:
