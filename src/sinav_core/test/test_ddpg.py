@@ -247,6 +247,7 @@ def test_same_seed_same_training_and_resume_matches(tmp_path):
     assert len(_rows(straight / "evaluations.csv")) == 4
 
 
+@pytest.mark.slow
 def test_bench_ddpg_and_training_cli(tmp_path, capsys):
     import json
 
