@@ -5,7 +5,9 @@ Nobody knows the destination. A LEFT / RIGHT command turns the intended directio
 ``user_angle`` (45 deg); the intent point u_i lies ``user_distance`` ahead of the robot along it
 until the command ages out after ``command_lifetime`` (:class:`UserIntent`). Without a live
 command u_i is straight ahead at ``user_distance`` and the user grid is uniform. The
-RL agent's goal is u_i; its action (a subgoal offset) becomes an attractor grid.
+RL agent's goal is u_i (with ``rl_intent_memory``: along the last command's direction even after
+it aged out); its action, a subgoal offset, becomes an attractor grid ``rl_reach`` metres along
+the action's direction (0: at robot + action, as in the thesis).
 
 Frames: everything here is in the costmap's (odom) frame; poses are (x, y, yaw).
 """
@@ -105,7 +107,7 @@ class SIDecision:
     grids: dict[str, np.ndarray]                 # every policy's grid and "fused"
     active: tuple[str, ...]                      # policies that shaped this decision
     fused_max: float                             # the normalised fused grid's maximum
-    intent: tuple[float, float]                  # u_i (the RL goal)
+    intent: tuple[float, float]                  # u_i, the user's intent point
     command: Command                             # the live command (NONE when aged out)
     state: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))   # RL state (empty without RL)
     action: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))  # RL action
