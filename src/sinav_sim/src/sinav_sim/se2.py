@@ -17,9 +17,21 @@ __all__ = ["compose", "inverse", "path_length", "quaternion_to_yaw", "relative",
 Pose = Sequence[float]
 
 
+_TWO_PI = 2 * math.pi
+
+
 def wrap_angle(angle):
-    """``angle`` wrapped to [-pi, pi) (floats or arrays; a float32 array stays float32)."""
-    wrapped = (np.asarray(angle) + math.pi) % (2 * math.pi) - math.pi
+    """``angle`` wrapped to [-pi, pi) (floats or arrays; a float32 array stays float32).
+
+    Arrays within one turn of [-pi, pi) (differences of two wrapped angles: the common case) skip
+    numpy's float remainder, which costs ~10x a subtraction; the two branches are the remainder's
+    own arithmetic, so results are bit-identical."""
+    shifted = np.asarray(angle) + math.pi
+    if shifted.ndim and shifted.size and -_TWO_PI <= shifted.min() and shifted.max() < 2 * _TWO_PI:
+        turned = np.where(shifted >= _TWO_PI, shifted - _TWO_PI, np.where(shifted < 0, shifted + _TWO_PI, shifted))
+    else:
+        turned = shifted % _TWO_PI
+    wrapped = turned - math.pi
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
 
 

@@ -81,9 +81,21 @@ def reachable_cells(window: Window, clear: np.ndarray) -> np.ndarray:
     if start is None:
         return clear
     if not clear[start]:
-        _, (rows, cols) = ndimage.distance_transform_edt(~clear, return_indices=True)
-        start = (rows[start], cols[start])
+        start = _nearest_true(clear, start)
     return labels == labels[start]
+
+
+def _nearest_true(mask: np.ndarray, cell: tuple[int, int], reach: int = 24) -> tuple[int, int]:
+    """The True cell of ``mask`` nearest to ``cell`` (searched within ``reach`` cells first: a full
+    distance transform costs as much as the rest of the decision)."""
+    r0, c0 = max(cell[0] - reach, 0), max(cell[1] - reach, 0)
+    rows, cols = np.nonzero(mask[r0:cell[0] + reach + 1, c0:cell[1] + reach + 1])
+    if rows.size == 0:
+        rows, cols = np.nonzero(mask)
+        r0 = c0 = 0
+    rows, cols = rows + r0, cols + c0
+    i = int(np.argmin((rows - cell[0]) ** 2 + (cols - cell[1]) ** 2))
+    return int(rows[i]), int(cols[i])
 
 
 def obstacle_policy(window: Window, lam: float, safety_radius: float, reachable_only: bool = True) -> np.ndarray:

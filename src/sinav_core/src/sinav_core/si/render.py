@@ -33,9 +33,10 @@ def render_decision(out: str | Path, grids: Mapping[str, np.ndarray], extent: tu
         shown = grid / grid.max() if grid.max() > 0 else grid
         ax.imshow(shown, origin="lower", extent=extent, cmap="jet", vmin=0.0, vmax=1.0, interpolation="nearest")
         if occupancy is not None:
-            ax.contour(np.linspace(extent[0], extent[1], occupancy.shape[1]),
-                       np.linspace(extent[2], extent[3], occupancy.shape[0]), occupancy >= 1.0,
-                       levels=[0.5], colors="white", linewidths=0.6)
+            rows, cols = occupancy.shape
+            xs = extent[0] + (np.arange(cols) + 0.5) * (extent[1] - extent[0]) / cols   # cell centres
+            ys = extent[2] + (np.arange(rows) + 0.5) * (extent[3] - extent[2]) / rows
+            ax.contour(xs, ys, occupancy >= 1.0, levels=[0.5], colors="white", linewidths=0.6)
         ax.annotate("", xy=(pose[0] + 0.4 * math.cos(pose[2]), pose[1] + 0.4 * math.sin(pose[2])),
                     xytext=pose[:2], arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.5})
         if intent is not None and name in ("user", "rl"):
