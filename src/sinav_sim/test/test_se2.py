@@ -43,3 +43,14 @@ def test_quaternion_round_trip(yaw):
 def test_path_length():
     assert path_length([[0, 0], [3, 4], [3, 5]]) == pytest.approx(6.0)
     assert path_length([[1, 1]]) == 0.0
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+@pytest.mark.parametrize("low, high", [(-math.pi, math.pi), (-3 * math.pi, 3 * math.pi - 1e-3), (-20.0, 20.0)])
+def test_wrap_angle_arrays_are_bit_identical_to_the_remainder_formula(dtype, low, high):
+    angles = np.random.default_rng(0).uniform(low, high, 50_000).astype(dtype)
+    angles[:3] = [-math.pi, math.pi, 0.0]
+    expected = (angles + math.pi) % (2 * math.pi) - math.pi
+    wrapped = wrap_angle(angles)
+    assert wrapped.dtype == expected.dtype
+    assert np.array_equal(wrapped.view(np.uint8), expected.view(np.uint8))
