@@ -82,15 +82,15 @@ def test_si_node_refuses_an_unusable_policy_file(roscore, tmp_path):
 
 
 def test_si_node_drops_bad_input_and_keeps_deciding(rospy_node, roscore, tmp_path):
-    """Alone on the roscore (no simulator): a costmap whose data does not match its size, and an
-    unknown command value, are logged and dropped; a valid costmap then gives decisions."""
+    """Alone on the roscore (no simulator, wall time): a costmap whose data does not match its size,
+    a stale costmap (stamped 10 s ago, ~costmap_timeout 1 s) and an unknown command value are logged
+    and dropped; a fresh valid costmap then gives decisions."""
     rospy = rospy_node
     from nav_msgs.msg import OccupancyGrid, Odometry
     from sinav_msgs.msg import Decision, UserCommand
 
     log = open(tmp_path / "si_node.log", "wb")
-    node = subprocess.Popen(["rosrun", "sinav_core", "si_node", "_policy:=none", "__name:=si_alone",
-                             "_costmap_timeout:=1000000.0"],
+    node = subprocess.Popen(["rosrun", "sinav_core", "si_node", "_policy:=none", "__name:=si_alone"],
                             env=roscore.client_env(), stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     try:
         decisions = []
@@ -105,7 +105,7 @@ def test_si_node_drops_bad_input_and_keeps_deciding(rospy_node, roscore, tmp_pat
         odom = Odometry()
         odom.pose.pose.orientation.w = 1.0
         grid = OccupancyGrid()
-        grid.header.stamp = rospy.Time.now()
+        grid.header.stamp = rospy.Time.from_sec(time.time())     # the node runs on wall time
         grid.header.frame_id = "odom"
         grid.info.width = grid.info.height = 80
         grid.info.resolution = 0.05
@@ -116,10 +116,16 @@ def test_si_node_drops_bad_input_and_keeps_deciding(rospy_node, roscore, tmp_pat
             costmap_pub.publish(grid)
             command_pub.publish(UserCommand(command=7))
             time.sleep(0.3)
-        assert node.poll() is None and not decisions
         grid.data = [0] * (80 * 80)
+        grid.header.stamp = rospy.Time.from_sec(time.time() - 10.0)
+        for _ in range(3):
+            odom_pub.publish(odom)
+            costmap_pub.publish(grid)
+            time.sleep(0.3)
+        assert node.poll() is None and not decisions
         deadline = time.monotonic() + 20
         while not decisions:
+            grid.header.stamp = rospy.Time.from_sec(time.time())
             odom_pub.publish(odom)
             costmap_pub.publish(grid)
             assert time.monotonic() < deadline, (tmp_path / "si_node.log").read_text()
@@ -127,7 +133,7 @@ def test_si_node_drops_bad_input_and_keeps_deciding(rospy_node, roscore, tmp_pat
         sub.unregister()
         assert decisions[-1].subgoal.position.x == pytest.approx(0.8, abs=0.06)   # straight ahead at d_min
         output = (tmp_path / "si_node.log").read_text()
-        assert "dropped costmap" in output and "unknown user command 7" in output
+        assert "dropped costmap" in output and "unknown user command 7" in output and "s old" in output
     finally:
         from sinav_core.testing.roscore import stop_process_group
 

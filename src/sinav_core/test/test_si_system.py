@@ -426,3 +426,18 @@ def test_from_mapping_turns_an_invalid_range_into_a_params_error(values, named):
     with pytest.raises(ParamsError, match=named) as info:
         from_mapping(SIParams, values, "test.yaml")
     assert "test.yaml" in str(info.value)
+
+
+def test_a_policy_whose_weights_do_not_fit_its_state_size_is_refused_naming_both(tmp_path):
+    import torch
+
+    from sinav_core.ddpg.policy import SHIPPED_POLICY, PolicyFileError, load_agent
+
+    state = torch.load(SHIPPED_POLICY, weights_only=False)
+    state["config"]["state_size"], state["config"]["sectors"] = 14, 0     # the cluster state: 14 inputs
+    bad = tmp_path / "mismatch.pt"
+    torch.save(state, bad)
+    with pytest.raises(PolicyFileError) as error:
+        load_agent(bad)
+    message = str(error.value)
+    assert str(bad) in message and "state_size 14" in message and "(400, 20)" in message and "(400, 16)" in message

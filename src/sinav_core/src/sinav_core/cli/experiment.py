@@ -80,15 +80,14 @@ def _handle_si(args: argparse.Namespace) -> int:
 
     try:
         systems = parse_systems(args.systems, str(SHIPPED_POLICY))
-        accuracies = _floats(args.user_accuracy, "--user-accuracy")
-        if not accuracies or not all(0.0 <= a <= 1.0 for a in accuracies):
+        accuracies = _floats(args.user_accuracy, "--user-accuracy") if args.user_accuracy is not None else None
+        if accuracies is not None and not (accuracies and all(0.0 <= a <= 1.0 for a in accuracies)):
             raise ValueError(f"--user-accuracy: each value must be in [0, 1], got {args.user_accuracy!r}")
         times = tuple(_floats(args.grids_at, "--grids-at")) if args.grids_at else ()
         if args.runs < 1:
             raise ValueError(f"--runs must be >= 1, got {args.runs}")
         if args.workers < 1:
             raise ValueError(f"--workers must be >= 1, got {args.workers}")
-        bags = bag_options(args, systems, args.runs, args.seed, accuracies)
         classes = _param_classes()
         if args.params:
             params = {name: from_yaml(cls, args.params, section=name) for name, cls in classes.items()}
@@ -97,6 +96,8 @@ def _handle_si(args: argparse.Namespace) -> int:
         if args.world:
             params["experiment"] = from_mapping(classes["experiment"], {**params["experiment"].__dict__,
                                                                          "world": args.world}, "--world")
+        accuracies = accuracies or [params["user"].accuracy]
+        bags = bag_options(args, systems, args.runs, args.seed, accuracies)
     except (ValueError, ParamsError) as exc:
         return _usage_error(f"sinav experiment si: {exc}")
     out = Path(args.out)
@@ -165,8 +166,9 @@ every parameter, its default and why; docs/shared_intelligence.md).""")
     si.add_argument("--seed", type=int, default=0, help="first seed")
     si.add_argument("--user", choices=["simulated"], default="simulated",
                     help="who commands: the simulated user (the keyboard user runs in ROS: si_experiment.launch)")
-    si.add_argument("--user-accuracy", default="1.0",
-                    help="probability that a command has the intended side; several (1.0,0.9,0.8) sweep it")
+    si.add_argument("--user-accuracy",
+                    help="probability that a command has the intended side (default: the params' user accuracy, "
+                         "1.0); several (1.0,0.9,0.8) sweep it")
     si.add_argument("--world", help="world with targets (default: si_experiment)")
     si.add_argument("--params", help="YAML file with si:, user:, experiment: sections overriding the defaults")
     si.add_argument("--grids-at", help="simulated times [s] (comma-separated) at which the first run of each "

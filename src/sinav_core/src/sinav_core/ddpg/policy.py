@@ -69,6 +69,15 @@ def load_agent(path: str | Path, **overrides) -> DDPG:
         raise PolicyFileError(f"{path}: not a usable policy or checkpoint file: {exc}") from exc
 
 
+def _check_shapes(expected: dict, stored: dict, config: AgentConfig) -> None:
+    """The first weight whose shape differs, named with both shapes (its input width is the state
+    size plus what the config adds, e.g. the goal direction)."""
+    for name, tensor in expected.items():
+        if name in stored and tuple(stored[name].shape) != tuple(tensor.shape):
+            raise RuntimeError(f"actor weight '{name}' has shape {tuple(stored[name].shape)}, but the config "
+                               f"(state_size {config.state_size}) needs {tuple(tensor.shape)}")
+
+
 def _load_agent(path: Path, overrides: dict) -> DDPG:
     state = torch.load(path, weights_only=False)
     if not isinstance(state, dict):
@@ -78,6 +87,7 @@ def _load_agent(path: Path, overrides: dict) -> DDPG:
         for key in ("actor_hidden", "critic_hidden"):
             values[key] = tuple(values[key])
         agent = DDPG(AgentConfig(**values))
+        _check_shapes(agent.actor.state_dict(), state["actor"], agent.config)
         agent.actor.load_state_dict(state["actor"])
         return agent
     config = load_config(path.parent / "config.yaml", **overrides)

@@ -124,6 +124,9 @@ class SharedIntelligenceNode:
             return
         self.decisions += 1
         self._publish(decision, info, now)
+        if not self.client.wait_for_server(rospy.Duration(0.05)):
+            rospy.logwarn_throttle(5.0, "shared intelligence: no move_base action server yet; subgoal not sent")
+            return
         executing = self.client.get_state() in _EXECUTING if self.client.gh is not None else False
         if self.handover.offer(decision.subgoal, executing):
             goal = MoveBaseGoal()

@@ -3,8 +3,8 @@
 A simulated user takes the robot through the world's targets in order; the shared intelligence
 (with or without an RL policy) chooses every subgoal, the planner drives. A *leg* is the way to one
 target. A leg fails on a collision or when it needs more than ``max_decisions`` decisions; the robot
-then restarts at that target's position (the closest target position to where it failed, facing
-the next target), and the target counts as a failure.
+then restarts at that target's position (facing the next target, so the run goes on with the next
+leg), and the target counts as a failure.
 
 Everything the shared intelligence sees comes from the sensors (costmap, odometry); the user and
 the metrics use the simulator's ground truth, as a person watching the robot would.

@@ -39,7 +39,7 @@ def render_decision(out: str | Path, grids: Mapping[str, np.ndarray], extent: tu
             ax.contour(xs, ys, occupancy >= 1.0, levels=[0.5], colors="white", linewidths=0.6)
         ax.annotate("", xy=(pose[0] + 0.4 * math.cos(pose[2]), pose[1] + 0.4 * math.sin(pose[2])),
                     xytext=pose[:2], arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.5})
-        if intent is not None and name in ("user", "rl"):
+        if intent is not None and name == "user":
             ax.plot(*intent, marker="o", markerfacecolor="none", color="white", markersize=7)
         if subgoal is not None and name == "fused":
             ax.plot(subgoal[0], subgoal[1], marker="x", color="black", markersize=9, markeredgewidth=2)
