@@ -96,7 +96,11 @@ ln -sf "$root/sinav" "$venv/bin/sinav"
 
 # --- 4. catkin workspace --------------------------------------------------------------------------
 needs_build=$force
+# The executables are globbed at CMake configure time: a new or removed node needs a reconfigure.
+executables="$(cd "$root" && find src -path '*/nodes/*' -o -path '*/scripts/*' | sort | sha256sum | cut -d' ' -f1)"
 if [[ ! -f $build_stamp || ! -f $root/devel/setup.bash ]]; then
+  needs_build=1
+elif [[ "$(cat "$build_stamp")" != "$executables" ]]; then
   needs_build=1
 elif [[ -n "$(find "$root/CMakeLists.txt" "$root/src" -newer "$build_stamp" \
         \( -name package.xml -o -name CMakeLists.txt -o -name '*.msg' -o -name '*.srv' \
@@ -106,10 +110,10 @@ fi
 if [[ $needs_build == 1 ]]; then
   step "catkin_make (interpreter $python)"
   mkdir -p "$logs"
-  (cd "$root" && catkin_make --source . -DPYTHON_EXECUTABLE="$python" -DCATKIN_ENABLE_TESTING=OFF \
-      -DCMAKE_BUILD_TYPE=Release) >"$logs/catkin_make.log" 2>&1 \
+  (cd "$root" && catkin_make --source . --force-cmake -DPYTHON_EXECUTABLE="$python" \
+      -DCATKIN_ENABLE_TESTING=OFF -DCMAKE_BUILD_TYPE=Release) >"$logs/catkin_make.log" 2>&1 \
     || { tail -n 30 "$logs/catkin_make.log" >&2; die "catkin_make failed (log: $logs/catkin_make.log)"; }
-  touch "$build_stamp"
+  echo "$executables" >"$build_stamp"
   check_imports=1
 else
   say "catkin workspace: built"
