@@ -15,6 +15,7 @@ obstacle ...", "no progress ...", "timeout ...".
 from __future__ import annotations
 
 import dataclasses
+import math
 import threading
 
 import actionlib
@@ -24,7 +25,7 @@ from geometry_msgs.msg import PoseStamped, Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseGoal, MoveBaseResult
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 
-from sinav_core.costmap import Costmap
+from sinav_core.costmap import Costmap, CostmapParams
 from sinav_core.planner import NavParams, NavStatus, Navigator
 from sinav_core.ros.conversions import costmap_from_msg, pose_xyyaw, quaternion_of, transform_xyyaw
 from sinav_sim.se2 import compose
@@ -65,9 +66,26 @@ class MoveBaseNode:
 
     # --- inputs ----------------------------------------------------------------------------------------
 
+    def _adopt_geometry(self, info) -> None:
+        """Take the window's size and resolution from the costmap message (a costmap node started
+        with another ~width or ~resolution), keeping the active goal."""
+        if info.width != info.height or info.width == 0 or not (math.isfinite(info.resolution) and info.resolution > 0):
+            raise ValueError(f"costmap {info.width}x{info.height} at {info.resolution} m: needs a square window "
+                             f"with a positive resolution")
+        if info.width == self.costmap.size and math.isclose(info.resolution, self.costmap.resolution, rel_tol=1e-6):
+            return
+        goal = self.navigator.goal if self.navigator.status is NavStatus.ACTIVE else None
+        costmap = Costmap(CostmapParams(width_m=info.width * info.resolution, resolution=info.resolution))
+        self.navigator = Navigator(costmap, self.params)    # raises (nothing replaced) for an odd size
+        self.costmap = costmap
+        if goal is not None:
+            self.navigator.set_goal(*goal, now=rospy.Time.now().to_sec())
+        rospy.loginfo("move_base: costmap geometry %dx%d at %.3f m", info.width, info.height, info.resolution)
+
     def _on_costmap(self, msg: OccupancyGrid) -> None:
         with self.lock:
             try:
+                self._adopt_geometry(msg.info)
                 costmap_from_msg(msg, self.costmap)
             except ValueError as exc:
                 rospy.logwarn_throttle(5.0, f"move_base: dropped costmap: {exc}")
