@@ -6,6 +6,7 @@ Parameters (private; defaults from sinav_core.planner.NavParams): ~controller_fr
 ~planner_frequency, ~xy_goal_tolerance, ~yaw_goal_tolerance, ~max_vel_x, ~max_vel_theta,
 ~planner_patience, ~progress_timeout, ~goal_timeout, ~goal_blocked_patience, ~odom_frame ("odom").
 
+The costmap's size and resolution come from its messages (a square window of any size).
 Goals may be given in any frame tf can relate to odom (usually ``map``). A new goal replaces the
 current one without stopping the robot (the old goal ends PREEMPTED); a cancel stops it. Results
 carry the reason in their text: SUCCEEDED "goal reached"; ABORTED "no path ...", "goal in an
