@@ -17,6 +17,7 @@ import numpy as np
 
 from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
 from sinav_core.planner import NavParams, NavStatus, Navigator
+from sinav_core.preprocessing import ProbabilityGrid
 from sinav_sim.robot import Pose2D
 from sinav_sim.se2 import path_length, relative
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan
@@ -104,6 +105,13 @@ class NavStack:
         start = time.perf_counter()
         function(*args)
         self.timings[name].append(time.perf_counter() - start)
+
+    def probability_grid(self) -> ProbabilityGrid:
+        """The costmap as published (OccupancyGrid values) read as the probability grid the
+        pre-processing and the shared-intelligence policies take."""
+        costmap = self.costmap
+        return ProbabilityGrid.from_occupancy(costmap.occupancy().ravel(), costmap.size, costmap.size,
+                                              costmap.resolution, costmap.origin)
 
     def update_costmap(self) -> None:
         self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2], [self._laser, *self._sonars])

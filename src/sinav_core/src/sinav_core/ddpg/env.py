@@ -25,7 +25,7 @@ from sinav_core.costmap import INSCRIBED, UNKNOWN
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.episode import outcome, state_shaping
 from sinav_core.planner import NavParams, NavStatus
-from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, find_clusters, rl_state
+from sinav_core.preprocessing import ClusterParams, find_clusters, rl_state
 from sinav_core.preprocessing.state import L_MAX
 from sinav_core.stack import NavStack
 from sinav_sim.reachability import sample_reachable_goal
@@ -61,9 +61,7 @@ class SubgoalEnv(gym.Env):
 
     def _observe(self) -> tuple[np.ndarray, float]:
         """(state, shaping) from the costmap as the robot perceives it (odom frame)."""
-        costmap = self.stack.costmap
-        grid = ProbabilityGrid.from_occupancy(costmap.occupancy().ravel(), costmap.size, costmap.size,
-                                              costmap.resolution, costmap.origin)
+        grid = self.stack.probability_grid()
         robot = self.sim.odom_pose[:2]
         clusters = find_clusters(grid, robot, self.clusters)   # the reward's repulsion needs them either way
         state = rl_state(grid, robot, self.goal_odom, clusters, self.config.state_size, self.config.sectors)

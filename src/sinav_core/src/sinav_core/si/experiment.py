@@ -32,7 +32,7 @@ from sinav_sim.simulator import Simulator
 if TYPE_CHECKING:
     from sinav_core.bags.recorder import BagRecorder
 
-__all__ = ["ExperimentParams", "LegResult", "RunResult", "Snapshot", "costmap_grid", "run_si"]
+__all__ = ["ExperimentParams", "LegResult", "RunResult", "Snapshot", "run_si"]
 
 
 @dataclass(frozen=True)
@@ -92,13 +92,6 @@ class RunResult:
     @property
     def inputs(self) -> int:
         return sum(leg.inputs for leg in self.legs)
-
-
-def costmap_grid(stack: NavStack) -> ProbabilityGrid:
-    """The stack's costmap as the probability grid the pre-processing and the policies read."""
-    costmap = stack.costmap
-    return ProbabilityGrid.from_occupancy(costmap.occupancy().ravel(), costmap.size, costmap.size,
-                                          costmap.resolution, costmap.origin)
 
 
 def _restart_pose(sim: Simulator, at: tuple[float, float], towards: tuple[float, float] | None,
@@ -178,7 +171,7 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
                     outcome = (False, False, "too many decisions")
                     break
                 decisions += 1
-                grid, odom = costmap_grid(stack), sim.odom_pose
+                grid, odom = stack.probability_grid(), sim.odom_pose
                 decision = si.decide(grid, odom, sim.time)
                 if recorder is not None:
                     recorder.policy_grids(sim.time, decision, grid)
