@@ -82,8 +82,10 @@ class NavStack:
         self.costmap.reset()
         self.navigator.cancel()
         self._ticks = 0
-        # Look once before moving, as a robot that was just placed would.
-        self._sense(self.sim.laser_scan(), self.sim.sonar_scan())
+        # Look once before moving, as a robot that was just placed would (kept for the bag recorder:
+        # these readings are published like any other).
+        self.first_look = (self.sim.laser_scan(), self.sim.sonar_scan())
+        self._sense(*self.first_look)
         self.update_costmap()
 
     def goal_in_odom(self, goal_map: tuple[float, float, float]) -> tuple[float, float, float]:

@@ -17,6 +17,14 @@ The bag is written as ``NAME.bag.partial`` and renamed to ``NAME.bag`` only when
 block ends normally. On an exception the bag is closed (so it is a complete, readable bag of what
 was recorded until then, for finding out what went wrong) but keeps the ``.partial`` name: an
 interrupted run never looks like a finished one.
+
+A restart (a RESET event: the robot was placed elsewhere) happens within one simulator tick, but
+bag readers order messages of equal stamps by topic, not by the order they were written; so the
+messages written after a RESET at its stamp (the robot's first look from the new place) are
+stamped 1 ns later, which keeps them after the reset for rosbags, ``rosbag play`` and the replay.
+
+A run's parameters go to ``/sinav/run_config`` (std_msgs/String, YAML, latched), so that a replay
+recomputes the outputs with the parameters that made them.
 """
 
 from __future__ import annotations
@@ -27,6 +35,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+import yaml
 from rosbags.rosbag1 import Writer, WriterError
 
 from sinav_core.bags.typestore import sinav_typestore
@@ -62,9 +71,10 @@ RECORDED_TYPES = {
     "/move_base/local_costmap/costmap": "nav_msgs/msg/OccupancyGrid",
     "/sinav/policy_grids": "sinav_msgs/msg/PolicyGrids",
     "/sinav/decision": "sinav_msgs/msg/Decision",
+    "/sinav/run_config": "std_msgs/msg/String",
 }
 #: Published latched in ROS mode (rosbag record keeps the flag, rosbag play latches them again).
-_LATCHED = ("/tf_static", "/move_base/local_costmap/costmap")
+_LATCHED = ("/tf_static", "/move_base/local_costmap/costmap", "/sinav/run_config")
 
 
 class BagError(ValueError):
@@ -85,18 +95,24 @@ class BagRecorder:
     time (what ``rosbag record`` stores with ``use_sim_time``)."""
 
     def __init__(self, path: str | Path, config: SimConfig | None = None, bz2: bool = False,
-                 odom_frame: str = "odom") -> None:
+                 odom_frame: str = "odom", grids_every: int = 1) -> None:
         self.path = Path(path)
         if self.path.suffix != ".bag":
             raise BagError(f"{self.path}: a ROS1 bag's name must end in .bag")
         self.partial = self.path.with_name(self.path.name + PARTIAL_SUFFIX)
+        if grids_every < 0:
+            raise BagError(f"{self.path}: grids_every must be >= 0 (0: no policy grids), got {grids_every}")
         self.config, self.bz2, self.odom_frame = config or SimConfig(), bz2, odom_frame
+        #: Policy grids of every n-th decision only (0: none): six float grids per decision are
+        #: ~97 % of a shared-intelligence bag (0.6 MB per decision on the 160 x 160 window).
+        self.grids_every = grids_every
         self.store = sinav_typestore()
         self._writer: Writer | None = None
         self._connections: dict[str, object] = {}
         self._static_written = False
         self._costmap_updates = 0
         self._decisions = 0
+        self._reset_ns: int | None = None      # stamp of the last RESET written
 
     # --- lifetime --------------------------------------------------------------------------------------
 
@@ -132,7 +148,12 @@ class BagRecorder:
             connection = self._writer.add_connection(topic, msgtype, msgdef=msgdef, md5sum=md5sum,
                                                      latching=1 if topic in _LATCHED else None)
             self._connections[topic] = connection
-        self._writer.write(connection, stamp_ns(t), self.store.serialize_ros1(message, msgtype))
+        self._writer.write(connection, self._stamp(t), self.store.serialize_ros1(message, msgtype))
+
+    def _stamp(self, t: float) -> int:
+        """The bag stamp of simulated time ``t``: 1 ns later at a RESET's stamp (module docstring)."""
+        ns = stamp_ns(t)
+        return ns + 1 if ns == self._reset_ns else ns
 
     def _definition(self, msgtype: str) -> tuple[str, str]:
         """The message definition and md5 sum a rospy publisher sends (genpy's full text), so that
@@ -159,7 +180,7 @@ class BagRecorder:
         return self._type("builtin_interfaces/msg/Time")(sec=ns // 10**9, nanosec=ns % 10**9)
 
     def _header(self, t: float, frame: str):
-        return self._type("std_msgs/msg/Header")(seq=0, stamp=self._time(stamp_ns(t)), frame_id=frame)
+        return self._type("std_msgs/msg/Header")(seq=0, stamp=self._time(self._stamp(t)), frame_id=frame)
 
     def _quaternion(self, yaw: float):
         x, y, z, w = yaw_to_quaternion(yaw)
@@ -195,8 +216,12 @@ class BagRecorder:
 
     # --- what the simulator node publishes -------------------------------------------------------------
 
+    def run_config(self, t: float, config: dict) -> None:
+        """The run's parameters (plain YAML-able values), once per bag, for the replay."""
+        self._write("/sinav/run_config", t, self._type("std_msgs/msg/String")(data=yaml.safe_dump(config)))
+
     def clock(self, t: float) -> None:
-        self._write("/clock", t, self._type("rosgraph_msgs/msg/Clock")(clock=self._time(stamp_ns(t))))
+        self._write("/clock", t, self._type("rosgraph_msgs/msg/Clock")(clock=self._time(self._stamp(t))))
 
     def tf_static(self, t: float) -> None:
         """The sensor frames on base_footprint, once per bag (latched; stamp 0 as the node sends them)."""
@@ -243,6 +268,8 @@ class BagRecorder:
             raise BagError(f"{self.path}: no sinav_msgs/Event type {kind!r}")
         self._write("/sinav/event", t, event_type(header=self._header(t, "map"), type=value,
                                                   pose=self._pose(*pose), detail=detail))
+        if kind == "RESET":
+            self._reset_ns = stamp_ns(t)
 
     def simulator_tick(self, sim: Simulator, tick: Tick) -> None:
         """Everything the simulator node publishes for one tick, in its order."""
@@ -268,15 +295,26 @@ class BagRecorder:
 
     def stack_step(self, stack: NavStack, tick: Tick | None = None) -> None:
         """After a NavStack step: the simulator's tick (if any) and the costmap when it was updated
-        since the last call (after a reset too, where there is no tick)."""
+        since the last call. Without a tick (at the start, after a reset) the stack has just looked
+        around from where it was placed: that look's odometry, scan and sonar come first."""
+        sim = stack.sim
         if tick is not None:
-            self.simulator_tick(stack.sim, tick)
+            self.simulator_tick(sim, tick)
+        elif stack.costmap_updates != self._costmap_updates:
+            scan, sonar = stack.first_look
+            self.odom(sim.time, sim.odom_pose, sim.odom_velocity, sim.odom_origin)
+            self.ground_truth(sim.time, sim.pose, sim.velocity)
+            self.scan(sim.time, scan)
+            self.sonar(sim.time, sonar)
         if stack.costmap_updates != self._costmap_updates:
             self._costmap_updates = stack.costmap_updates
             self.costmap(stack.sim.time, stack.costmap)
 
     def policy_grids(self, t: float, decision: SIDecision, grid: ProbabilityGrid) -> None:
-        """Every policy's grid and the fused one, with the geometry of the costmap they came from."""
+        """Every policy's grid and the fused one, with the geometry of the costmap they came from
+        (for every ``grids_every``-th decision; call it before :meth:`decision`)."""
+        if not self.grids_every or self._decisions % self.grids_every:
+            return
         names = [*POLICY_NAMES, "fused"]
         height, width = grid.p.shape
         float_grid = self._type("sinav_msgs/msg/FloatGrid")

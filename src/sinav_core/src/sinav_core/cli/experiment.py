@@ -49,26 +49,31 @@ def _floats(text: str, flag: str) -> list[float]:
 
 
 def bag_options(args: argparse.Namespace, systems, runs: int, seed: int, accuracies: list[float]):
-    """The campaign's BagOptions from --bag-dir / --bag-bz2 (None without --bag-dir), checked before
-    anything runs. Raises ValueError naming the flag."""
+    """The campaign's BagOptions from --bag-dir / --bag-bz2 / --bag-grids (None without --bag-dir),
+    checked before anything runs. Raises ValueError naming the flag."""
     from sinav_core.si.campaign import BagOptions, check_bag_dir
 
     if args.bag_dir is None:
-        if args.bag_bz2:
-            raise ValueError("--bag-bz2 needs --bag-dir")
+        if args.bag_bz2 or args.bag_grids != 1:
+            raise ValueError("--bag-bz2 and --bag-grids need --bag-dir")
         return None
+    if args.bag_grids < 0:
+        raise ValueError(f"--bag-grids: expected a number >= 0 (0: no policy grids), got {args.bag_grids}")
     folder = Path(args.bag_dir)
     check_bag_dir(folder, systems, runs, seed, accuracies)
-    return BagOptions(folder, args.bag_bz2)
+    return BagOptions(folder, args.bag_bz2, args.bag_grids)
 
 
 def add_bag_arguments(parser: argparse.ArgumentParser) -> None:
-    """--bag-dir and --bag-bz2, the same for `sinav experiment si` and `sinav demo`."""
+    """--bag-dir, --bag-bz2 and --bag-grids, the same for `sinav experiment si` and `sinav demo`."""
     parser.add_argument("--bag-dir", help="also record every run as a ROS1 bag in this directory: SYSTEM_seedS.bag "
                                           "(SYSTEM_accA_seedS.bag with several accuracies), the topics, types and "
                                           "frames ROS mode records; existing bags are never overwritten")
     parser.add_argument("--bag-bz2", action="store_true",
                         help="BZ2-compress the bags (about 3x smaller, about 5x slower to write)")
+    parser.add_argument("--bag-grids", type=int, default=1, metavar="N",
+                        help="record the policy grids of every N-th decision only (0: none); they are ~97%% "
+                             "of a bag, 0.6 MB per decision (default: 1, every decision)")
 
 
 def _handle_si(args: argparse.Namespace) -> int:

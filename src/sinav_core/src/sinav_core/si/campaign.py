@@ -56,6 +56,7 @@ class BagOptions:
 
     folder: Path
     bz2: bool = False
+    grids_every: int = 1                # policy grids of every n-th decision (0: none)
 
 
 def bag_path(folder: Path, system: str, seed: int, accuracy: float | None) -> Path:
@@ -88,7 +89,7 @@ class Job:
     experiment: ExperimentParams
     snapshot_times: tuple[float, ...] = ()
     bag: Path | None = None             # record the run as this ROS1 bag
-    bag_bz2: bool = False
+    bag_options: BagOptions | None = None
 
 
 _AGENTS: dict[str, object] = {}
@@ -103,14 +104,15 @@ def _run(job: Job) -> tuple[Job, RunResult]:
             from sinav_core.ddpg.policy import load_agent
 
             _AGENTS[job.system.policy] = load_agent(job.system.policy)
-        rl = RLProposal(_AGENTS[job.system.policy], name=job.system.name)
+        rl = RLProposal(_AGENTS[job.system.policy], name=job.system.name, source=job.system.policy)
     arguments = (job.system.name, job.seed, rl, job.si, replace(job.user, accuracy=job.accuracy), job.experiment,
                  job.snapshot_times)
     if job.bag is None:
         return job, run_si(*arguments)
     from sinav_core.bags.recorder import BagRecorder
 
-    with BagRecorder(job.bag, bz2=job.bag_bz2) as recorder:
+    options = job.bag_options or BagOptions(job.bag.parent)
+    with BagRecorder(job.bag, bz2=options.bz2, grids_every=options.grids_every) as recorder:
         return job, run_si(*arguments, recorder=recorder)
 
 
@@ -193,7 +195,7 @@ def run_campaign(systems: list[SystemSpec], runs: int, seed: int, accuracies: li
         bags.folder.mkdir(parents=True, exist_ok=True)
     jobs = [Job(system, seed + i, accuracy, si, user, experiment, snapshot_times if i == 0 else (),
                 None if bags is None else bag_path(bags.folder, system.name, seed + i, accuracy if several else None),
-                bags is not None and bags.bz2)
+                bags)
             for accuracy in accuracies for system in systems for i in range(runs)]
     done = run_jobs(jobs, workers)
     written: list[Path] = [job.bag for job in jobs if job.bag is not None]

@@ -12,14 +12,17 @@ the metrics use the simulator's ground truth, as a person watching the robot wou
 
 from __future__ import annotations
 
+import hashlib
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sinav_core.costmap import CostmapParams
 from sinav_core.params import param
+from sinav_core.paths import WORKSPACE_ROOT
 from sinav_core.planner import NavStatus
 from sinav_core.preprocessing import ProbabilityGrid
 from sinav_core.si.params import SIParams, UserParams
@@ -32,18 +35,21 @@ from sinav_sim.simulator import Simulator
 if TYPE_CHECKING:
     from sinav_core.bags.recorder import BagRecorder
 
-__all__ = ["ExperimentParams", "LegResult", "RunResult", "Snapshot", "run_si"]
+__all__ = ["ExperimentParams", "LegResult", "RunResult", "Snapshot", "run_config", "run_si"]
 
 
 @dataclass(frozen=True)
 class ExperimentParams:
     world: str = param("si_experiment", "world with a target list (shipped name or YAML path)")
+    targets: int = param(0, "visit only the world's first N targets (0: all; short runs, e.g. reference bags)")
     max_decisions: int = param(600, "decisions allowed per target before the leg fails (600 at 5 Hz: 120 s)")
     restart_clearance: float = param(0.1, "free margin around the footprint when restarting at a target [m]")
     inscribed_radius: float = param(CostmapParams().inscribed_radius,
                                     "the costmap's inscribed radius [m] (robot radius + footprint padding)")
 
     def __post_init__(self) -> None:
+        if self.targets < 0:
+            raise ValueError(f"parameter 'targets' must be >= 0, got {self.targets}")
         if self.max_decisions < 1:
             raise ValueError(f"parameter 'max_decisions' must be >= 1, got {self.max_decisions}")
 
@@ -109,6 +115,20 @@ def _restart_pose(sim: Simulator, at: tuple[float, float], towards: tuple[float,
     raise RuntimeError(f"no free pose within 2 m of target {at} in '{sim.world.name}'")
 
 
+def run_config(system: str, seed: int, rl: RLProposal | None, si_params: SIParams, user_params: UserParams,
+               params: ExperimentParams, costmap: CostmapParams) -> dict:
+    """What a replay needs to recompute a run's outputs (recorded as /sinav/run_config): every
+    parameter set, and the RL policy file relative to the workspace when it lies inside it."""
+    policy = None
+    if rl is not None and rl.source is not None:
+        path = Path(rl.source).resolve()
+        policy = {"path": str(path.relative_to(WORKSPACE_ROOT) if path.is_relative_to(WORKSPACE_ROOT) else path),
+                  "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+    return {"system": system, "seed": seed, "si": asdict(si_params), "user": asdict(user_params),
+            "experiment": asdict(params), "costmap": asdict(costmap),
+            "clusters": asdict(rl.clusters) if rl is not None else None, "rl_policy": policy}
+
+
 def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIParams | None = None,
            user_params: UserParams | None = None, params: ExperimentParams | None = None,
            snapshot_times: tuple[float, ...] = (), progress=None,
@@ -120,11 +140,12 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
     collisions, reached targets and restarts. It only reads; the results are the same without it."""
     si_params, user_params, params = si_params or SIParams(), user_params or UserParams(), params or ExperimentParams()
     sim = Simulator(params.world, seed=seed)
-    targets = [tuple(t) for t in sim.world.targets]
+    targets = [tuple(t) for t in sim.world.targets][:params.targets or None]
     if not targets:
         raise ValueError(f"world '{sim.world.name}' has no targets (the experiment needs a 'targets' list)")
     sim.reset(seed=seed)
-    stack = NavStack(sim, CostmapParams(inscribed_radius=params.inscribed_radius))
+    costmap_params = CostmapParams(inscribed_radius=params.inscribed_radius)
+    stack = NavStack(sim, costmap_params)
     navigator = stack.navigator
     si = SharedIntelligence(si_params, rl)
     handover = SubgoalHandover(si_params.subgoal_min_change)
@@ -137,6 +158,7 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
     trajectory, clearance, commands, legs, snapshots = [(sim.time, *sim.pose[:2])], [], [], [], []
     ticks = 0
     if recorder is not None:
+        recorder.run_config(sim.time, run_config(system, seed, rl, si_params, user_params, params, costmap_params))
         recorder.tf_static(sim.time)
         recorder.stack_step(stack)
     while not user.done:

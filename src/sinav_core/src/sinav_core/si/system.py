@@ -70,7 +70,9 @@ class UserIntent:
         self.command, self.time = command, now
 
     def active(self, now: float) -> bool:
-        return self.direction is not None and now - self.time <= self.params.command_lifetime
+        # 1 us of slack: times arrive as float seconds from different sources (tick x dt in fast mode,
+        # nanosecond stamps in a replay); a command exactly command_lifetime old is live in both.
+        return self.direction is not None and now - self.time <= self.params.command_lifetime + 1e-6
 
     def goal(self, now: float, robot: tuple[float, float, float], remember: bool = False) -> tuple[float, float]:
         """u_i: ``user_distance`` ahead along the live command's direction, else along the heading
@@ -86,11 +88,13 @@ class UserIntent:
 class RLProposal:
     """A trained DDPG actor proposing a subgoal offset towards u_i from the pre-processing state."""
 
-    def __init__(self, agent, clusters: ClusterParams | None = None, name: str = "rl") -> None:
+    def __init__(self, agent, clusters: ClusterParams | None = None, name: str = "rl",
+                 source: str | None = None) -> None:
         self.agent = agent
         self.config = agent.config
         self.clusters = clusters or ClusterParams()
         self.name = name
+        self.source = source        # the policy file, when known (recorded with a run for its replay)
 
     def propose(self, grid: ProbabilityGrid, robot: tuple[float, float], goal: tuple[float, float]
                 ) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,640 @@
+"""Replay regression: recompute a bag's outputs from its recorded inputs with the library, and
+compare them with the recorded outputs (docs/bags.md).
+
+Each node's output is recomputed from the inputs that node had, stage by stage, so a difference
+points at one stage:
+
+- the local costmap (``/move_base/local_costmap/costmap``) from the scans, sonar ranges and
+  odometry, posed through ``/tf_static`` as the costmap node does; chained from the bag's start (a
+  costmap accumulates) and cleared at each RESET event;
+- the clusters (``/sinav/clusters``) from the *recorded* costmap of the same stamp, the odometry
+  and the goal (``/sinav/goal``);
+- the shared-intelligence decisions (``/sinav/decision`` source si and ``/sinav/policy_grids``)
+  from the recorded costmap, odometry and user commands;
+- the DDPG decisions (source rl, with a policy) from the state the decision was made from.
+
+Every recorded output message is recomputed at its own stamp, from the latest inputs at or before
+it, so that outputs of a ROS graph (timers at any phase) and of fast mode replay alike. Messages of
+equal stamp are taken inputs first, then down the pipeline, events last (bag readers order equal
+stamps by topic, not by the order they were written).
+
+The parameters come from the bag's ``/sinav/run_config`` when it has one (fast mode records it),
+else the defaults; a YAML file can override them (sections ``costmap``, ``si``, ``clusters``,
+``tolerances``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+import yaml
+
+from sinav_core.bags.typestore import sinav_typestore
+from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
+from sinav_core.params import ParamsError, from_mapping, param
+from sinav_core.paths import WORKSPACE_ROOT
+from sinav_core.preprocessing import ClusterParams, PreprocessingError, ProbabilityGrid, find_clusters, rl_state
+from sinav_core.preprocessing.state import L_MAX
+from sinav_core.si.params import SIParams
+from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence
+from sinav_sim.se2 import compose, quaternion_to_yaw, relative
+
+__all__ = ["ReplayError", "ReplayReport", "ReplaySetup", "Tolerances", "TopicReport", "compare_bags", "read_run",
+           "replay_bag", "setup_for"]
+
+RUN_CONFIG = "/sinav/run_config"
+TF = "/tf"
+TF_STATIC = "/tf_static"
+ODOM = "/mobile_base_controller/odom"
+SCAN = "/scan"
+SONAR = "/sonar_base"
+GOAL = "/sinav/goal"
+COMMAND = "/sinav/user_command"
+COSTMAP = "/move_base/local_costmap/costmap"
+CLUSTERS = "/sinav/clusters"
+GRIDS = "/sinav/policy_grids"
+DECISION = "/sinav/decision"
+EVENT = "/sinav/event"
+
+#: The outputs a replay recomputes, in pipeline order.
+OUTPUT_TOPICS = (COSTMAP, CLUSTERS, GRIDS, DECISION)
+#: Processing order of messages with equal stamps.
+_ORDER = {topic: i for i, topic in enumerate(
+    (RUN_CONFIG, TF_STATIC, TF, ODOM, SCAN, SONAR, GOAL, COMMAND, COSTMAP, CLUSTERS, GRIDS, DECISION, EVENT))}
+_RESET = 6          # sinav_msgs/Event RESET
+
+
+class ReplayError(ValueError):
+    """A bag that cannot be replayed; names the file (and the topic and message where it applies)."""
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """How far a recomputed output may be from the recorded one before ``--check`` fails."""
+
+    costmap: float = param(0.0, "share of the costmap's cells whose value may differ")
+    clusters: float = param(1e-5, "largest state difference [m] of /sinav/clusters")
+    policy_grids: float = param(1e-5, "largest difference of any policy grid's value")
+    decision: float = param(1e-4, "largest subgoal distance [m] / fused-max / state / action difference")
+
+    def of(self, topic: str) -> float:
+        return {COSTMAP: self.costmap, CLUSTERS: self.clusters, GRIDS: self.policy_grids,
+                DECISION: self.decision}[topic]
+
+
+#: What each topic's difference measures (for the reports).
+MEASURES = {COSTMAP: "share of cells that differ", CLUSTERS: "max |state difference| [m]",
+            GRIDS: "max |grid value difference|", DECISION: "max subgoal [m] / fused max / state / action difference"}
+
+
+# --- reading -------------------------------------------------------------------------------------------
+
+class Message(NamedTuple):
+    stamp: int            # bag time [ns]
+    topic: str
+    msg: Any
+
+
+def read_run(path: str | Path, topics: Iterable[str] = tuple(_ORDER)) -> list[Message]:
+    """The bag's messages on ``topics``, in replay order (by stamp, then pipeline order)."""
+    from rosbags.rosbag1 import Reader, ReaderError
+
+    path, wanted, store = Path(path), set(topics), sinav_typestore()
+    messages: list[Message] = []
+    try:
+        with Reader(path) as reader:
+            connections = [c for c in reader.connections if c.topic in wanted]
+            for connection in connections:
+                if connection.msgtype not in store.types:
+                    raise ReplayError(f"{path}: topic {connection.topic} has type {connection.msgtype}, which "
+                                      f"sinav does not know")
+            for index, (connection, stamp, raw) in enumerate(reader.messages(connections=connections)):
+                try:
+                    msg = store.deserialize_ros1(raw, connection.msgtype)
+                except Exception as exc:   # rosbags raises plain errors on a corrupt payload
+                    raise ReplayError(f"{path}: topic {connection.topic}, message {index} (t={stamp / 1e9:.3f} s): "
+                                      f"cannot deserialize {connection.msgtype}: {exc}") from exc
+                messages.append(Message(stamp, connection.topic, msg))
+    except ReaderError as exc:
+        raise ReplayError(f"{path}: cannot read bag: {exc}") from exc
+    except OSError as exc:
+        raise ReplayError(f"{path}: {exc.strerror or exc}") from exc
+    messages.sort(key=lambda m: (m.stamp, _ORDER[m.topic]))      # stable: each topic keeps its order
+    return messages
+
+
+def _stamp_ns(header) -> int:
+    return header.stamp.sec * 10**9 + header.stamp.nanosec
+
+
+def _xyyaw(position, orientation) -> tuple[float, float, float]:
+    return position.x, position.y, quaternion_to_yaw(orientation.x, orientation.y, orientation.z, orientation.w)
+
+
+# --- comparable forms of each output -----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class CostmapItem:
+    data: np.ndarray                  # (height, width) int8, OccupancyGrid values
+    origin: tuple[float, float]
+    resolution: float
+
+
+@dataclass(frozen=True)
+class ClustersItem:
+    state: np.ndarray                 # float32
+    distances: np.ndarray             # float32, nearest first
+
+
+@dataclass(frozen=True)
+class GridsItem:
+    grids: dict[str, np.ndarray]      # float32 (height, width)
+
+
+@dataclass(frozen=True)
+class DecisionItem:
+    subgoal: tuple[float, float] | None
+    fused_max: float
+    policies: tuple[str, ...]
+    state: np.ndarray
+    action: np.ndarray
+
+
+def _costmap_item(msg) -> CostmapItem:
+    info = msg.info
+    return CostmapItem(np.asarray(msg.data, np.int8).reshape(info.height, info.width),
+                       (info.origin.position.x, info.origin.position.y), info.resolution)
+
+
+def _clusters_item(msg) -> ClustersItem:
+    return ClustersItem(np.asarray(msg.state, np.float32), np.array([c.distance for c in msg.clusters], np.float32))
+
+
+def _grids_item(msg) -> GridsItem:
+    shape = (msg.info.height, msg.info.width)
+    return GridsItem({n: np.asarray(g.data, np.float32).reshape(shape) for n, g in zip(msg.names, msg.grids)})
+
+
+def _decision_item(msg) -> DecisionItem:
+    q = msg.subgoal.orientation
+    has_subgoal = (q.x, q.y, q.z, q.w) != (0.0, 0.0, 0.0, 0.0)     # the all-zero pose means "no subgoal"
+    return DecisionItem((msg.subgoal.position.x, msg.subgoal.position.y) if has_subgoal else None,
+                        float(np.float32(msg.fused_max)), tuple(msg.policies), np.asarray(msg.state, np.float32),
+                        np.asarray(msg.action, np.float32))
+
+
+RECORDED_ITEM = {COSTMAP: _costmap_item, CLUSTERS: _clusters_item, GRIDS: _grids_item, DECISION: _decision_item}
+
+
+def _array_difference(a: np.ndarray, b: np.ndarray) -> float:
+    if a.shape != b.shape:
+        return math.inf
+    return float(np.max(np.abs(a.astype(float) - b.astype(float)))) if a.size else 0.0
+
+
+def difference(topic: str, recorded, recomputed) -> tuple[float, np.ndarray | None, np.ndarray | None]:
+    """The topic's difference measure (MEASURES) and, for grids, the two grids it came from."""
+    if topic == COSTMAP:
+        if recorded.data.shape != recomputed.data.shape or np.float32(recorded.resolution) != np.float32(
+                recomputed.resolution) \
+                or not np.allclose(recorded.origin, recomputed.origin, atol=1e-9):
+            return 1.0, recorded.data, None
+        return float(np.mean(recorded.data != recomputed.data)), recorded.data, recomputed.data
+    if topic == CLUSTERS:
+        return max(_array_difference(recorded.state, recomputed.state),
+                   _array_difference(recorded.distances, recomputed.distances)), None, None
+    if topic == GRIDS:
+        if recorded.grids.keys() != recomputed.grids.keys():
+            return math.inf, None, None
+        worst = max(recorded.grids, key=lambda n: _array_difference(recorded.grids[n], recomputed.grids[n]))
+        return (_array_difference(recorded.grids[worst], recomputed.grids[worst]), recorded.grids[worst],
+                recomputed.grids[worst])
+    if (recorded.subgoal is None) != (recomputed.subgoal is None) or recorded.policies != recomputed.policies:
+        return math.inf, None, None
+    subgoal = 0.0 if recorded.subgoal is None else math.dist(recorded.subgoal, recomputed.subgoal)
+    return max(subgoal, abs(recorded.fused_max - recomputed.fused_max),
+               _array_difference(recorded.state, recomputed.state),
+               _array_difference(recorded.action, recomputed.action)), None, None
+
+
+# --- reports -------------------------------------------------------------------------------------------
+
+@dataclass
+class TopicReport:
+    topic: str
+    measure: str
+    tolerance: float
+    recorded: int = 0
+    compared: int = 0
+    skipped: int = 0
+    skip_reason: str = ""
+    max_difference: float = 0.0
+    beyond_tolerance: int = 0
+    first_divergence: float | None = None      # seconds after the bag's first message
+    worst_time: float | None = None
+    differences: list[tuple[float, float]] = field(default_factory=list, repr=False)   # (time, difference)
+    worst: tuple[np.ndarray, np.ndarray | None] | None = field(default=None, repr=False)
+
+    @property
+    def passed(self) -> bool:
+        return self.beyond_tolerance == 0 and self.compared > 0
+
+    def add(self, time: float, value: float, recorded: np.ndarray | None, recomputed: np.ndarray | None) -> None:
+        self.compared += 1
+        self.differences.append((time, value))
+        if value > self.tolerance:
+            self.beyond_tolerance += 1
+            if self.first_divergence is None:
+                self.first_divergence = time
+        if value > self.max_difference or self.worst_time is None:
+            self.max_difference, self.worst_time = value, time
+            if recorded is not None:
+                self.worst = (recorded, recomputed)
+
+    def summary(self) -> dict:
+        return {"topic": self.topic, "measure": self.measure, "recorded": self.recorded, "compared": self.compared,
+                "skipped": self.skipped, "skip_reason": self.skip_reason, "max_difference": self.max_difference,
+                "tolerance": self.tolerance, "beyond_tolerance": self.beyond_tolerance,
+                "first_divergence_s": self.first_divergence, "worst_time_s": self.worst_time, "passed": self.passed}
+
+
+@dataclass
+class ReplayReport:
+    bag: str
+    candidate: str                    # "fast-mode replay" or the bag compared against
+    params_source: str
+    topics: list[TopicReport]
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def compared(self) -> list[TopicReport]:
+        return [t for t in self.topics if t.compared]
+
+    @property
+    def passed(self) -> bool:
+        """Every topic that could be compared is within tolerance, and there was something to compare."""
+        return bool(self.compared) and all(t.passed for t in self.compared)
+
+    def failing(self) -> list[str]:
+        return [t.topic for t in self.compared if not t.passed]
+
+    def to_dict(self) -> dict:
+        return {"bag": self.bag, "against": self.candidate, "params": self.params_source, "passed": self.passed,
+                "notes": self.notes, "topics": [t.summary() for t in self.topics]}
+
+    def to_markdown(self) -> str:
+        lines = [f"Replay of `{self.bag}` against {self.candidate} (parameters: {self.params_source}): "
+                 f"**{'passed' if self.passed else 'FAILED'}**", "",
+                 "| topic | recorded | compared | max difference | tolerance | beyond | first divergence [s] | "
+                 "measure |", "|---|---:|---:|---:|---:|---:|---:|---|"]
+        for t in self.topics:
+            if not t.compared:
+                lines.append(f"| {t.topic} | {t.recorded} | 0 | – | {t.tolerance:g} | – | – | skipped: "
+                             f"{t.skip_reason or 'not in the bag'} |")
+                continue
+            first = "–" if t.first_divergence is None else f"{t.first_divergence:.2f}"
+            lines.append(f"| {t.topic} | {t.recorded} | {t.compared} | {t.max_difference:.3g} | {t.tolerance:g} | "
+                         f"{t.beyond_tolerance} | {first} | {t.measure} |")
+        lines += [f"- {note}" for note in self.notes]
+        return "\n".join(lines) + "\n"
+
+    def write(self, folder: str | Path) -> list[Path]:
+        """report.json, report.md and one picture per compared topic (its worst difference)."""
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        written = [folder / "report.json", folder / "report.md"]
+        written[0].write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        written[1].write_text(self.to_markdown())
+        for topic in self.compared:
+            written.append(_plot_topic(topic, folder / f"worst_{topic.topic.strip('/').replace('/', '_')}.png"))
+        return written
+
+
+def _plot_topic(report: TopicReport, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if report.worst is not None and report.worst[1] is not None:
+        recorded, recomputed = report.worst
+        fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
+        diff = np.abs(recorded.astype(float) - recomputed.astype(float))
+        for ax, image, title in zip(axes, (recorded, recomputed, diff),
+                                    ("recorded", "recomputed", f"|difference| (max {diff.max():.3g})")):
+            shown = ax.imshow(image, origin="lower", cmap="magma" if ax is axes[2] else "viridis")
+            ax.set_title(title, fontsize=9)
+            ax.set_xticks([]), ax.set_yticks([])
+            fig.colorbar(shown, ax=ax, fraction=0.046)
+        fig.suptitle(f"{report.topic} at t = {report.worst_time:.2f} s", fontsize=10)
+    else:
+        fig, ax = plt.subplots(figsize=(7, 3))
+        times, values = zip(*report.differences) if report.differences else ((), ())
+        ax.plot(times, np.minimum(values, 1e3), ".-", ms=3, lw=0.6)
+        ax.axhline(report.tolerance, color="r", lw=0.8, ls="--", label=f"tolerance {report.tolerance:g}")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(report.measure, fontsize=8)
+        ax.set_title(report.topic, fontsize=10)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+# --- parameters ----------------------------------------------------------------------------------------
+
+@dataclass
+class ReplaySetup:
+    """What the recomputation runs with, and where it came from."""
+
+    costmap: CostmapParams = field(default_factory=CostmapParams)
+    si: SIParams = field(default_factory=SIParams)
+    clusters: ClusterParams = field(default_factory=ClusterParams)
+    tolerances: Tolerances = field(default_factory=Tolerances)
+    rl: RLProposal | None = None
+    source: str = "defaults"
+    notes: list[str] = field(default_factory=list)
+
+
+def _policy_path(text: str) -> Path:
+    path = Path(text)
+    return path if path.is_absolute() else WORKSPACE_ROOT / path
+
+
+def setup_for(messages: list[Message], bag: Path, overrides: Path | None = None,
+              policy: str | None = None) -> ReplaySetup:
+    """The bag's recorded parameters (or the defaults), then the YAML ``overrides``, then ``policy``."""
+    from sinav_core.ddpg.policy import PolicyFileError, load_agent
+
+    setup = ReplaySetup()
+    sections: dict[str, dict] = {}
+    recorded = next((m.msg for m in messages if m.topic == RUN_CONFIG), None)
+    if recorded is not None:
+        config = yaml.safe_load(recorded.data) or {}
+        sections = {k: config[k] for k in ("costmap", "si", "clusters") if config.get(k)}
+        setup.source = f"{RUN_CONFIG} of the bag"
+        rl_policy = config.get("rl_policy")
+        if rl_policy and policy is None:
+            path = _policy_path(rl_policy["path"])
+            if not path.is_file():
+                raise ReplayError(f"{bag}: {RUN_CONFIG} names policy {rl_policy['path']}, which is not here "
+                                  f"(give --policy)")
+            if hashlib.sha256(path.read_bytes()).hexdigest() != rl_policy.get("sha256"):
+                setup.notes.append(f"policy {rl_policy['path']} differs from the one recorded (sha256)")
+            policy = str(path)
+    if overrides is not None:
+        try:
+            extra = yaml.safe_load(Path(overrides).read_text()) or {}
+        except (OSError, yaml.YAMLError) as exc:
+            raise ReplayError(f"{overrides}: cannot read parameters: {exc}") from exc
+        unknown = set(extra) - {"costmap", "si", "clusters", "tolerances"}
+        if unknown:
+            raise ReplayError(f"{overrides}: unknown section(s) {sorted(unknown)}; valid: costmap, si, clusters, "
+                              f"tolerances")
+        for name, values in extra.items():
+            sections[name] = {**sections.get(name, {}), **(values or {})}
+        setup.source += f" + {overrides}"
+    classes = {"costmap": CostmapParams, "si": SIParams, "clusters": ClusterParams, "tolerances": Tolerances}
+    try:
+        for name, values in sections.items():
+            setattr(setup, name, from_mapping(classes[name], values, f"{overrides or bag} [{name}]"))
+    except (ParamsError, TypeError, ValueError) as exc:
+        raise ReplayError(str(exc)) from exc
+    if policy not in (None, "", "none"):
+        try:
+            setup.rl = RLProposal(load_agent(policy), setup.clusters, source=policy)
+        except (FileNotFoundError, PolicyFileError) as exc:
+            raise ReplayError(str(exc)) from exc
+    return setup
+
+
+# --- the recomputation ---------------------------------------------------------------------------------
+
+class _Pipeline:
+    """The library stages of the ROS graph, fed message by message in replay order."""
+
+    def __init__(self, setup: ReplaySetup) -> None:
+        self.setup = setup
+        self.costmap = Costmap(setup.costmap)
+        self.si = SharedIntelligence(setup.si, setup.rl)
+        self.mounts: dict[str, tuple[float, float, float]] = {}
+        self.odom: tuple[float, float, float] | None = None
+        self.odom_in_map: tuple[float, float, float] | None = None      # map -> odom from /tf
+        self.laser: Observation | None = None
+        self.sonars: dict[str, list[Observation]] = {}
+        self.goal: tuple[str, tuple[float, float, float]] | None = None  # (frame, pose)
+        self.costmaps: dict[int, ProbabilityGrid] = {}                    # recorded, by header stamp
+        self.latest_costmap: ProbabilityGrid | None = None
+        self._decisions: dict[int, Any] = {}
+
+    # inputs
+    def on_input(self, message: Message) -> None:
+        topic, msg = message.topic, message.msg
+        if topic == TF_STATIC:
+            for t in msg.transforms:
+                self.mounts[t.child_frame_id] = _xyyaw(t.transform.translation, t.transform.rotation)
+        elif topic == TF:
+            for t in msg.transforms:
+                if t.header.frame_id == "map" and t.child_frame_id == "odom":
+                    self.odom_in_map = _xyyaw(t.transform.translation, t.transform.rotation)
+        elif topic == ODOM:
+            self.odom = _xyyaw(msg.pose.pose.position, msg.pose.pose.orientation)
+        elif topic == SCAN:
+            pose = self._sensor_pose(msg.header.frame_id)
+            if pose is not None:
+                self.laser = Observation(pose[:2], pose[2] + msg.angle_min, msg.angle_increment,
+                                         np.asarray(msg.ranges, dtype=float), msg.range_min, msg.range_max)
+        elif topic == SONAR:
+            pose = self._sensor_pose(msg.header.frame_id)
+            if pose is not None:
+                self.sonars[msg.header.frame_id] = sonar_reading(pose[:2], pose[2], msg.range, msg.field_of_view,
+                                                                 msg.min_range, msg.max_range)
+        elif topic == GOAL:
+            self.goal = (msg.header.frame_id, _xyyaw(msg.pose.position, msg.pose.orientation))
+        elif topic == COMMAND:
+            if self.odom is not None:
+                self.si.command(msg.command, message.stamp / 1e9, self.odom)
+        elif topic == EVENT and msg.type == _RESET:
+            # what the costmap node and the shared-intelligence node do on a RESET
+            self.costmap.reset()
+            self.laser, self.sonars = None, {}
+            self.si.reset()
+
+    def _sensor_pose(self, frame: str) -> tuple[float, float, float] | None:
+        if self.odom is None or frame not in self.mounts:
+            return None
+        return compose(self.odom, self.mounts[frame])
+
+    # outputs
+    def recorded_costmap(self, message: Message) -> None:
+        info = message.msg.info
+        grid = ProbabilityGrid.from_occupancy(message.msg.data, info.width, info.height, info.resolution,
+                                              (info.origin.position.x, info.origin.position.y))
+        self.costmaps[_stamp_ns(message.msg.header)] = grid
+        self.latest_costmap = grid
+
+    def costmap_update(self) -> CostmapItem | str:
+        if self.odom is None:
+            return "no odometry before it"
+        observations = ([self.laser] if self.laser else []) + [o for pair in self.sonars.values() for o in pair]
+        self.costmap.update(self.odom[:2], observations)
+        return CostmapItem(self.costmap.occupancy(), self.costmap.origin, self.costmap.resolution)
+
+    def _goal_in_odom(self) -> tuple[float, float] | None:
+        if self.goal is None:
+            return None
+        frame, pose = self.goal
+        if frame in ("", "odom"):
+            return pose[:2]
+        if frame == "map" and self.odom_in_map is not None:
+            return relative(self.odom_in_map, pose)[:2]
+        return None
+
+    def clusters(self, message: Message) -> ClustersItem | str:
+        msg = message.msg
+        grid = self.costmaps.get(_stamp_ns(msg.header), self.latest_costmap)
+        if grid is None or self.odom is None:
+            return "no costmap or odometry before it"
+        params = ClusterParams(**{**asdict(self.setup.clusters), "algorithm": msg.algorithm,
+                                  "boundary": msg.boundary, "threshold": float(msg.threshold)})
+        robot = self.odom[:2]
+        clusters = find_clusters(grid, robot, params)
+        goal = self._goal_in_odom()
+        size = len(msg.state)
+        state = np.zeros(0)
+        if size and goal is not None:
+            sectors = 0 if size in (8, 14) else size - 2
+            state = rl_state(grid, robot, goal, clusters, size, sectors)
+        return ClustersItem(np.asarray(state, np.float32),
+                            np.array([min(c.distance, L_MAX) for c in clusters], np.float32))
+
+    def si_decision(self, stamp: int):
+        """The shared intelligence's decision at ``stamp`` (computed once for its grids and decision)."""
+        if stamp not in self._decisions:
+            if self.latest_costmap is None or self.odom is None:
+                self._decisions[stamp] = "no costmap or odometry before it"
+            else:
+                self._decisions[stamp] = self.si.decide(self.latest_costmap, self.odom, stamp / 1e9)
+        return self._decisions[stamp]
+
+    def rl_action(self, msg) -> DecisionItem | str:
+        if self.setup.rl is None:
+            return "a DDPG decision needs the policy (--policy)"
+        state = np.asarray(msg.state, np.float32)
+        action = self.setup.rl.agent.act(state, explore=False)
+        q = msg.subgoal.orientation
+        return DecisionItem((msg.subgoal.position.x, msg.subgoal.position.y) if (q.x, q.y, q.z, q.w) != (0, 0, 0, 0)
+                            else None, float(np.float32(msg.fused_max)), tuple(msg.policies), state,
+                            np.asarray(action, np.float32))
+
+
+def _si_items(decision) -> tuple[GridsItem, DecisionItem]:
+    names = (*POLICY_NAMES, "fused")
+    grids = GridsItem({n: np.asarray(decision.grids[n], np.float32) for n in names})
+    item = DecisionItem(None if decision.subgoal is None else tuple(decision.subgoal[:2]),
+                        float(np.float32(decision.fused_max)), tuple(decision.active),
+                        np.asarray(decision.state, np.float32), np.asarray(decision.action, np.float32))
+    return grids, item
+
+
+def replay_bag(path: str | Path, overrides: Path | None = None, policy: str | None = None,
+               topics: Iterable[str] = OUTPUT_TOPICS) -> ReplayReport:
+    """Recompute the outputs on ``topics`` from the bag's inputs and compare (module docstring)."""
+    path = Path(path)
+    messages = read_run(path)
+    if not messages:
+        raise ReplayError(f"{path}: no sinav topics in the bag")
+    setup = setup_for(messages, path, overrides, policy)
+    wanted = [t for t in OUTPUT_TOPICS if t in set(topics)]
+    reports = {t: TopicReport(t, MEASURES[t], setup.tolerances.of(t)) for t in wanted}
+    present = {m.topic for m in messages}
+    if not present & set(OUTPUT_TOPICS):
+        raise ReplayError(f"{path}: nothing to compare: none of the output topics {', '.join(OUTPUT_TOPICS)}")
+    if COSTMAP in reports and SCAN not in present:
+        reports[COSTMAP].skip_reason = f"no {SCAN} in the bag"
+    pipeline = _Pipeline(setup)
+    start = messages[0].stamp
+
+    def compare(topic: str, stamp: int, recorded_msg, recomputed) -> None:
+        report = reports.get(topic)
+        if report is None:
+            return
+        report.recorded += 1
+        if isinstance(recomputed, str):
+            report.skipped += 1
+            report.skip_reason = report.skip_reason or recomputed
+            return
+        value, a, b = difference(topic, RECORDED_ITEM[topic](recorded_msg), recomputed)
+        report.add((stamp - start) / 1e9, value, a, b)
+
+    for message in messages:
+        topic, msg = message.topic, message.msg
+        try:
+            if topic == COSTMAP:
+                if COSTMAP in reports and not reports[COSTMAP].skip_reason.startswith("no /scan"):
+                    compare(COSTMAP, message.stamp, msg, pipeline.costmap_update())
+                elif COSTMAP in reports:
+                    reports[COSTMAP].recorded += 1
+                pipeline.recorded_costmap(message)
+            elif topic == CLUSTERS:
+                compare(CLUSTERS, message.stamp, msg, pipeline.clusters(message))
+            elif topic in (GRIDS, DECISION):
+                if topic == DECISION and msg.source != "si":
+                    compare(DECISION, message.stamp, msg, pipeline.rl_action(msg))
+                    continue
+                decision = pipeline.si_decision(_stamp_ns(msg.header))
+                if isinstance(decision, str):
+                    compare(topic, message.stamp, msg, decision)
+                    continue
+                grids, item = _si_items(decision)
+                compare(topic, message.stamp, msg, grids if topic == GRIDS else item)
+            else:
+                pipeline.on_input(message)
+        except (PreprocessingError, ValueError) as exc:
+            raise ReplayError(f"{path}: topic {topic} at t={(message.stamp - start) / 1e9:.3f} s: {exc}") from exc
+    return ReplayReport(str(path), "fast-mode replay", setup.source, list(reports.values()), setup.notes)
+
+
+def compare_bags(reference: str | Path, candidate: str | Path, tolerances: Tolerances | None = None,
+                 window: float = 0.1, topics: Iterable[str] = OUTPUT_TOPICS) -> ReplayReport:
+    """Compare two recordings of the same inputs (e.g. fast mode and the ROS nodes): each output of
+    ``candidate`` with the ``reference`` message of the same topic nearest in stamp, within
+    ``window`` seconds (ROS timers run at their own phase)."""
+    tolerances = tolerances or Tolerances()
+    wanted = [t for t in OUTPUT_TOPICS if t in set(topics)]
+    streams = []
+    for path in (reference, candidate):
+        by_topic: dict[str, list[tuple[int, Any]]] = {t: [] for t in wanted}
+        for m in read_run(path, wanted):
+            if m.topic != DECISION or m.msg.source == "si":
+                by_topic[m.topic].append((_stamp_ns(m.msg.header), RECORDED_ITEM[m.topic](m.msg)))
+        streams.append(by_topic)
+    reports = []
+    start = min((s[0][0] for s in streams[0].values() if s), default=0)
+    for topic in wanted:
+        report = TopicReport(topic, MEASURES[topic], tolerances.of(topic))
+        ref = streams[0][topic]
+        report.recorded = len(streams[1][topic])
+        ref_stamps = np.array([s for s, _ in ref], dtype=np.int64)
+        for stamp, item in streams[1][topic]:
+            if not ref:
+                break
+            nearest = int(np.argmin(np.abs(ref_stamps - stamp)))
+            if abs(ref_stamps[nearest] - stamp) > window * 1e9:
+                report.skipped += 1
+                report.skip_reason = f"no {Path(reference).name} message within {window:g} s"
+                continue
+            value, a, b = difference(topic, ref[nearest][1], item)
+            report.add((stamp - start) / 1e9, value, a, b)
+        if not ref:
+            report.skip_reason = f"not in {Path(reference).name}"
+        reports.append(report)
+    return ReplayReport(str(reference), str(candidate), "as recorded", reports)
