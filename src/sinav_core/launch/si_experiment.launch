@@ -13,10 +13,14 @@
   <arg name="keyboard_prefix" default="" doc="e.g. 'xterm -e' to read the keyboard in its own window"/>
   <arg name="record" default="false" doc="true: rosbag record the run's topics into $(arg bag)"/>
   <arg name="bag" default="$(env PWD)/si_run.bag" doc="bag file for record:=true"/>
+  <arg name="record_options" default="" doc="extra rosbag record options, e.g. --bz2"/>
   <include file="$(find sinav_core)/launch/sim_navigation.launch">
     <arg name="world" value="$(arg world)"/>
     <arg name="rate" value="$(arg rate)"/>
     <arg name="seed" value="$(arg seed)"/>
+    <arg name="record" value="$(arg record)"/>
+    <arg name="bag" value="$(arg bag)"/>
+    <arg name="record_options" value="$(arg record_options)"/>
   </include>
   <node pkg="sinav_core" type="si_node" name="shared_intelligence" output="screen">
     <param name="policy" value="$(arg rl)"/>
@@ -28,6 +32,4 @@
   </node>
   <node if="$(eval user == 'keyboard')" pkg="sinav_core" type="keyboard_user" name="keyboard_user" output="screen"
         launch-prefix="$(arg keyboard_prefix)"/>
-  <node if="$(arg record)" pkg="sinav_core" type="record_run" name="record_run" output="screen"
-        args="$(arg bag)"/>
 </launch>

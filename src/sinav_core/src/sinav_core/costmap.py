@@ -145,6 +145,15 @@ class Costmap:
         self.obstacles.fill(UNKNOWN)
         self.costs.fill(UNKNOWN)
 
+    def restore(self, occupancy: np.ndarray, origin: tuple[float, float]) -> None:
+        """Continue from a published costmap (e.g. the first of a recording that began mid-run):
+        lethal (100) and unknown (-1) cells as published, every other cell free. The cell under an
+        inscribed value (99) is not published; it is read as free."""
+        occupancy = np.asarray(occupancy).reshape(self.size, self.size)
+        self.obstacles = np.where(occupancy == 100, LETHAL, np.where(occupancy == -1, UNKNOWN, FREE)).astype(np.uint8)
+        self.origin_cell = (int(round(origin[0] / self.resolution)), int(round(origin[1] / self.resolution)))
+        self._inflate()
+
     def roll_to(self, x: float, y: float) -> None:
         """Centre the window on (x, y): the robot's cell becomes (size/2, size/2)."""
         if not (math.isfinite(x) and math.isfinite(y)):

@@ -148,7 +148,9 @@ class BagRecorder:
             connection = self._writer.add_connection(topic, msgtype, msgdef=msgdef, md5sum=md5sum,
                                                      latching=1 if topic in _LATCHED else None)
             self._connections[topic] = connection
-        self._writer.write(connection, self._stamp(t), self.store.serialize_ros1(message, msgtype))
+        # rosbag drops messages at bag time 0 ("invalid time"): those of the start are stored at 1 ns
+        # (their header stamps stay 0).
+        self._writer.write(connection, max(self._stamp(t), 1), self.store.serialize_ros1(message, msgtype))
 
     def _stamp(self, t: float) -> int:
         """The bag stamp of simulated time ``t``: 1 ns later at a RESET's stamp (module docstring)."""

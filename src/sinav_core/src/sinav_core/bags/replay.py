@@ -20,11 +20,13 @@ stamps by topic, not by the order they were written).
 
 The parameters come from the bag's ``/sinav/run_config`` when it has one (fast mode records it),
 else the defaults; a YAML file can override them (sections ``costmap``, ``si``, ``clusters``,
-``tolerances``).
+``preprocessing``, ``tolerances``).
 """
 
 from __future__ import annotations
 
+import bisect
+import copy
 import hashlib
 import json
 import math
@@ -46,7 +48,7 @@ from sinav_core.si.params import SIParams
 from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence
 from sinav_sim.se2 import compose, quaternion_to_yaw, relative
 
-__all__ = ["ReplayError", "ReplayReport", "ReplaySetup", "Tolerances", "TopicReport", "compare_bags", "read_run",
+__all__ = ["OUTPUT_TOPICS", "PLAYED_TOPICS", "ROS_TOLERANCES", "ReplayError", "ReplayReport", "ReplaySetup", "Tolerances", "TopicReport", "compare_bags", "read_run",
            "replay_bag", "setup_for"]
 
 RUN_CONFIG = "/sinav/run_config"
@@ -63,6 +65,9 @@ GRIDS = "/sinav/policy_grids"
 DECISION = "/sinav/decision"
 EVENT = "/sinav/event"
 
+#: The inputs a ROS-mode replay plays into the nodes (replay.launch): everything the costmap,
+#: pre-processing and shared-intelligence nodes subscribe to, except /clock (rosbag play --clock makes it).
+PLAYED_TOPICS = (SCAN, SONAR, ODOM, TF, TF_STATIC, EVENT, GOAL, COMMAND)
 #: The outputs a replay recomputes, in pipeline order.
 OUTPUT_TOPICS = (COSTMAP, CLUSTERS, GRIDS, DECISION)
 #: Processing order of messages with equal stamps.
@@ -88,6 +93,11 @@ class Tolerances:
         return {COSTMAP: self.costmap, CLUSTERS: self.clusters, GRIDS: self.policy_grids,
                 DECISION: self.decision}[topic]
 
+
+#: A ROS recording's costmap node integrated the scans it had received when its timer fired, which
+#: the bag does not say exactly (measured on the reference bags: median 0-0.1 %, at most 3.4 % of
+#: the cells differ, docs/bags.md); the other stages are exact there too.
+ROS_TOLERANCES = Tolerances(costmap=0.05)
 
 #: What each topic's difference measures (for the reports).
 MEASURES = {COSTMAP: "share of cells that differ", CLUSTERS: "max |state difference| [m]",
@@ -199,14 +209,28 @@ def _array_difference(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a.astype(float) - b.astype(float)))) if a.size else 0.0
 
 
+def _costmap_difference(recorded: CostmapItem, recomputed: CostmapItem) -> tuple[float, np.ndarray, np.ndarray | None]:
+    """Share of differing cells where the windows overlap (a window rolled by whole cells, as a ROS
+    node that rolled at another instant has, is compared on the common cells; cells outside the
+    overlap count as differing)."""
+    if recorded.data.shape != recomputed.data.shape or np.float32(recorded.resolution) != np.float32(
+            recomputed.resolution):
+        return 1.0, recorded.data, None
+    shift = np.subtract(recomputed.origin, recorded.origin) / np.float32(recorded.resolution)
+    dx, dy = (int(round(v)) for v in shift)
+    height, width = recorded.data.shape
+    if not np.allclose(shift, (dx, dy), atol=1e-3) or abs(dx) >= width or abs(dy) >= height:
+        return 1.0, recorded.data, None
+    aligned = np.full_like(recorded.data, -2)          # -2: not in the recomputed window
+    aligned[max(dy, 0):height + min(dy, 0), max(dx, 0):width + min(dx, 0)] = \
+        recomputed.data[max(-dy, 0):height + min(-dy, 0), max(-dx, 0):width + min(-dx, 0)]
+    return float(np.mean(recorded.data != aligned)), recorded.data, aligned
+
+
 def difference(topic: str, recorded, recomputed) -> tuple[float, np.ndarray | None, np.ndarray | None]:
     """The topic's difference measure (MEASURES) and, for grids, the two grids it came from."""
     if topic == COSTMAP:
-        if recorded.data.shape != recomputed.data.shape or np.float32(recorded.resolution) != np.float32(
-                recomputed.resolution) \
-                or not np.allclose(recorded.origin, recomputed.origin, atol=1e-9):
-            return 1.0, recorded.data, None
-        return float(np.mean(recorded.data != recomputed.data)), recorded.data, recomputed.data
+        return _costmap_difference(recorded, recomputed)
     if topic == CLUSTERS:
         return max(_array_difference(recorded.state, recomputed.state),
                    _array_difference(recorded.distances, recomputed.distances)), None, None
@@ -258,9 +282,14 @@ class TopicReport:
             if recorded is not None:
                 self.worst = (recorded, recomputed)
 
+    def percentile(self, q: float) -> float | None:
+        values = [v for _, v in self.differences]
+        return float(np.percentile(values, q, method="nearest")) if values else None   # inf-safe
+
     def summary(self) -> dict:
         return {"topic": self.topic, "measure": self.measure, "recorded": self.recorded, "compared": self.compared,
                 "skipped": self.skipped, "skip_reason": self.skip_reason, "max_difference": self.max_difference,
+                "median_difference": self.percentile(50), "p95_difference": self.percentile(95),
                 "tolerance": self.tolerance, "beyond_tolerance": self.beyond_tolerance,
                 "first_divergence_s": self.first_divergence, "worst_time_s": self.worst_time, "passed": self.passed}
 
@@ -292,15 +321,16 @@ class ReplayReport:
     def to_markdown(self) -> str:
         lines = [f"Replay of `{self.bag}` against {self.candidate} (parameters: {self.params_source}): "
                  f"**{'passed' if self.passed else 'FAILED'}**", "",
-                 "| topic | recorded | compared | max difference | tolerance | beyond | first divergence [s] | "
-                 "measure |", "|---|---:|---:|---:|---:|---:|---:|---|"]
+                 "| topic | recorded | compared | median | 95 % | max difference | tolerance | beyond | "
+                 "first divergence [s] | measure |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
         for t in self.topics:
             if not t.compared:
-                lines.append(f"| {t.topic} | {t.recorded} | 0 | – | {t.tolerance:g} | – | – | skipped: "
+                lines.append(f"| {t.topic} | {t.recorded} | 0 | – | – | – | {t.tolerance:g} | – | – | skipped: "
                              f"{t.skip_reason or 'not in the bag'} |")
                 continue
             first = "–" if t.first_divergence is None else f"{t.first_divergence:.2f}"
-            lines.append(f"| {t.topic} | {t.recorded} | {t.compared} | {t.max_difference:.3g} | {t.tolerance:g} | "
+            lines.append(f"| {t.topic} | {t.recorded} | {t.compared} | {t.percentile(50):.3g} | "
+                         f"{t.percentile(95):.3g} | {t.max_difference:.3g} | {t.tolerance:g} | "
                          f"{t.beyond_tolerance} | {first} | {t.measure} |")
         lines += [f"- {note}" for note in self.notes]
         return "\n".join(lines) + "\n"
@@ -351,6 +381,19 @@ def _plot_topic(report: TopicReport, path: Path) -> Path:
 
 # --- parameters ----------------------------------------------------------------------------------------
 
+@dataclass(frozen=True)
+class StateParams:
+    """The pre-processing node's state parameters (its ~state_size and ~sectors)."""
+
+    state_size: int = param(14, "RL state size on /sinav/clusters (14 or 8 cluster states, 2 + sectors)")
+    sectors: int = param(0, "0: the cluster state; N: the N-sector state")
+
+
+_SECTIONS = {"costmap": CostmapParams, "si": SIParams, "clusters": ClusterParams, "preprocessing": StateParams,
+             "tolerances": Tolerances}
+_SETUP_FIELD = {"preprocessing": "state"}
+
+
 @dataclass
 class ReplaySetup:
     """What the recomputation runs with, and where it came from."""
@@ -359,6 +402,7 @@ class ReplaySetup:
     si: SIParams = field(default_factory=SIParams)
     clusters: ClusterParams = field(default_factory=ClusterParams)
     tolerances: Tolerances = field(default_factory=Tolerances)
+    state: StateParams = field(default_factory=StateParams)
     rl: RLProposal | None = None
     source: str = "defaults"
     notes: list[str] = field(default_factory=list)
@@ -377,6 +421,8 @@ def setup_for(messages: list[Message], bag: Path, overrides: Path | None = None,
     setup = ReplaySetup()
     sections: dict[str, dict] = {}
     recorded = next((m.msg for m in messages if m.topic == RUN_CONFIG), None)
+    if recorded is None:
+        setup.tolerances = ROS_TOLERANCES
     if recorded is not None:
         config = yaml.safe_load(recorded.data) or {}
         sections = {k: config[k] for k in ("costmap", "si", "clusters") if config.get(k)}
@@ -395,17 +441,17 @@ def setup_for(messages: list[Message], bag: Path, overrides: Path | None = None,
             extra = yaml.safe_load(Path(overrides).read_text()) or {}
         except (OSError, yaml.YAMLError) as exc:
             raise ReplayError(f"{overrides}: cannot read parameters: {exc}") from exc
-        unknown = set(extra) - {"costmap", "si", "clusters", "tolerances"}
+        unknown = set(extra) - set(_SECTIONS)
         if unknown:
-            raise ReplayError(f"{overrides}: unknown section(s) {sorted(unknown)}; valid: costmap, si, clusters, "
-                              f"tolerances")
+            raise ReplayError(f"{overrides}: unknown section(s) {sorted(unknown)}; valid: {', '.join(_SECTIONS)}")
         for name, values in extra.items():
             sections[name] = {**sections.get(name, {}), **(values or {})}
         setup.source += f" + {overrides}"
-    classes = {"costmap": CostmapParams, "si": SIParams, "clusters": ClusterParams, "tolerances": Tolerances}
     try:
         for name, values in sections.items():
-            setattr(setup, name, from_mapping(classes[name], values, f"{overrides or bag} [{name}]"))
+            base = asdict(setup.tolerances) if name == "tolerances" else {}
+            setattr(setup, _SETUP_FIELD.get(name, name), from_mapping(_SECTIONS[name], {**base, **values},
+                                                                      f"{overrides or bag} [{name}]"))
     except (ParamsError, TypeError, ValueError) as exc:
         raise ReplayError(str(exc)) from exc
     if policy not in (None, "", "none"):
@@ -421,18 +467,23 @@ def setup_for(messages: list[Message], bag: Path, overrides: Path | None = None,
 class _Pipeline:
     """The library stages of the ROS graph, fed message by message in replay order."""
 
-    def __init__(self, setup: ReplaySetup) -> None:
+    def __init__(self, setup: ReplaySetup, messages: list[Message]) -> None:
         self.setup = setup
+        # The pre-processing node looks the goal and map -> odom up when a costmap arrives, which may
+        # be well after the costmap's stamp when it lags: both by bag time (when they arrived).
+        self.goals = [(m.stamp, m.msg.header.frame_id, _xyyaw(m.msg.pose.position, m.msg.pose.orientation))
+                      for m in messages if m.topic == GOAL]
+        self.map_to_odom = [(m.stamp, _xyyaw(t.transform.translation, t.transform.rotation))
+                            for m in messages if m.topic == TF for t in m.msg.transforms
+                            if t.header.frame_id == "map" and t.child_frame_id == "odom"]
         self.costmap = Costmap(setup.costmap)
         self.si = SharedIntelligence(setup.si, setup.rl)
         self.mounts: dict[str, tuple[float, float, float]] = {}
         self.odom: tuple[float, float, float] | None = None
-        self.odom_in_map: tuple[float, float, float] | None = None      # map -> odom from /tf
-        self.laser: Observation | None = None
+        self.lasers: list[Observation] = []        # the last two scans, newest last
         self.sonars: dict[str, list[Observation]] = {}
-        self.goal: tuple[str, tuple[float, float, float]] | None = None  # (frame, pose)
-        self.costmaps: dict[int, ProbabilityGrid] = {}                    # recorded, by header stamp
         self.latest_costmap: ProbabilityGrid | None = None
+        self.costmaps: dict[int, ProbabilityGrid] = {}     # the last few recorded, by header stamp
         self._decisions: dict[int, Any] = {}
 
     # inputs
@@ -441,31 +492,26 @@ class _Pipeline:
         if topic == TF_STATIC:
             for t in msg.transforms:
                 self.mounts[t.child_frame_id] = _xyyaw(t.transform.translation, t.transform.rotation)
-        elif topic == TF:
-            for t in msg.transforms:
-                if t.header.frame_id == "map" and t.child_frame_id == "odom":
-                    self.odom_in_map = _xyyaw(t.transform.translation, t.transform.rotation)
         elif topic == ODOM:
             self.odom = _xyyaw(msg.pose.pose.position, msg.pose.pose.orientation)
         elif topic == SCAN:
             pose = self._sensor_pose(msg.header.frame_id)
             if pose is not None:
-                self.laser = Observation(pose[:2], pose[2] + msg.angle_min, msg.angle_increment,
-                                         np.asarray(msg.ranges, dtype=float), msg.range_min, msg.range_max)
+                self.lasers = [*self.lasers[-1:], Observation(pose[:2], pose[2] + msg.angle_min, msg.angle_increment,
+                                                              np.asarray(msg.ranges, dtype=float), msg.range_min,
+                                                              msg.range_max)]
         elif topic == SONAR:
             pose = self._sensor_pose(msg.header.frame_id)
             if pose is not None:
                 self.sonars[msg.header.frame_id] = sonar_reading(pose[:2], pose[2], msg.range, msg.field_of_view,
                                                                  msg.min_range, msg.max_range)
-        elif topic == GOAL:
-            self.goal = (msg.header.frame_id, _xyyaw(msg.pose.position, msg.pose.orientation))
         elif topic == COMMAND:
             if self.odom is not None:
                 self.si.command(msg.command, message.stamp / 1e9, self.odom)
         elif topic == EVENT and msg.type == _RESET:
             # what the costmap node and the shared-intelligence node do on a RESET
             self.costmap.reset()
-            self.laser, self.sonars = None, {}
+            self.lasers, self.sonars = [], {}
             self.si.reset()
 
     def _sensor_pose(self, frame: str) -> tuple[float, float, float] | None:
@@ -476,54 +522,92 @@ class _Pipeline:
     # outputs
     def recorded_costmap(self, message: Message) -> None:
         info = message.msg.info
-        grid = ProbabilityGrid.from_occupancy(message.msg.data, info.width, info.height, info.resolution,
-                                              (info.origin.position.x, info.origin.position.y))
-        self.costmaps[_stamp_ns(message.msg.header)] = grid
-        self.latest_costmap = grid
+        self.latest_costmap = ProbabilityGrid.from_occupancy(message.msg.data, info.width, info.height,
+                                                             info.resolution,
+                                                             (info.origin.position.x, info.origin.position.y))
+        self.costmaps[_stamp_ns(message.msg.header)] = self.latest_costmap
+        while len(self.costmaps) > 10:
+            del self.costmaps[next(iter(self.costmaps))]
 
-    def costmap_update(self) -> CostmapItem | str:
+    def seed(self, msg) -> None:
+        self.costmap.restore(np.asarray(msg.data, np.int8), (msg.info.origin.position.x, msg.info.origin.position.y))
+
+    def costmap_update(self, recorded: CostmapItem, either_scan: bool) -> CostmapItem | str:
+        """The costmap node's update. With ``either_scan`` (a ROS recording: the node's timer takes
+        the latest scan it has *received*, which may be the one before the latest in the bag) both
+        are tried and the one that explains the recorded costmap better is kept."""
         if self.odom is None:
             return "no odometry before it"
-        observations = ([self.laser] if self.laser else []) + [o for pair in self.sonars.values() for o in pair]
-        self.costmap.update(self.odom[:2], observations)
-        return CostmapItem(self.costmap.occupancy(), self.costmap.origin, self.costmap.resolution)
+        sonars = [o for pair in self.sonars.values() for o in pair]
+        candidates = self.lasers[-2:] if either_scan and len(self.lasers) > 1 else self.lasers[-1:] or [None]
+        best: tuple[float, Costmap, CostmapItem] | None = None
+        for laser in reversed(candidates):
+            costmap = copy.deepcopy(self.costmap) if len(candidates) > 1 else self.costmap
+            costmap.update(self.odom[:2], ([laser] if laser else []) + sonars)
+            item = CostmapItem(costmap.occupancy(), costmap.origin, costmap.resolution)
+            value = _costmap_difference(recorded, item)[0]
+            if best is None or value < best[0]:
+                best = (value, costmap, item)
+        self.costmap = best[1]
+        return best[2]
 
-    def _goal_in_odom(self) -> tuple[float, float] | None:
-        if self.goal is None:
+    @staticmethod
+    def _latest(history: list[tuple], at: int):
+        index = bisect.bisect_right([entry[0] for entry in history], at)
+        return history[index - 1] if index else None
+
+    def _goal_in_odom(self, at: int) -> tuple[float, float] | None | str:
+        """The goal the pre-processing node had at bag time ``at``, in the odom frame (None: no goal yet)."""
+        goal = self._latest(self.goals, at)
+        if goal is None:
             return None
-        frame, pose = self.goal
+        _, frame, pose = goal
         if frame in ("", "odom"):
             return pose[:2]
-        if frame == "map" and self.odom_in_map is not None:
-            return relative(self.odom_in_map, pose)[:2]
-        return None
+        transform = self._latest(self.map_to_odom, at)
+        if frame != "map" or transform is None:
+            return f"no transform {frame} -> odom for the goal"
+        return relative(transform[1], pose)[:2]
 
     def clusters(self, message: Message) -> ClustersItem | str:
+        """What the pre-processing node made of the costmap of the message's stamp, from the robot
+        position the message names (the odometry it had then) and the goal it had."""
         msg = message.msg
-        grid = self.costmaps.get(_stamp_ns(msg.header), self.latest_costmap)
-        if grid is None or self.odom is None:
-            return "no costmap or odometry before it"
-        params = ClusterParams(**{**asdict(self.setup.clusters), "algorithm": msg.algorithm,
-                                  "boundary": msg.boundary, "threshold": float(msg.threshold)})
-        robot = self.odom[:2]
-        clusters = find_clusters(grid, robot, params)
-        goal = self._goal_in_odom()
-        size = len(msg.state)
+        grid = self.costmaps.get(_stamp_ns(msg.header))
+        if grid is None:
+            return "its costmap is not in the bag"
+        robot = (msg.robot.x, msg.robot.y)
+        clusters = find_clusters(grid, robot, self.setup.clusters)
+        goal = self._goal_in_odom(message.stamp)
+        if isinstance(goal, str):
+            return goal
         state = np.zeros(0)
-        if size and goal is not None:
-            sectors = 0 if size in (8, 14) else size - 2
-            state = rl_state(grid, robot, goal, clusters, size, sectors)
+        if goal is not None:
+            state = rl_state(grid, robot, goal, clusters, self.setup.state.state_size, self.setup.state.sectors)
         return ClustersItem(np.asarray(state, np.float32),
                             np.array([min(c.distance, L_MAX) for c in clusters], np.float32))
 
-    def si_decision(self, stamp: int):
-        """The shared intelligence's decision at ``stamp`` (computed once for its grids and decision)."""
-        if stamp not in self._decisions:
-            if self.latest_costmap is None or self.odom is None:
-                self._decisions[stamp] = "no costmap or odometry before it"
-            else:
-                self._decisions[stamp] = self.si.decide(self.latest_costmap, self.odom, stamp / 1e9)
-        return self._decisions[stamp]
+    def si_decision(self, stamp: int, recorded: DecisionItem | None, grids_origin: tuple[float, float] | None,
+                    either_costmap: bool):
+        """The shared intelligence's decision at ``stamp`` (computed once for its grids and decision).
+
+        With ``either_costmap`` (a ROS recording: a costmap stamped just before the decision may not
+        have reached the node yet) the costmap is the one the recorded policy grids name, or else
+        of the last two, the one that explains the recorded decision better."""
+        if stamp in self._decisions:
+            return self._decisions[stamp]
+        if self.latest_costmap is None or self.odom is None:
+            self._decisions[stamp] = "no costmap or odometry before it"
+            return self._decisions[stamp]
+        candidates = list(self.costmaps.values())[-2:] if either_costmap else [self.latest_costmap]
+        if grids_origin is not None and len(candidates) > 1:
+            named = [g for g in candidates if np.allclose(g.origin, grids_origin, atol=1e-6)]
+            candidates = named[-1:] or candidates
+        decisions = [self.si.decide(grid, self.odom, stamp / 1e9) for grid in reversed(candidates)]
+        if recorded is not None and len(decisions) > 1:
+            decisions.sort(key=lambda d: difference(DECISION, recorded, _si_items(d)[1])[0])
+        self._decisions[stamp] = decisions[0]
+        return decisions[0]
 
     def rl_action(self, msg) -> DecisionItem | str:
         if self.setup.rl is None:
@@ -545,9 +629,43 @@ def _si_items(decision) -> tuple[GridsItem, DecisionItem]:
     return grids, item
 
 
+def _message_time(m: Message) -> int:
+    """When a message was made: its header stamp (the simulator's tick, the moment a node's timer
+    fired). Bag times are when ``rosbag record`` got it, which under sim time lags by a tick or two
+    as its clock catches up; messages without a header keep their bag time. Static transforms and
+    the run's parameters hold for the whole bag (rosbag may store a latched message late)."""
+    if m.topic in (TF_STATIC, RUN_CONFIG):
+        return -1
+    header = getattr(m.msg, "header", None)
+    if header is None and m.topic == TF and m.msg.transforms:
+        header = m.msg.transforms[-1].header
+    return _stamp_ns(header) if header is not None else m.stamp
+
+
+def _schedule(messages: list[Message]) -> list[tuple[int, float, int, str, Message]]:
+    """(time, order, sequence, what, message) in the order the ROS graph met them, by
+    :func:`_message_time`: a recorded costmap is first the costmap node's update, then (right after)
+    its arrival at the pre-processing and shared-intelligence nodes."""
+    events = []
+    for sequence, m in enumerate(messages):
+        order, time = _ORDER[m.topic], _message_time(m)
+        if m.topic == COSTMAP:
+            events.append((time, order, sequence, "costmap_update", m))
+            events.append((time, order + 0.5, sequence, "costmap_arrival", m))
+        else:
+            events.append((time, order, sequence, "output" if m.topic in OUTPUT_TOPICS else "input", m))
+    events.sort(key=lambda e: e[:3])
+    return events
+
+
 def replay_bag(path: str | Path, overrides: Path | None = None, policy: str | None = None,
                topics: Iterable[str] = OUTPUT_TOPICS) -> ReplayReport:
-    """Recompute the outputs on ``topics`` from the bag's inputs and compare (module docstring)."""
+    """Recompute the outputs on ``topics`` from the bag's inputs and compare (module docstring).
+
+    A fast-mode bag (it has /sinav/run_config) holds every input since the costmap was empty. A
+    ROS recording starts whenever ``rosbag record`` subscribed, with the costmap node's history
+    before it missing: its first costmap seeds the replay's (:meth:`Costmap.restore`) and is not
+    compared."""
     path = Path(path)
     messages = read_run(path)
     if not messages:
@@ -558,9 +676,17 @@ def replay_bag(path: str | Path, overrides: Path | None = None, policy: str | No
     present = {m.topic for m in messages}
     if not present & set(OUTPUT_TOPICS):
         raise ReplayError(f"{path}: nothing to compare: none of the output topics {', '.join(OUTPUT_TOPICS)}")
-    if COSTMAP in reports and SCAN not in present:
+    recompute_costmap = SCAN in present
+    if COSTMAP in reports and not recompute_costmap:
         reports[COSTMAP].skip_reason = f"no {SCAN} in the bag"
-    pipeline = _Pipeline(setup)
+    from_ros = seed_costmap = RUN_CONFIG not in present
+    if seed_costmap and COSTMAP in present:
+        setup.notes.append("recorded by ROS: the first costmap seeds the replay's costmap and is not compared")
+    pipeline = _Pipeline(setup, messages)
+    recorded_decisions = {_stamp_ns(m.msg.header): _decision_item(m.msg) for m in messages
+                          if m.topic == DECISION and m.msg.source == "si"}
+    grids_origins = {_stamp_ns(m.msg.header): (m.msg.info.origin.position.x, m.msg.info.origin.position.y)
+                     for m in messages if m.topic == GRIDS}
     start = messages[0].stamp
 
     def compare(topic: str, stamp: int, recorded_msg, recomputed) -> None:
@@ -575,29 +701,32 @@ def replay_bag(path: str | Path, overrides: Path | None = None, policy: str | No
         value, a, b = difference(topic, RECORDED_ITEM[topic](recorded_msg), recomputed)
         report.add((stamp - start) / 1e9, value, a, b)
 
-    for message in messages:
+    for stamp, _, _, what, message in _schedule(messages):
         topic, msg = message.topic, message.msg
         try:
-            if topic == COSTMAP:
-                if COSTMAP in reports and not reports[COSTMAP].skip_reason.startswith("no /scan"):
-                    compare(COSTMAP, message.stamp, msg, pipeline.costmap_update())
+            if what == "input":
+                pipeline.on_input(message)
+            elif what == "costmap_update":
+                if seed_costmap:
+                    seed_costmap = False
+                    pipeline.seed(msg)
+                    if COSTMAP in reports:
+                        reports[COSTMAP].recorded += 1
+                elif recompute_costmap:
+                    compare(COSTMAP, stamp, msg, pipeline.costmap_update(_costmap_item(msg), from_ros))
                 elif COSTMAP in reports:
                     reports[COSTMAP].recorded += 1
+            elif what == "costmap_arrival":
                 pipeline.recorded_costmap(message)
             elif topic == CLUSTERS:
-                compare(CLUSTERS, message.stamp, msg, pipeline.clusters(message))
-            elif topic in (GRIDS, DECISION):
-                if topic == DECISION and msg.source != "si":
-                    compare(DECISION, message.stamp, msg, pipeline.rl_action(msg))
-                    continue
-                decision = pipeline.si_decision(_stamp_ns(msg.header))
-                if isinstance(decision, str):
-                    compare(topic, message.stamp, msg, decision)
-                    continue
-                grids, item = _si_items(decision)
-                compare(topic, message.stamp, msg, grids if topic == GRIDS else item)
+                compare(CLUSTERS, stamp, msg, pipeline.clusters(message))
+            elif topic == DECISION and msg.source != "si":
+                compare(DECISION, stamp, msg, pipeline.rl_action(msg))
             else:
-                pipeline.on_input(message)
+                decision = pipeline.si_decision(stamp, recorded_decisions.get(stamp), grids_origins.get(stamp),
+                                                from_ros)
+                compare(topic, stamp, msg, decision if isinstance(decision, str) else
+                        _si_items(decision)[0 if topic == GRIDS else 1])
         except (PreprocessingError, ValueError) as exc:
             raise ReplayError(f"{path}: topic {topic} at t={(message.stamp - start) / 1e9:.3f} s: {exc}") from exc
     return ReplayReport(str(path), "fast-mode replay", setup.source, list(reports.values()), setup.notes)

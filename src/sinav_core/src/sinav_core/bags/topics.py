@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-__all__ = ["INPUT_TOPICS", "OUTPUT_TOPICS", "RUN_TOPICS"]
+__all__ = ["INPUT_TOPICS", "OUTPUT_TOPICS", "RUN_CONFIG_TOPIC", "RUN_TOPICS"]
 
 #: What the stack consumes: time, sensors, odometry, frames, goals and the user's commands.
 INPUT_TOPICS = (
@@ -18,4 +18,7 @@ OUTPUT_TOPICS = (
     "/mobile_base_controller/cmd_vel", "/sinav/event", "/sinav/ground_truth",
 )
 
-RUN_TOPICS = INPUT_TOPICS + OUTPUT_TOPICS
+#: The parameters of the run that made the bag (std_msgs/String, YAML; fast mode writes it), for its replay.
+RUN_CONFIG_TOPIC = "/sinav/run_config"
+
+RUN_TOPICS = INPUT_TOPICS + OUTPUT_TOPICS + (RUN_CONFIG_TOPIC,)
