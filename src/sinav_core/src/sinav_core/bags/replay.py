@@ -467,8 +467,8 @@ def setup_for(messages: list[Message], bag: Path, overrides: Path | None = None,
 class _Pipeline:
     """The library stages of the ROS graph, fed message by message in replay order."""
 
-    def __init__(self, setup: ReplaySetup, messages: list[Message]) -> None:
-        self.setup = setup
+    def __init__(self, setup: ReplaySetup, messages: list[Message], ambiguous: bool) -> None:
+        self.setup, self.ambiguous = setup, ambiguous
         # The pre-processing node looks the goal and map -> odom up when a costmap arrives, which may
         # be well after the costmap's stamp when it lags: both by bag time (when they arrived).
         self.goals = [(m.stamp, m.msg.header.frame_id, _xyyaw(m.msg.pose.position, m.msg.pose.orientation))
@@ -478,8 +478,10 @@ class _Pipeline:
                             if t.header.frame_id == "map" and t.child_frame_id == "odom"]
         self.costmap = Costmap(setup.costmap)
         self.si = SharedIntelligence(setup.si, setup.rl)
+        self.intents = [self.si.intent]               # the user-intent hypotheses (one in fast mode)
         self.mounts: dict[str, tuple[float, float, float]] = {}
         self.odom: tuple[float, float, float] | None = None
+        self.odoms: list[tuple[float, float, float]] = []     # the last two, newest last
         self.lasers: list[Observation] = []        # the last two scans, newest last
         self.sonars: dict[str, list[Observation]] = {}
         self.latest_costmap: ProbabilityGrid | None = None
@@ -494,6 +496,7 @@ class _Pipeline:
                 self.mounts[t.child_frame_id] = _xyyaw(t.transform.translation, t.transform.rotation)
         elif topic == ODOM:
             self.odom = _xyyaw(msg.pose.pose.position, msg.pose.pose.orientation)
+            self.odoms = [*self.odoms[-1:], self.odom]
         elif topic == SCAN:
             pose = self._sensor_pose(msg.header.frame_id)
             if pose is not None:
@@ -506,13 +509,22 @@ class _Pipeline:
                 self.sonars[msg.header.frame_id] = sonar_reading(pose[:2], pose[2], msg.range, msg.field_of_view,
                                                                  msg.min_range, msg.max_range)
         elif topic == COMMAND:
-            if self.odom is not None:
-                self.si.command(msg.command, message.stamp / 1e9, self.odom)
+            # A ROS node took the odometry it had when the command arrived: one of the last two;
+            # each is kept as a hypothesis until the next decision shows which (si_decision).
+            odoms = self.odoms[-2:] if self.ambiguous else self.odoms[-1:]
+            branches = []
+            for intent in self.intents:
+                for odom in odoms:
+                    branch = copy.deepcopy(intent) if len(odoms) > 1 else intent
+                    branch.on_command(msg.command, message.stamp / 1e9, odom)
+                    branches.append(branch)
+            self.intents = branches[:8] or self.intents
         elif topic == EVENT and msg.type == _RESET:
             # what the costmap node and the shared-intelligence node do on a RESET
             self.costmap.reset()
             self.lasers, self.sonars = [], {}
             self.si.reset()
+            self.intents = [self.si.intent]
 
     def _sensor_pose(self, frame: str) -> tuple[float, float, float] | None:
         if self.odom is None or frame not in self.mounts:
@@ -532,14 +544,14 @@ class _Pipeline:
     def seed(self, msg) -> None:
         self.costmap.restore(np.asarray(msg.data, np.int8), (msg.info.origin.position.x, msg.info.origin.position.y))
 
-    def costmap_update(self, recorded: CostmapItem, either_scan: bool) -> CostmapItem | str:
-        """The costmap node's update. With ``either_scan`` (a ROS recording: the node's timer takes
-        the latest scan it has *received*, which may be the one before the latest in the bag) both
-        are tried and the one that explains the recorded costmap better is kept."""
+    def costmap_update(self, recorded: CostmapItem) -> CostmapItem | str:
+        """The costmap node's update. In a ROS recording (``ambiguous``: the node's timer takes the
+        latest scan it has *received*, which may be the one before the latest in the bag) both are
+        tried and the one that explains the recorded costmap better is kept."""
         if self.odom is None:
             return "no odometry before it"
         sonars = [o for pair in self.sonars.values() for o in pair]
-        candidates = self.lasers[-2:] if either_scan and len(self.lasers) > 1 else self.lasers[-1:] or [None]
+        candidates = self.lasers[-2:] if self.ambiguous and len(self.lasers) > 1 else self.lasers[-1:] or [None]
         best: tuple[float, Costmap, CostmapItem] | None = None
         for laser in reversed(candidates):
             costmap = copy.deepcopy(self.costmap) if len(candidates) > 1 else self.costmap
@@ -587,27 +599,34 @@ class _Pipeline:
         return ClustersItem(np.asarray(state, np.float32),
                             np.array([min(c.distance, L_MAX) for c in clusters], np.float32))
 
-    def si_decision(self, stamp: int, recorded: DecisionItem | None, grids_origin: tuple[float, float] | None,
-                    either_costmap: bool):
+    def si_decision(self, stamp: int, recorded: DecisionItem | None, recorded_grids: GridsItem | None):
         """The shared intelligence's decision at ``stamp`` (computed once for its grids and decision).
 
-        With ``either_costmap`` (a ROS recording: a costmap stamped just before the decision may not
-        have reached the node yet) the costmap is the one the recorded policy grids name, or else
-        of the last two, the one that explains the recorded decision better."""
+        In a ROS recording (``ambiguous``: a costmap or odometry stamped just before the decision
+        may not have reached the node yet) the costmap, odometry and user-intent hypothesis are,
+        of the candidates, those that explain the recorded decision and policy grids best."""
         if stamp in self._decisions:
             return self._decisions[stamp]
         if self.latest_costmap is None or self.odom is None:
             self._decisions[stamp] = "no costmap or odometry before it"
             return self._decisions[stamp]
-        candidates = list(self.costmaps.values())[-2:] if either_costmap else [self.latest_costmap]
-        if grids_origin is not None and len(candidates) > 1:
-            named = [g for g in candidates if np.allclose(g.origin, grids_origin, atol=1e-6)]
-            candidates = named[-1:] or candidates
-        decisions = [self.si.decide(grid, self.odom, stamp / 1e9) for grid in reversed(candidates)]
-        if recorded is not None and len(decisions) > 1:
-            decisions.sort(key=lambda d: difference(DECISION, recorded, _si_items(d)[1])[0])
-        self._decisions[stamp] = decisions[0]
-        return decisions[0]
+        grids = list(self.costmaps.values())[-2:] if self.ambiguous else [self.latest_costmap]
+        odoms = self.odoms[-2:] if self.ambiguous else [self.odom]
+        decisions = []
+        for intent in self.intents:
+            self.si.intent = intent
+            decisions += [(self.si.decide(grid, odom, stamp / 1e9), intent) for grid in reversed(grids)
+                          for odom in reversed(odoms)]
+        if len(decisions) > 1:
+            def mismatch(candidate) -> tuple[float, float]:
+                grids, item = _si_items(candidate[0])
+                return (difference(DECISION, recorded, item)[0] if recorded is not None else 0.0,
+                        difference(GRIDS, recorded_grids, grids)[0] if recorded_grids is not None else 0.0)
+            decisions.sort(key=mismatch)
+        decision, intent = decisions[0]
+        self.si.intent, self.intents = intent, [intent]
+        self._decisions[stamp] = decision
+        return decision
 
     def rl_action(self, msg) -> DecisionItem | str:
         if self.setup.rl is None:
@@ -658,6 +677,9 @@ def _schedule(messages: list[Message]) -> list[tuple[int, float, int, str, Messa
     return events
 
 
+_NO_RL = DecisionItem(None, 0.0, (), np.zeros(0), np.zeros(0))
+
+
 def replay_bag(path: str | Path, overrides: Path | None = None, policy: str | None = None,
                topics: Iterable[str] = OUTPUT_TOPICS) -> ReplayReport:
     """Recompute the outputs on ``topics`` from the bag's inputs and compare (module docstring).
@@ -682,11 +704,10 @@ def replay_bag(path: str | Path, overrides: Path | None = None, policy: str | No
     from_ros = seed_costmap = RUN_CONFIG not in present
     if seed_costmap and COSTMAP in present:
         setup.notes.append("recorded by ROS: the first costmap seeds the replay's costmap and is not compared")
-    pipeline = _Pipeline(setup, messages)
+    pipeline = _Pipeline(setup, messages, ambiguous=from_ros)
     recorded_decisions = {_stamp_ns(m.msg.header): _decision_item(m.msg) for m in messages
                           if m.topic == DECISION and m.msg.source == "si"}
-    grids_origins = {_stamp_ns(m.msg.header): (m.msg.info.origin.position.x, m.msg.info.origin.position.y)
-                     for m in messages if m.topic == GRIDS}
+    recorded_grids = {_stamp_ns(m.msg.header): _grids_item(m.msg) for m in messages if m.topic == GRIDS}
     start = messages[0].stamp
 
     def compare(topic: str, stamp: int, recorded_msg, recomputed) -> None:
@@ -713,7 +734,7 @@ def replay_bag(path: str | Path, overrides: Path | None = None, policy: str | No
                     if COSTMAP in reports:
                         reports[COSTMAP].recorded += 1
                 elif recompute_costmap:
-                    compare(COSTMAP, stamp, msg, pipeline.costmap_update(_costmap_item(msg), from_ros))
+                    compare(COSTMAP, stamp, msg, pipeline.costmap_update(_costmap_item(msg)))
                 elif COSTMAP in reports:
                     reports[COSTMAP].recorded += 1
             elif what == "costmap_arrival":
@@ -722,9 +743,10 @@ def replay_bag(path: str | Path, overrides: Path | None = None, policy: str | No
                 compare(CLUSTERS, stamp, msg, pipeline.clusters(message))
             elif topic == DECISION and msg.source != "si":
                 compare(DECISION, stamp, msg, pipeline.rl_action(msg))
+            elif setup.rl is None and "rl" in recorded_decisions.get(_stamp_ns(msg.header), _NO_RL).policies:
+                compare(topic, stamp, msg, "the decisions used an RL policy the bag does not name (give --policy)")
             else:
-                decision = pipeline.si_decision(stamp, recorded_decisions.get(stamp), grids_origins.get(stamp),
-                                                from_ros)
+                decision = pipeline.si_decision(stamp, recorded_decisions.get(stamp), recorded_grids.get(stamp))
                 compare(topic, stamp, msg, decision if isinstance(decision, str) else
                         _si_items(decision)[0 if topic == GRIDS else 1])
         except (PreprocessingError, ValueError) as exc:
