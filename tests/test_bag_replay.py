@@ -122,3 +122,12 @@ def test_user_errors_are_one_line_with_exit_2(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and expected in err[0], (argv, err)
     assert (report / "old.md").read_text() == "keep me"
+
+
+def test_every_reference_bag_is_described_in_the_readme():
+    from sinav_core.bags.references import REFERENCE_BAGS
+
+    readme = (REFERENCE_DIR / "README.md").read_text()
+    for name, how in REFERENCE_BAGS.items():
+        assert f"| `{name}` | {how} |" in readme
+        assert (REFERENCE_DIR / name).is_file()
