@@ -403,6 +403,7 @@ class ReplaySetup:
     clusters: ClusterParams = field(default_factory=ClusterParams)
     tolerances: Tolerances = field(default_factory=Tolerances)
     state: StateParams = field(default_factory=StateParams)
+    dt: float | None = None              # a fast-mode run's simulator tick [s] (None: a ROS recording)
     rl: RLProposal | None = None
     source: str = "defaults"
     notes: list[str] = field(default_factory=list)
@@ -426,6 +427,7 @@ def setup_for(messages: list[Message], bag: Path, overrides: Path | None = None,
     if recorded is not None:
         config = yaml.safe_load(recorded.data) or {}
         sections = {k: config[k] for k in ("costmap", "si", "clusters") if config.get(k)}
+        setup.dt = config.get("dt")
         setup.source = f"{RUN_CONFIG} of the bag"
         rl_policy = config.get("rl_policy")
         if rl_policy and policy is None:
@@ -516,7 +518,7 @@ class _Pipeline:
             for intent in self.intents:
                 for odom in odoms:
                     branch = copy.deepcopy(intent) if len(odoms) > 1 else intent
-                    branch.on_command(msg.command, message.stamp / 1e9, odom)
+                    branch.on_command(msg.command, self.seconds(message.stamp), odom)
                     branches.append(branch)
             self.intents = branches[:8] or self.intents
         elif topic == EVENT and msg.type == _RESET:
@@ -525,6 +527,14 @@ class _Pipeline:
             self.lasers, self.sonars = [], {}
             self.si.reset()
             self.intents = [self.si.intent]
+
+    def seconds(self, ns: int) -> float:
+        """A stamp as the float seconds the recording node had: a fast-mode bag's stamps are
+        simulator ticks, whose time is ``tick * dt`` (not the nearest float to ns / 1e9), so that
+        time comparisons (a command's age against its lifetime) agree to the bit."""
+        if self.setup.dt is None:
+            return ns / 1e9
+        return round(ns / (self.setup.dt * 1e9)) * self.setup.dt
 
     def _sensor_pose(self, frame: str) -> tuple[float, float, float] | None:
         if self.odom is None or frame not in self.mounts:
@@ -615,7 +625,7 @@ class _Pipeline:
         decisions = []
         for intent in self.intents:
             self.si.intent = intent
-            decisions += [(self.si.decide(grid, odom, stamp / 1e9), intent) for grid in reversed(grids)
+            decisions += [(self.si.decide(grid, odom, self.seconds(stamp)), intent) for grid in reversed(grids)
                           for odom in reversed(odoms)]
         if len(decisions) > 1:
             def mismatch(candidate) -> tuple[float, float]:

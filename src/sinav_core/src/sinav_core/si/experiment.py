@@ -116,15 +116,16 @@ def _restart_pose(sim: Simulator, at: tuple[float, float], towards: tuple[float,
 
 
 def run_config(system: str, seed: int, rl: RLProposal | None, si_params: SIParams, user_params: UserParams,
-               params: ExperimentParams, costmap: CostmapParams) -> dict:
+               params: ExperimentParams, costmap: CostmapParams, dt: float) -> dict:
     """What a replay needs to recompute a run's outputs (recorded as /sinav/run_config): every
-    parameter set, and the RL policy file relative to the workspace when it lies inside it."""
+    parameter set, the simulator's tick ``dt`` [s], and the RL policy file relative to the
+    workspace when it lies inside it."""
     policy = None
     if rl is not None and rl.source is not None:
         path = Path(rl.source).resolve()
         policy = {"path": str(path.relative_to(WORKSPACE_ROOT) if path.is_relative_to(WORKSPACE_ROOT) else path),
                   "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
-    return {"system": system, "seed": seed, "si": asdict(si_params), "user": asdict(user_params),
+    return {"system": system, "seed": seed, "dt": dt, "si": asdict(si_params), "user": asdict(user_params),
             "experiment": asdict(params), "costmap": asdict(costmap),
             "clusters": asdict(rl.clusters) if rl is not None else None, "rl_policy": policy}
 
@@ -158,7 +159,8 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
     trajectory, clearance, commands, legs, snapshots = [(sim.time, *sim.pose[:2])], [], [], [], []
     ticks = 0
     if recorder is not None:
-        recorder.run_config(sim.time, run_config(system, seed, rl, si_params, user_params, params, costmap_params))
+        recorder.run_config(sim.time, run_config(system, seed, rl, si_params, user_params, params, costmap_params,
+                                                  sim.config.dt))
         recorder.tf_static(sim.time)
         recorder.stack_step(stack)
     while not user.done:

@@ -70,9 +70,7 @@ class UserIntent:
         self.command, self.time = command, now
 
     def active(self, now: float) -> bool:
-        # 1 us of slack: times arrive as float seconds from different sources (tick x dt in fast mode,
-        # nanosecond stamps in a replay); a command exactly command_lifetime old is live in both.
-        return self.direction is not None and now - self.time <= self.params.command_lifetime + 1e-6
+        return self.direction is not None and now - self.time <= self.params.command_lifetime
 
     def goal(self, now: float, robot: tuple[float, float, float], remember: bool = False) -> tuple[float, float]:
         """u_i: ``user_distance`` ahead along the live command's direction, else along the heading
