@@ -51,3 +51,40 @@ def test_shipped_policy_infers_live_with_the_sector_state(rospy_node, roscore, t
     assert len(rows) == 1, launch.output()[-3000:]
     assert decisions and all(len(d.state) == 18 for d in decisions)
     assert not (out / "checkpoint.pt").exists(), "inference must not write a checkpoint"
+
+
+@pytest.mark.slow
+def test_live_training_evaluates_resumes_and_saves_on_sigint(roscore, tmp_path):
+    """The same run directory as `sinav train`: evaluations and best_actor.pt, a resumed run goes on
+    from its checkpoint, and SIGINT (roslaunch's Ctrl-C) saves the checkpoint without a traceback."""
+    import signal
+    import time
+
+    import torch
+
+    config = tmp_path / "tiny.yaml"
+    config.write_text("name: tiny\nactor_hidden: [16]\ncritic_hidden: [16]\nwarmup_steps: 2\nbatch_size: 2\n")
+    out = tmp_path / "run"
+    common = dict(world="static_1", rate=4, config=config, mode="train", max_actions=2, out=out)
+    with RosLaunch(roscore, "sinav_core", "ddpg_sim.launch", tmp_path / "first.log", episodes=2, eval_every=1,
+                   **common) as launch:
+        launch.process.wait(timeout=240)
+    evaluations = list(csv.DictReader((out / "evaluations.csv").open()))
+    assert [int(r["episode"]) for r in evaluations] == [1, 2], launch.output()[-3000:]
+    assert (out / "best_actor.pt").is_file() and (out / "actors" / "episode_00002.pt").is_file()
+    assert torch.load(out / "checkpoint.pt", weights_only=False)["episode"] == 2
+
+    with RosLaunch(roscore, "sinav_core", "ddpg_sim.launch", tmp_path / "resumed.log", episodes=200, resume="true",
+                   **common) as launch:
+        deadline = time.monotonic() + 240
+        while len(list(csv.DictReader((out / "episodes.csv").open()))) < 4:
+            assert time.monotonic() < deadline and launch.process.poll() is None, launch.output()[-3000:]
+            time.sleep(0.5)
+        launch.process.send_signal(signal.SIGINT)
+        launch.process.wait(timeout=60)
+        log = launch.output()
+    rows = list(csv.DictReader((out / "episodes.csv").open()))
+    assert [int(r["episode"]) for r in rows[:4]] == [0, 1, 2, 3]
+    saved = torch.load(out / "checkpoint.pt", weights_only=False)["episode"]
+    assert len(rows) >= saved >= 4, "the checkpoint holds every finished episode"
+    assert "Traceback" not in log, log[-3000:]

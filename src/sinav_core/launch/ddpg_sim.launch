@@ -1,18 +1,22 @@
 <launch>
-  <!-- Live DDPG against the ROS graph: simulator + costmap + pre-processing + move_base + the DDPG
-       node with its episode manager (mode infer or train, same learning code as `sinav train`). -->
+  <!-- Live DDPG against the ROS graph: simulator + costmap + pre-processing + move_base (with the
+       subgoal settings fast mode uses) + the DDPG node: mode train runs the training loop of
+       `sinav train` through the graph (same run directory, checkpoints, resume, evaluations),
+       mode infer runs a policy. Parameters of the node: sinav_core.ros.ddpg_node.LiveParams. -->
   <arg name="world" default="office"/>
   <arg name="rate" default="1.0"/>
   <arg name="seed" default="0"/>
   <arg name="config" default="table5_2_agent4" doc="agent config name or YAML path"/>
   <arg name="state_size" default="14" doc="the config's state_size (sinav_agent4: 18)"/>
   <arg name="sectors" default="0" doc="the config's sectors (sinav_agent4: 16)"/>
-  <arg name="checkpoint" default="" doc="checkpoint.pt of `sinav train` (empty: fresh networks)"/>
+  <arg name="checkpoint" default="" doc="infer: a policy file or `sinav train` checkpoint"/>
   <arg name="mode" default="infer" doc="infer | train"/>
   <arg name="episodes" default="10"/>
-  <arg name="max_actions" default="70"/>
-  <arg name="out" default="" doc="directory for episodes.csv (and checkpoint.pt when training)"/>
-  <arg name="record" default="false" doc="true: rosbag record the run's topics into $(arg bag)"/>
+  <arg name="max_actions" default="0" doc="actions per episode (0: the config's)"/>
+  <arg name="out" default="" doc="run directory (train: required; infer: episodes.csv)"/>
+  <arg name="resume" default="false" doc="train: continue the run in out from its checkpoint"/>
+  <arg name="eval_every" default="0" doc="train: episodes between noise-free evaluations (0: none)"/>
+  <arg name="record" default="false" doc="true: rosbag record the run's topics into the bag file (arg bag)"/>
   <arg name="bag" default="$(env PWD)/ddpg_run.bag" doc="bag file for record:=true"/>
   <arg name="record_options" default="" doc="extra rosbag record options, e.g. --bz2"/>
   <include file="$(find sinav_core)/launch/sim_navigation.launch">
@@ -21,6 +25,7 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="state_size" value="$(arg state_size)"/>
     <arg name="sectors" value="$(arg sectors)"/>
+    <arg name="nav_profile" value="subgoal"/>
     <arg name="record" value="$(arg record)"/>
     <arg name="bag" value="$(arg bag)"/>
     <arg name="record_options" value="$(arg record_options)"/>
@@ -34,5 +39,7 @@
     <param name="world" value="$(arg world)"/>
     <param name="max_actions" value="$(arg max_actions)"/>
     <param name="out" value="$(arg out)"/>
+    <param name="resume" value="$(arg resume)"/>
+    <param name="eval_every" value="$(arg eval_every)"/>
   </node>
 </launch>

@@ -6,7 +6,8 @@
   <arg name="seed" default="0"/>
   <arg name="state_size" default="14" doc="RL state size (see navigation.launch)"/>
   <arg name="sectors" default="0" doc="sector state (see navigation.launch)"/>
-  <arg name="record" default="false" doc="true: rosbag record the run's topics (sinav_core.bags.topics) into $(arg bag)"/>
+  <arg name="nav_profile" default="default" doc="move_base's settings (see navigation.launch)"/>
+  <arg name="record" default="false" doc="true: rosbag record the run's topics (sinav_core.bags.topics) into the bag file (arg bag)"/>
   <arg name="bag" default="$(env PWD)/sinav_run.bag" doc="bag file for record:=true"/>
   <arg name="record_options" default="" doc="extra rosbag record options, e.g. --bz2"/>
   <include file="$(find sinav_sim)/launch/sim.launch">
@@ -17,6 +18,7 @@
   <include file="$(find sinav_core)/launch/navigation.launch">
     <arg name="state_size" value="$(arg state_size)"/>
     <arg name="sectors" value="$(arg sectors)"/>
+    <arg name="nav_profile" value="$(arg nav_profile)"/>
   </include>
   <node if="$(arg record)" pkg="sinav_core" type="record_run" name="record_run" output="screen"
         args="$(arg bag) $(arg record_options)"/>

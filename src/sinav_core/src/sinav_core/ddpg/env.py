@@ -24,29 +24,25 @@ import numpy as np
 from sinav_core.costmap import INSCRIBED, UNKNOWN
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.episode import outcome, state_shaping
-from sinav_core.planner import NavParams, NavStatus
+from sinav_core.planner import SUBGOAL_NAV, NavStatus
 from sinav_core.preprocessing import ClusterParams, find_clusters, rl_state
 from sinav_core.preprocessing.state import L_MAX
 from sinav_core.stack import NavStack
 from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.simulator import Simulator
 
-__all__ = ["SubgoalEnv", "SUBGOAL_NAV"]
+__all__ = ["STEP_TIME_LIMIT", "SubgoalEnv"]
 
-#: Navigator settings for subgoals 2..35 cm away: a tolerance below the smallest offset (the lower
-#: bound exists so that the robot always moves), go-to-point control when the line is free with a
-#: brisk approach (speed 2.5 x distance, at least 0.1 m/s: the default 1.2 x / 0.05 m/s creep made
-#: the last centimetres of each subgoal take most of its time), orientation ignored, quick give-up.
-SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, progress_timeout=3.0, direct_range=0.45,
-                        max_vel_theta=2.0, approach_gain=2.5, direct_min_vel=0.1,
-                        goal_blocked_patience=0.5, planner_patience=1.0)
+#: Simulated seconds a subgoal may take before the step ends (fast mode and live runs alike; longer
+#: than SUBGOAL_NAV's 3 s no-progress abort, so a stuck robot ends its step through the planner).
+STEP_TIME_LIMIT = 4.0
 
 
 class SubgoalEnv(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, config: AgentConfig, world: str | None = None, seed: int = 0,
-                 step_time_limit: float = 4.0, clusters: ClusterParams | None = None) -> None:
+                 step_time_limit: float = STEP_TIME_LIMIT, clusters: ClusterParams | None = None) -> None:
         self.config = config
         self.sim = Simulator(world or config.world, seed=seed)
         self.stack = NavStack(self.sim, nav_params=SUBGOAL_NAV)

@@ -55,9 +55,9 @@ class EpisodeStats(NamedTuple):
 
 
 def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_of: Callable[[int], int] = selection_seed,
-                 progress=None) -> EpisodeStats:
+                 progress=None, on_episode: Callable[[int, float, dict], None] | None = None) -> EpisodeStats:
     """``episodes`` episodes with the deterministic policy, reset seeds ``seed_of(i)`` (default:
-    the selection episodes)."""
+    the selection episodes); ``on_episode(i, reward, last_info)`` after each."""
     goals, collisions, steps, rewards = [], [], [], []
     for i in range(episodes):
         state, _ = env.reset(seed=seed_of(i))
@@ -70,6 +70,8 @@ def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_of: Callabl
         collisions.append(info["collision"])
         steps.append(info["steps"])
         rewards.append(total)
+        if on_episode is not None:
+            on_episode(i, total, info)
         if progress is not None:
             progress.update(1)
     return EpisodeStats(episodes, float(np.mean(goals)), 1.0 - float(np.mean(collisions)), float(np.mean(steps)),

@@ -24,6 +24,7 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import torch
 import yaml
@@ -107,16 +108,24 @@ def _append_csv(path: Path, fields: list[str], row: dict) -> None:
         csv.DictWriter(handle, fieldnames=fields).writerow(row)
 
 
-def train(config: AgentConfig, args: TrainArgs) -> Path:
+def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
+          eval_env: gym.Env | None = None) -> Path:
+    """Train ``config`` into ``args.out``. ``env`` (default: the fast-mode SubgoalEnv) is any
+    environment with its API and info keys, e.g. the live one through the ROS graph
+    (sinav_core.ros.subgoal_env); ``eval_env`` runs the periodic evaluations (default: a separate
+    fast-mode one, so that training is unaffected)."""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     episodes = args.episodes or config.episodes
     (out / "config.yaml").write_text(yaml.safe_dump({k: list(v) if isinstance(v, tuple) else v
                                                      for k, v in asdict(config).items()}))
-    env = SubgoalEnv(config, seed=args.seed)
+    env = env or SubgoalEnv(config, seed=args.seed)
     agent = DDPG(config, seed=args.seed)
     buffer = ReplayBuffer(config.buffer_size, config.state_size, 2, seed=args.seed)
-    eval_env = evaluation_env(config, seed=args.seed + 1) if args.eval_every > 0 else None
+    if args.eval_every > 0 and eval_env is None:
+        eval_env = evaluation_env(config, seed=args.seed + 1)
+    elif args.eval_every <= 0:
+        eval_env = None
     checkpoint = out / "checkpoint.pt"
     csv_path, eval_path = out / "episodes.csv", out / "evaluations.csv"
     start, best = 0, None

@@ -2,7 +2,8 @@
 and /move_base_simple/goal, planning on /move_base/local_costmap/costmap, commanding
 /mobile_base_controller/cmd_vel, publishing /move_base/plan.
 
-Parameters (private; defaults from sinav_core.planner.NavParams): ~controller_frequency,
+Parameters (private): ~profile ("default" | "subgoal": the base settings, sinav_core.planner.NAV_PROFILES;
+"subgoal" executes the DDPG agent's subgoals as fast mode does), then over them ~controller_frequency,
 ~planner_frequency, ~xy_goal_tolerance, ~yaw_goal_tolerance, ~max_vel_x, ~max_vel_theta,
 ~planner_patience, ~progress_timeout, ~goal_timeout, ~goal_blocked_patience, ~odom_frame ("odom").
 
@@ -27,7 +28,7 @@ from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseGoal, M
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 
 from sinav_core.costmap import Costmap, CostmapParams
-from sinav_core.planner import NavParams, NavStatus, Navigator
+from sinav_core.planner import NAV_PROFILES, NavParams, NavStatus, Navigator
 from sinav_core.ros.conversions import costmap_from_msg, pose_xyyaw, quaternion_of, transform_xyyaw
 from sinav_sim.se2 import compose
 
@@ -35,7 +36,12 @@ __all__ = ["MoveBaseNode", "main"]
 
 
 def _params_from_ros() -> NavParams:
-    defaults = NavParams()
+    """~profile's settings (NAV_PROFILES: "default", or "subgoal" for the DDPG agent's short
+    subgoals, the settings fast mode executes them with), then each ~parameter over them."""
+    profile = rospy.get_param("~profile", "default")
+    if profile not in NAV_PROFILES:
+        raise ValueError(f"~profile {profile!r}: valid: {', '.join(NAV_PROFILES)}")
+    defaults = NAV_PROFILES[profile]
     values = {f.name: type(getattr(defaults, f.name))(rospy.get_param(f"~{f.name}", getattr(defaults, f.name)))
               for f in dataclasses.fields(NavParams)}
     return NavParams(**values)
@@ -200,4 +206,9 @@ class MoveBaseNode:
 
 def main() -> None:
     rospy.init_node("move_base")
-    MoveBaseNode().spin()
+    try:
+        node = MoveBaseNode()
+    except ValueError as exc:
+        rospy.logfatal(f"move_base: {exc}")
+        raise SystemExit(1) from exc
+    node.spin()
