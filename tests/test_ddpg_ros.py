@@ -33,8 +33,9 @@ def test_ddpg_node_trains_live(rospy_node, roscore, tmp_path):
 
 
 def test_shipped_policy_infers_live_with_the_sector_state(rospy_node, roscore, tmp_path):
-    """The shipped policy drives through the ROS graph: the pre-processing node publishes its
-    18-element sector state, the DDPG node decides and move_base executes."""
+    """The shipped policy drives through the ROS graph: the pre-processing node publishes the
+    18-element sector state the policy file asks for (no state arguments), the DDPG node decides
+    and move_base executes."""
     from sinav_msgs.msg import Decision
 
     from sinav_core.ddpg.policy import SHIPPED_POLICY
@@ -43,8 +44,7 @@ def test_shipped_policy_infers_live_with_the_sector_state(rospy_node, roscore, t
     sub = rospy_node.Subscriber("/sinav/decision", Decision, decisions.append)
     out = tmp_path / "run"
     with RosLaunch(roscore, "sinav_core", "ddpg_sim.launch", tmp_path / "launch.log", world="office", rate=4,
-                   checkpoint=SHIPPED_POLICY, mode="infer", episodes=1, max_actions=4, out=out, sectors=16,
-                   state_size=18) as launch:
+                   checkpoint=SHIPPED_POLICY, mode="infer", episodes=1, max_actions=4, out=out) as launch:
         launch.process.wait(timeout=240)
     sub.unregister()
     rows = list(csv.DictReader((out / "episodes.csv").open()))

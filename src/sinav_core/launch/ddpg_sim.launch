@@ -7,8 +7,6 @@
   <arg name="rate" default="1.0"/>
   <arg name="seed" default="0"/>
   <arg name="config" default="table5_2_agent4" doc="agent config name or YAML path"/>
-  <arg name="state_size" default="14" doc="the config's state_size (sinav_agent4: 18)"/>
-  <arg name="sectors" default="0" doc="the config's sectors (sinav_agent4: 16)"/>
   <arg name="checkpoint" default="" doc="infer: a policy file or `sinav train` checkpoint"/>
   <arg name="mode" default="infer" doc="infer | train"/>
   <arg name="episodes" default="10"/>
@@ -23,8 +21,7 @@
     <arg name="world" value="$(arg world)"/>
     <arg name="rate" value="$(arg rate)"/>
     <arg name="seed" value="$(arg seed)"/>
-    <arg name="state_size" value="$(arg state_size)"/>
-    <arg name="sectors" value="$(arg sectors)"/>
+    <arg name="agent" value="$(eval arg('checkpoint') or arg('config'))"/>
     <arg name="nav_profile" value="subgoal"/>
     <arg name="record" value="$(arg record)"/>
     <arg name="bag" value="$(arg bag)"/>

@@ -7,6 +7,7 @@
   <arg name="yaw_goal_tolerance" default="" doc="[rad]"/>
   <arg name="clustering" default="birch" doc="birch | dbscan | meanshift"/>
   <arg name="threshold" default="0.30" doc="occupancy probability threshold of the pre-processing"/>
+  <arg name="agent" default="" doc="a policy / checkpoint file or agent config: the pre-processing publishes its state (sets the next two)"/>
   <arg name="state_size" default="14" doc="RL state on /sinav/clusters: 14 or 8 (clusters), 2 + sectors"/>
   <arg name="sectors" default="0" doc="0: the thesis' cluster state; 16 for sinav_agent4's sector state"/>
   <arg name="nav_profile" default="default" doc="move_base's settings: default, or subgoal (the DDPG agent's short subgoals)"/>
@@ -14,6 +15,7 @@
   <node pkg="sinav_core" type="preprocessing_node" name="preprocessing" output="screen">
     <param name="algorithm" value="$(arg clustering)"/>
     <param name="threshold" value="$(arg threshold)"/>
+    <param name="agent" value="$(arg agent)"/>
     <param name="state_size" value="$(arg state_size)"/>
     <param name="sectors" value="$(arg sectors)"/>
   </node>

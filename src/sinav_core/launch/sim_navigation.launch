@@ -7,6 +7,7 @@
   <arg name="state_size" default="14" doc="RL state size (see navigation.launch)"/>
   <arg name="sectors" default="0" doc="sector state (see navigation.launch)"/>
   <arg name="nav_profile" default="default" doc="move_base's settings (see navigation.launch)"/>
+  <arg name="agent" default="" doc="the agent whose state the pre-processing publishes (see navigation.launch)"/>
   <arg name="record" default="false" doc="true: rosbag record the run's topics (sinav_core.bags.topics) into the bag file (arg bag)"/>
   <arg name="bag" default="$(env PWD)/sinav_run.bag" doc="bag file for record:=true"/>
   <arg name="record_options" default="" doc="extra rosbag record options, e.g. --bz2"/>
@@ -19,6 +20,7 @@
     <arg name="state_size" value="$(arg state_size)"/>
     <arg name="sectors" value="$(arg sectors)"/>
     <arg name="nav_profile" value="$(arg nav_profile)"/>
+    <arg name="agent" value="$(arg agent)"/>
   </include>
   <node if="$(arg record)" pkg="sinav_core" type="record_run" name="record_run" output="screen"
         args="$(arg bag) $(arg record_options)"/>

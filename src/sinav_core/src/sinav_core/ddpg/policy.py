@@ -14,7 +14,8 @@ import yaml
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.config import AgentConfig, ConfigError, load_config
 
-__all__ = ["SHIPPED_POLICY", "PolicyFileError", "export_policy", "atomic_save", "load_agent", "save_policy"]
+__all__ = ["SHIPPED_POLICY", "PolicyFileError", "agent_config", "export_policy", "atomic_save", "load_agent",
+           "save_policy"]
 
 #: The pretrained improved agent 4 (docs/training.md): sinav_core/models/sinav_agent4.pt.
 SHIPPED_POLICY = Path(__file__).resolve().parents[3] / "models" / "sinav_agent4.pt"
@@ -67,6 +68,11 @@ def load_agent(path: str | Path, **overrides) -> DDPG:
         return _load_agent(path, overrides)
     except (RuntimeError, KeyError, TypeError, EOFError, pickle.UnpicklingError, ConfigError) as exc:
         raise PolicyFileError(f"{path}: not a usable policy or checkpoint file: {exc}") from exc
+
+
+def agent_config(source: str | Path) -> AgentConfig:
+    """The config of a policy or checkpoint file (``.pt``), or of a config name / YAML file."""
+    return load_agent(source).config if str(source).endswith(".pt") else load_config(source)
 
 
 def _check_shapes(expected: dict, stored: dict, config: AgentConfig) -> None:

@@ -1,9 +1,10 @@
 """Pre-processing node: costmap + odom + /sinav/goal -> /sinav/clusters (sinav_msgs/ObstacleClusters).
 
 Parameters (private): ~algorithm ("birch" | "dbscan" | "meanshift"), ~threshold (0.30),
-~boundary ("closest_point" | "alpha_shape"), ~state_size (14 or 8; 2 + sectors), ~sectors (0: the
-thesis' cluster state; K > 0: the sector state of sinav_agent4), ~unknown_probability (0.0),
-~odom_frame ("odom").
+~boundary ("closest_point" | "alpha_shape"), ~agent ("": a policy / checkpoint file or an agent
+config whose state to publish; it sets the next two), ~state_size (14 or 8; 2 + sectors),
+~sectors (0: the thesis' cluster state; K > 0: the sector state of sinav_agent4),
+~unknown_probability (0.0), ~odom_frame ("odom").
 
 One message per costmap update, in the costmap's frame: clusters nearest first (closest point,
 centroid, size, distance) and, once a goal is known, the RL state. Malformed costmaps or goals are
@@ -32,8 +33,15 @@ class PreprocessingNode:
         self.params = ClusterParams(algorithm=rospy.get_param("~algorithm", "birch"),
                                     threshold=float(rospy.get_param("~threshold", 0.30)),
                                     boundary=rospy.get_param("~boundary", "closest_point"))
-        self.state_size = int(rospy.get_param("~state_size", 14))
-        self.sectors = int(rospy.get_param("~sectors", 0))
+        agent = rospy.get_param("~agent", "")
+        if agent:     # the state the agent's policy file or config asks for
+            from sinav_core.ddpg.policy import agent_config
+
+            config = agent_config(agent)
+            self.state_size, self.sectors = config.state_size, config.sectors
+        else:
+            self.state_size = int(rospy.get_param("~state_size", 14))
+            self.sectors = int(rospy.get_param("~sectors", 0))
         self.unknown_probability = float(rospy.get_param("~unknown_probability", 0.0))
         self.frame = rospy.get_param("~odom_frame", "odom")
         self.lock = threading.Lock()
@@ -90,7 +98,7 @@ def main() -> None:
     rospy.init_node("preprocessing")
     try:
         PreprocessingNode()
-    except PreprocessingError as exc:
+    except (PreprocessingError, ValueError, FileNotFoundError) as exc:   # also an unusable ~agent file
         rospy.logfatal(f"preprocessing: {exc}")
         raise SystemExit(1) from exc
     rospy.spin()
