@@ -44,6 +44,7 @@ apt_packages=(
   python3-geometry-msgs ros-geometry-msgs python3-sensor-msgs ros-sensor-msgs ros-std-msgs
   python3-std-srvs ros-std-srvs ros-tf2-msgs ros-rosgraph-msgs ros-actionlib-msgs
   libstd-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
+  python3-visualization-msgs ros-visualization-msgs
   python3-pyode python3-venv
 )
 missing=()

@@ -11,6 +11,8 @@ add_message_files(FILES
   PolicyGrids.msg
   UserCommand.msg
   Event.msg
+  TrackedObstacle.msg
+  TrackedObstacles.msg
 )
 
 add_service_files(FILES

@@ -1,0 +1,111 @@
+"""Tracking quality and speed against the simulator's ground truth: the robot drives through
+random reachable goals in a dynamic world (planner alone), every laser scan goes through the
+detection and the tracker in the odom frame, and the confirmed tracks are matched (Hungarian, 0.5 m
+gate) to the moving obstacles' true centres and velocities.
+
+Reported per world: position and velocity RMSE over matched (track, obstacle) pairs, how many
+scans matched each obstacle while it was within the laser's range, identity switches (an
+obstacle's matched track id changing), and the update time (detections + tracker) per scan; plus
+the tracker's update time with 10 synthetic tracks.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from sinav_core.stack import NavStack
+from sinav_core.tracking import Detection, Tracker, scan_detections
+from sinav_sim.reachability import sample_reachable_goal
+from sinav_sim.se2 import relative
+from sinav_sim.simulator import Simulator
+
+__all__ = ["bench_tracking", "synthetic_update_ms"]
+
+_MATCH_GATE = 0.5      # [m] a track farther from every obstacle is not that obstacle's
+
+
+def _truth(sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
+    """Moving obstacles' centres and velocities now, in the odom frame."""
+    h, t, origin = 1e-3, sim.time, sim.odom_origin
+    centres, velocities = [], []
+    for obstacle in sim.world.moving:
+        x, y, _ = relative(origin, (*obstacle.position(t), 0.0))
+        ahead, behind = obstacle.position(t + h), obstacle.position(max(t - h, 0.0))
+        vx, vy = (ahead[0] - behind[0]) / (t + h - max(t - h, 0.0)), (ahead[1] - behind[1]) / (t + h - max(t - h, 0.0))
+        c, s = math.cos(-origin[2]), math.sin(-origin[2])
+        centres.append((x, y))
+        velocities.append((c * vx - s * vy, s * vx + c * vy))
+    return np.array(centres), np.array(velocities)
+
+
+def _world_run(world: str, seed: int, duration: float) -> dict:
+    sim = Simulator(world, seed=seed)
+    start = sim.reset(seed=seed)
+    stack = NavStack(sim)
+    tracker = Tracker()
+    laser = sim.config.laser
+    position_errors, velocity_errors, times = [], [], []
+    last_id: dict[int, int] = {}
+    switches, matched, in_range = 0, 0, 0
+    goal = None
+    while sim.time < duration:
+        if goal is None or not stack.navigator.status.name == "ACTIVE":
+            goal = sample_reachable_goal(sim.world, sim.pose, sim.rng, min_distance=0.5)
+            stack.navigator.set_goal(*stack.goal_in_odom((goal.x, goal.y, 0.0)), now=sim.time)
+        tick = stack.step()
+        if tick.scan is None:
+            continue
+        odom = sim.odom_pose
+        begin = time.perf_counter()
+        origin = (odom.x + laser.mount_x * math.cos(odom.yaw), odom.y + laser.mount_x * math.sin(odom.yaw))
+        detections = scan_detections(origin, odom.yaw + tick.scan.angle_min, tick.scan.angle_increment,
+                                     tick.scan.ranges)
+        tracks = tracker.update(sim.time, detections)
+        times.append(time.perf_counter() - begin)
+        centres, velocities = _truth(sim)
+        near = np.hypot(*(centres - np.array(odom[:2])).T) <= 4.0
+        in_range += int(near.sum())
+        if not tracks:
+            continue
+        estimated = np.array([t.position for t in tracks])
+        distance = np.hypot(*(estimated[:, None, :] - centres[None, :, :]).transpose(2, 0, 1))
+        rows, cols = linear_sum_assignment(np.where(distance <= _MATCH_GATE, distance, 1e6))
+        for row, col in zip(rows, cols):
+            if distance[row, col] > _MATCH_GATE:
+                continue
+            track = tracks[row]
+            matched += 1
+            position_errors.append(distance[row, col] ** 2)
+            velocity_errors.append(float(np.sum((np.array(track.velocity) - velocities[col]) ** 2)))
+            if col in last_id and last_id[col] != track.id:
+                switches += 1
+            last_id[col] = track.id
+    del start
+    return {"world": world, "scans": len(times), "matched_pairs": matched, "obstacle_scans_within_4m": in_range,
+            "position_rmse_m": round(math.sqrt(float(np.mean(position_errors))), 4) if position_errors else None,
+            "velocity_rmse_mps": round(math.sqrt(float(np.mean(velocity_errors))), 4) if velocity_errors else None,
+            "identity_switches": switches,
+            "update_ms_median": round(1000 * float(np.median(times)), 3),
+            "update_ms_p95": round(1000 * float(np.percentile(times, 95)), 3)}
+
+
+def synthetic_update_ms(tracks: int = 10, scans: int = 300) -> float:
+    """The tracker's median update time with ``tracks`` objects on straight lines (no detection step)."""
+    tracker, times = Tracker(), []
+    for i in range(scans):
+        t = 0.1 * i
+        detections = [Detection((j + 0.3 * t, 0.5 * j - 0.2 * t), 0.2, 10) for j in range(tracks)]
+        begin = time.perf_counter()
+        tracker.update(t, detections)
+        times.append(time.perf_counter() - begin)
+    return round(1000 * float(np.median(times[10:])), 3)
+
+
+def bench_tracking(worlds: tuple[str, ...] = ("dynamic_1", "dynamic_2"), duration: float = 60.0,
+                   seed: int = 0) -> dict:
+    return {"duration_s": duration, "seed": seed, "worlds": [_world_run(w, seed, duration) for w in worlds],
+            "tracker_update_ms_median_10_tracks": synthetic_update_ms()}

@@ -1,0 +1,176 @@
+"""Multi-object tracking of obstacle detections: one constant-velocity Kalman filter per track
+(``filterpy.kalman.KalmanFilter``, state x, vx, y, vy), association by the Hungarian method
+(``scipy.optimize.linear_sum_assignment``) on the predicted positions within a gate, tracks born
+tentative, confirmed after ``confirm_hits`` detections and deleted after ``max_misses`` scans
+without one, and a moving / static decision with hysteresis. The model is costmap_converter's
+CostmapToDynamicObstacles (Kalman-tracked blobs with velocities) and the constant-velocity
+prediction teb_local_planner makes of them (:meth:`Track.predict_position`).
+
+The process noise is white acceleration of ``acceleration_std``; a detection far outside the
+predicted covariance (normalised innovation squared above the 99 % chi-square bound for 2 degrees
+of freedom: the object turned or stopped, e.g. a person at the end of a corridor) raises it ten
+times for the next step, so the filter follows a manoeuvre within a few scans instead of seconds.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from filterpy.common import Q_discrete_white_noise
+from filterpy.kalman import KalmanFilter
+from scipy.optimize import linear_sum_assignment
+
+from sinav_core.params import param
+from sinav_core.tracking.detection import Detection
+
+__all__ = ["Track", "Tracker", "TrackerParams"]
+
+#: chi-square 99 % bound with 2 degrees of freedom
+_MANOEUVRE_NIS = 9.21
+
+
+@functools.lru_cache(maxsize=64)
+def _motion_model(dt: float, acceleration_var: float) -> tuple[np.ndarray, np.ndarray]:
+    """(F, Q) of the constant-velocity model over ``dt`` (scans come at a fixed rate: cached)."""
+    transition = np.array([[1.0, dt, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, dt], [0.0, 0.0, 0.0, 1.0]])
+    noise = Q_discrete_white_noise(dim=2, dt=dt, var=acceleration_var, block_size=2)
+    transition.flags.writeable = noise.flags.writeable = False
+    return transition, noise
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    gate: float = param(0.6, "largest distance between a track's predicted position and its detection [m]")
+    measurement_std: float = param(0.04, "standard deviation of a detection's position [m]")
+    acceleration_std: float = param(0.5, "white-noise acceleration of the motion model [m/s^2]")
+    initial_velocity_std: float = param(0.8, "velocity uncertainty of a new track [m/s]")
+    confirm_hits: int = param(3, "detections before a track is confirmed (reported)")
+    max_misses: int = param(5, "scans without a detection before a track is deleted")
+    moving_speed: float = param(0.15, "a track becomes moving above this speed [m/s]")
+    static_speed: float = param(0.07, "a moving track becomes static below this speed [m/s]")
+
+    def __post_init__(self) -> None:
+        if min(self.gate, self.measurement_std, self.acceleration_std, self.initial_velocity_std) <= 0:
+            raise ValueError("gate, measurement_std, acceleration_std and initial_velocity_std must be > 0")
+        if self.confirm_hits < 1 or self.max_misses < 0:
+            raise ValueError("need confirm_hits >= 1 and max_misses >= 0")
+        if not 0 <= self.static_speed <= self.moving_speed:
+            raise ValueError(f"need 0 <= static_speed <= moving_speed, got {self.static_speed}, {self.moving_speed}")
+
+
+@dataclass
+class Track:
+    id: int
+    filter: KalmanFilter
+    time: float                      # of the last predict / update [s]
+    radius: float
+    hits: int = 1
+    misses: int = 0
+    moving: bool = False
+    boost: float = field(default=1.0, repr=False)   # process-noise factor for the next step
+
+    @property
+    def position(self) -> tuple[float, float]:
+        x = self.filter.x
+        return float(x[0, 0]), float(x[2, 0])
+
+    @property
+    def velocity(self) -> tuple[float, float]:
+        x = self.filter.x
+        return float(x[1, 0]), float(x[3, 0])
+
+    @property
+    def position_covariance(self) -> np.ndarray:
+        return self.filter.P[np.ix_((0, 2), (0, 2))]
+
+    @property
+    def velocity_covariance(self) -> np.ndarray:
+        return self.filter.P[np.ix_((1, 3), (1, 3))]
+
+    def predict_position(self, horizon: float) -> tuple[float, float]:
+        """Where the constant-velocity model puts the obstacle ``horizon`` seconds from now."""
+        (x, y), (vx, vy) = self.position, self.velocity
+        return x + vx * horizon, y + vy * horizon
+
+
+class Tracker:
+    """Feed :meth:`update` each scan's detections (odom frame) with the scan's time."""
+
+    def __init__(self, params: TrackerParams | None = None) -> None:
+        self.params = params or TrackerParams()
+        self.tracks: list[Track] = []
+        self._next_id = 1
+
+    def reset(self) -> None:
+        """Forget every track (after a time jump or a reset of the robot's odometry)."""
+        self.tracks = []
+
+    @property
+    def confirmed(self) -> list[Track]:
+        return [t for t in self.tracks if t.hits >= self.params.confirm_hits]
+
+    def _new_track(self, detection: Detection, time: float) -> Track:
+        p = self.params
+        kf = KalmanFilter(dim_x=4, dim_z=2)
+        kf.x = np.array([[detection.position[0]], [0.0], [detection.position[1]], [0.0]])
+        kf.P = np.diag([p.measurement_std ** 2, p.initial_velocity_std ** 2] * 2)
+        kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
+        kf.R = np.eye(2) * p.measurement_std ** 2
+        track = Track(self._next_id, kf, time, detection.radius)
+        self._next_id += 1
+        return track
+
+    def _predict(self, track: Track, time: float) -> None:
+        dt = time - track.time
+        if dt <= 0:
+            return
+        kf = track.filter
+        kf.F, kf.Q = _motion_model(round(dt, 6), track.boost * self.params.acceleration_std ** 2)
+        kf.predict()
+        track.time, track.boost = time, 1.0
+
+    def update(self, time: float, detections: list[Detection]) -> list[Track]:
+        """Predict every track to ``time``, associate, correct, start and end tracks; returns the
+        confirmed tracks. Raises ValueError for a time before the last update (reset first)."""
+        p = self.params
+        if self.tracks and time < max(t.time for t in self.tracks):
+            raise ValueError(f"tracker time went back from {max(t.time for t in self.tracks):.3f} to {time:.3f} s "
+                             f"(reset the tracker after a time jump)")
+        for track in self.tracks:
+            self._predict(track, time)
+        matched_tracks, matched_detections = set(), set()
+        if self.tracks and detections:
+            predicted = np.array([t.position for t in self.tracks])
+            measured = np.array([d.position for d in detections])
+            cost = np.hypot(*(predicted[:, None, :] - measured[None, :, :]).transpose(2, 0, 1))
+            rows, cols = linear_sum_assignment(np.where(cost <= p.gate, cost, 1e6))
+            for row, col in zip(rows, cols):
+                if cost[row, col] > p.gate:
+                    continue
+                track, detection = self.tracks[row], detections[col]
+                kf = track.filter
+                kf.update(np.array([[detection.position[0]], [detection.position[1]]]))
+                nis = (kf.y.T @ kf.SI @ kf.y).item()
+                if nis > _MANOEUVRE_NIS:
+                    track.boost = 10.0
+                track.radius = 0.8 * track.radius + 0.2 * detection.radius
+                track.hits += 1
+                track.misses = 0
+                matched_tracks.add(row)
+                matched_detections.add(col)
+        survivors = []
+        for i, track in enumerate(self.tracks):
+            if i not in matched_tracks:
+                track.misses += 1
+            # A tentative track that missed once is clutter; a confirmed one coasts max_misses scans.
+            if track.misses > (p.max_misses if track.hits >= p.confirm_hits else 0):
+                continue
+            speed = math.hypot(*track.velocity)
+            track.moving = speed > p.moving_speed or (track.moving and speed >= p.static_speed)
+            survivors.append(track)
+        self.tracks = survivors + [self._new_track(d, time) for j, d in enumerate(detections)
+                                   if j not in matched_detections]
+        return self.confirmed
