@@ -3,7 +3,9 @@ random reachable goals in a dynamic world (planner alone), every laser scan goes
 detection and the tracker in the odom frame, and the confirmed tracks are matched (Hungarian, 0.5 m
 gate) to the moving obstacles' true centres and velocities.
 
-Reported per world: position and velocity RMSE over matched (track, obstacle) pairs, how many
+Reported per world: position and velocity RMSE over matched (track, obstacle) pairs (all confirmed
+tracks, and those at least 1 s old: a velocity from a few 4 cm-noisy positions 0.1 s apart is
+still settling), how many
 scans matched each obstacle while it was within the laser's range, identity switches (an
 obstacle's matched track id changing), and the update time (detections + tracker) per scan; plus
 the tracker's update time with 10 synthetic tracks.
@@ -26,6 +28,11 @@ from sinav_sim.simulator import Simulator
 __all__ = ["bench_tracking", "synthetic_update_ms"]
 
 _MATCH_GATE = 0.5      # [m] a track farther from every obstacle is not that obstacle's
+_CONVERGED = 1.0       # [s] a track this old has had ten scans to settle its velocity
+
+
+def _rmse(squared: list[float]) -> float | None:
+    return round(math.sqrt(float(np.mean(squared))), 4) if squared else None
 
 
 def _truth(sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
@@ -48,7 +55,7 @@ def _world_run(world: str, seed: int, duration: float) -> dict:
     stack = NavStack(sim)
     tracker = Tracker()
     laser = sim.config.laser
-    position_errors, velocity_errors, times = [], [], []
+    position_errors, velocity_errors, times, converged_position, converged_velocity = [], [], [], [], []
     last_id: dict[int, int] = {}
     switches, matched, in_range = 0, 0, 0
     goal = None
@@ -79,6 +86,9 @@ def _world_run(world: str, seed: int, duration: float) -> dict:
                 continue
             track = tracks[row]
             matched += 1
+            if sim.time - track.born >= _CONVERGED:
+                converged_position.append(distance[row, col] ** 2)
+                converged_velocity.append(float(np.sum((np.array(track.velocity) - velocities[col]) ** 2)))
             position_errors.append(distance[row, col] ** 2)
             velocity_errors.append(float(np.sum((np.array(track.velocity) - velocities[col]) ** 2)))
             if col in last_id and last_id[col] != track.id:
@@ -86,8 +96,9 @@ def _world_run(world: str, seed: int, duration: float) -> dict:
             last_id[col] = track.id
     del start
     return {"world": world, "scans": len(times), "matched_pairs": matched, "obstacle_scans_within_4m": in_range,
-            "position_rmse_m": round(math.sqrt(float(np.mean(position_errors))), 4) if position_errors else None,
-            "velocity_rmse_mps": round(math.sqrt(float(np.mean(velocity_errors))), 4) if velocity_errors else None,
+            "position_rmse_m": _rmse(position_errors), "velocity_rmse_mps": _rmse(velocity_errors),
+            "position_rmse_converged_m": _rmse(converged_position),
+            "velocity_rmse_converged_mps": _rmse(converged_velocity),
             "identity_switches": switches,
             "update_ms_median": round(1000 * float(np.median(times)), 3),
             "update_ms_p95": round(1000 * float(np.percentile(times, 95)), 3)}

@@ -67,6 +67,12 @@ def _fusion(args: argparse.Namespace) -> int:
     return _print(bench_fusion(args.policy, args.repeats, args.seed), args.json)
 
 
+def _tracking(args: argparse.Namespace) -> int:
+    from sinav_core.benchmarks.tracking import bench_tracking
+
+    return _print(bench_tracking(tuple(args.worlds.split(",")), args.seconds, args.seed), args.json)
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("bench", help="benchmarks that print their figures (JSON)",
                                    description="Benchmarks. Each prints its figures; --json prints one JSON "
@@ -135,3 +141,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fusion.add_argument("--policy", default=None, help="DDPG policy for the RL proposal (default: the shipped one)")
     fusion.add_argument("--repeats", type=int, default=5, help="timed passes over the recorded costmaps")
     fusion.add_argument("--seed", type=int, default=0)
+    tracking = _bench(
+        bench_sub, "tracking", _tracking,
+        help="moving-obstacle tracking against ground truth (position / velocity RMSE, identity switches, time)",
+        description="Drive the planner through random goals in each world while every laser scan goes through the "
+                    "detection and the Kalman tracker; match the confirmed tracks to the moving obstacles' true "
+                    "centres and velocities and report position_rmse_m, velocity_rmse_mps (all confirmed tracks and "
+                    "those at least 1 s old), identity_switches, the per-scan update time, and the tracker's update "
+                    "time with 10 synthetic tracks.")
+    tracking.add_argument("--worlds", default="dynamic_1,dynamic_2", help="comma-separated worlds with moving obstacles")
+    tracking.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per world")
+    tracking.add_argument("--seed", type=int, default=0)

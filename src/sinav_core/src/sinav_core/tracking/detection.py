@@ -1,9 +1,14 @@
 """Obstacle detections from one laser scan: the scan's points split into segments where
-neighbouring points lie far apart, each small segment an object whose footprint centre is fitted
-as a circle seen from one side (a laser sees only the near half of a person or a cart: the mean of
-the points lies ~0.6 r in front of the centre, so the mean is not the centre).
+neighbouring points lie far apart, each short segment an object.
 
-Segments longer than ``max_extent`` are walls or furniture edges, not objects, and are dropped.
+A segment that lies on a circle (a person, a round table) is fitted as one, seen from one side: a
+laser sees only the near half, whose points' mean lies ~0.6 r in front of the centre, so the mean
+is not the centre. Any other segment is fitted with a rectangle (L-shape fitting by the closeness
+criterion, Zhang et al. 2017, "Efficient L-shape fitting for vehicle detection using laser
+scanners"): its orientation and the extents seen along both sides; the tracker remembers the
+largest extents a track has shown, to place the centre of a box of which only one face is seen.
+
+Segments longer than ``max_extent`` are walls, not objects, and are dropped.
 """
 
 from __future__ import annotations
@@ -22,10 +27,11 @@ __all__ = ["Detection", "DetectionParams", "scan_detections"]
 class DetectionParams:
     gap: float = param(0.15, "neighbouring points farther apart than this start a new segment [m]")
     min_points: int = param(3, "points a segment needs to be an object")
-    max_extent: float = param(0.9, "longer segments (end to end) are walls, not objects [m]")
+    max_extent: float = param(2.3, "longer segments (end to end) are walls, not objects [m]")
     max_range: float = param(5.0, "farther points are ignored [m]")
     min_radius: float = param(0.1, "smallest footprint radius the fit may give [m]")
-    max_radius: float = param(0.45, "largest footprint radius the fit may give [m]")
+    max_radius: float = param(0.6, "largest radius a segment may have to be fitted as a circle [m]")
+    circle_rms: float = param(0.015, "a segment is a circle when its points lie this close to the fit [m] (RMS)")
 
     def __post_init__(self) -> None:
         if self.gap <= 0 or self.max_extent <= 0 or self.max_range <= 0:
@@ -39,26 +45,57 @@ class DetectionParams:
 @dataclass(frozen=True)
 class Detection:
     position: tuple[float, float]      # fitted footprint centre, in the scan's frame (odom)
-    radius: float                      # [m]
+    radius: float                      # [m] (for a rectangle: half its larger seen extent)
     points: int
+    sensor: tuple[float, float] = (0.0, 0.0)          # where the scan was taken from
+    yaw: float | None = None                          # a rectangle's orientation in [0, pi/2); None: a circle
+    extent: tuple[float, float] = (0.0, 0.0)          # a rectangle's seen extents along yaw and yaw + pi/2
 
 
-def _fit_centre(points: np.ndarray, sensor: np.ndarray, radius: float) -> np.ndarray:
-    """The centre c minimising sum (|p - c| - radius)^2, started behind the points' mean as seen
-    from the sensor (Gauss-Newton; a few steps converge for an arc this short)."""
+def _circle(points: np.ndarray, sensor: np.ndarray, params: DetectionParams) -> tuple[np.ndarray, float] | None:
+    """(centre, radius) when the points lie on a circle of a plausible radius, else None.
+    Algebraic fit (Kasa) for the radius, then the centre refined at that radius (Gauss-Newton),
+    started behind the points' mean as seen from the sensor."""
+    x, y = points[:, 0], points[:, 1]
+    design = np.stack([x, y, np.ones_like(x)], axis=1)
+    (a, b, c), *_ = np.linalg.lstsq(design, x * x + y * y, rcond=None)
+    radius = math.sqrt(max(c + (a / 2) ** 2 + (b / 2) ** 2, 0.0))
+    if not params.min_radius <= radius <= params.max_radius:
+        return None
     mean = points.mean(axis=0)
     away = mean - sensor
     centre = mean + away / max(float(np.hypot(*away)), 1e-9) * radius * 0.6
     for _ in range(5):
         offset = centre - points
         distance = np.maximum(np.hypot(offset[:, 0], offset[:, 1]), 1e-9)
-        jacobian = offset / distance[:, None]
-        residual = distance - radius
-        step, *_ = np.linalg.lstsq(jacobian, -residual, rcond=None)
+        step, *_ = np.linalg.lstsq(offset / distance[:, None], radius - distance, rcond=None)
         centre = centre + step
         if float(np.hypot(*step)) < 1e-4:
             break
-    return centre
+    residual = np.hypot(*(points - centre).T) - radius
+    if float(np.sqrt(np.mean(residual ** 2))) > params.circle_rms:
+        return None
+    return centre, radius
+
+
+#: Orientations tried by the rectangle fit: 2 degree steps over a quarter turn.
+_YAWS = np.radians(np.arange(0.0, 90.0, 2.0))
+
+
+def _rectangle(points: np.ndarray) -> tuple[np.ndarray, float, tuple[float, float]]:
+    """(centre, yaw in [0, pi/2), extents) of the rectangle that hugs the points best: the
+    orientation where the points lie closest to the rectangle's nearer sides (closeness criterion)."""
+    c, s = np.cos(_YAWS), np.sin(_YAWS)
+    u = points[:, 0, None] * c + points[:, 1, None] * s          # (n, yaws)
+    v = -points[:, 0, None] * s + points[:, 1, None] * c
+    du = np.minimum(u - u.min(axis=0), u.max(axis=0) - u)
+    dv = np.minimum(v - v.min(axis=0), v.max(axis=0) - v)
+    closeness = np.sum(1.0 / np.maximum(np.minimum(du, dv), 0.01), axis=0)
+    k = int(np.argmax(closeness))
+    uc, vc = (u[:, k].min() + u[:, k].max()) / 2, (v[:, k].min() + v[:, k].max()) / 2
+    centre = np.array([uc * c[k] - vc * s[k], uc * s[k] + vc * c[k]])
+    extent = (float(np.ptp(u[:, k])), float(np.ptp(v[:, k])))
+    return centre, float(_YAWS[k]), extent
 
 
 def scan_detections(origin: tuple[float, float], angle_min: float, angle_increment: float, ranges: np.ndarray,
@@ -86,12 +123,15 @@ def scan_detections(origin: tuple[float, float], angle_min: float, angle_increme
     detections = []
     for start, end in zip(starts, ends):
         segment = points[start:end]
-        if len(segment) < params.min_points:
+        if len(segment) < params.min_points or float(np.hypot(*(segment[-1] - segment[0]))) > params.max_extent:
             continue
-        extent = float(np.hypot(*(segment[-1] - segment[0])))
-        if extent > params.max_extent:
+        circle = _circle(segment, sensor, params)
+        if circle is not None:
+            centre, radius = circle
+            detections.append(Detection((float(centre[0]), float(centre[1])), radius, len(segment),
+                                        (float(sensor[0]), float(sensor[1]))))
             continue
-        radius = float(np.clip(extent / 2, params.min_radius, params.max_radius))
-        centre = _fit_centre(segment, sensor, radius)
-        detections.append(Detection((float(centre[0]), float(centre[1])), radius, len(segment)))
+        centre, yaw, extent = _rectangle(segment)
+        detections.append(Detection((float(centre[0]), float(centre[1])), max(extent) / 2, len(segment),
+                                    (float(sensor[0]), float(sensor[1])), yaw, extent))
     return detections

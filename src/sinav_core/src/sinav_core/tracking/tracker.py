@@ -30,6 +30,10 @@ __all__ = ["Track", "Tracker", "TrackerParams"]
 
 #: chi-square 99 % bound with 2 degrees of freedom
 _MANOEUVRE_NIS = 9.21
+#: rectangle detections within this of a track's orientation are the same box seen again [rad]
+_SAME_ORIENTATION = math.radians(12.0)
+#: extents a track remembers are capped here (a box merged with a wall for a scan must not grow forever) [m]
+_LARGEST_SIDE = 2.5
 
 
 @functools.lru_cache(maxsize=64)
@@ -45,7 +49,7 @@ def _motion_model(dt: float, acceleration_var: float) -> tuple[np.ndarray, np.nd
 class TrackerParams:
     gate: float = param(0.6, "largest distance between a track's predicted position and its detection [m]")
     measurement_std: float = param(0.04, "standard deviation of a detection's position [m]")
-    acceleration_std: float = param(0.5, "white-noise acceleration of the motion model [m/s^2]")
+    acceleration_std: float = param(0.3, "white-noise acceleration of the motion model [m/s^2]")
     initial_velocity_std: float = param(0.8, "velocity uncertainty of a new track [m/s]")
     confirm_hits: int = param(3, "detections before a track is confirmed (reported)")
     max_misses: int = param(5, "scans without a detection before a track is deleted")
@@ -71,6 +75,8 @@ class Track:
     misses: int = 0
     moving: bool = False
     boost: float = field(default=1.0, repr=False)   # process-noise factor for the next step
+    box: tuple[float, tuple[float, float]] | None = None   # a rectangle's yaw and the largest extents seen
+    born: float = 0.0                                       # time of the first detection [s]
 
     @property
     def position(self) -> tuple[float, float]:
@@ -119,9 +125,32 @@ class Tracker:
         kf.P = np.diag([p.measurement_std ** 2, p.initial_velocity_std ** 2] * 2)
         kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
         kf.R = np.eye(2) * p.measurement_std ** 2
-        track = Track(self._next_id, kf, time, detection.radius)
+        track = Track(self._next_id, kf, time, detection.radius, born=time)
+        kf.x[0, 0], kf.x[2, 0] = self._measured_centre(track, detection)
         self._next_id += 1
         return track
+
+    @staticmethod
+    def _measured_centre(track: Track, detection: Detection) -> tuple[float, float]:
+        """The detection's centre; for a rectangle, moved away from the sensor along each side seen
+        shorter than the track has shown it (one face of a box seen: its centre lies half the
+        box's depth behind that face). Remembers the largest extents per orientation."""
+        if detection.yaw is None:
+            return detection.position
+        if track.box is None or abs((detection.yaw - track.box[0] + math.pi / 4) % (math.pi / 2) - math.pi / 4) \
+                > _SAME_ORIENTATION:
+            track.box = (detection.yaw, detection.extent)
+        yaw, size = track.box
+        # the same box may come with its axes named the other way round (yaw near 0 vs near pi/2)
+        seen = detection.extent[::-1] if abs(detection.yaw - yaw) > math.pi / 4 else detection.extent
+        size = (min(max(size[0], seen[0]), _LARGEST_SIDE), min(max(size[1], seen[1]), _LARGEST_SIDE))
+        track.box = (yaw, size)
+        centre = np.array(detection.position)
+        for axis, full, part in zip(((math.cos(yaw), math.sin(yaw)), (-math.sin(yaw), math.cos(yaw))), size, seen):
+            direction = np.array(axis)
+            side = 1.0 if float(np.dot(centre - np.array(detection.sensor), direction)) >= 0 else -1.0
+            centre = centre + side * max(full - part, 0.0) / 2 * direction
+        return float(centre[0]), float(centre[1])
 
     def _predict(self, track: Track, time: float) -> None:
         dt = time - track.time
@@ -152,7 +181,7 @@ class Tracker:
                     continue
                 track, detection = self.tracks[row], detections[col]
                 kf = track.filter
-                kf.update(np.array([[detection.position[0]], [detection.position[1]]]))
+                kf.update(np.array(self._measured_centre(track, detection)).reshape(2, 1))
                 nis = (kf.y.T @ kf.SI @ kf.y).item()
                 if nis > _MANOEUVRE_NIS:
                     track.boost = 10.0

@@ -1,0 +1,134 @@
+"""The obstacle tracker on synthetic detections (constant velocity, crossing tracks, a missed
+detection, a new and a vanished object, time going back), the scan detections on synthetic scans,
+and the tracks of the simulator's moving obstacles against their ground truth."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sinav_core.benchmarks.tracking import bench_tracking
+from sinav_core.tracking import Detection, DetectionParams, Tracker, TrackerParams, scan_detections
+
+
+def _detection(x: float, y: float) -> Detection:
+    return Detection((x, y), 0.25, 12)
+
+
+def test_constant_velocity_is_estimated_and_confirmed_after_three_hits():
+    rng = np.random.default_rng(0)
+    tracker = Tracker()
+    for i in range(40):
+        t = 0.1 * i
+        noisy = _detection(1.0 + 0.3 * t + rng.normal(0, 0.03), -0.2 * t + rng.normal(0, 0.03))
+        confirmed = tracker.update(t, [noisy])
+        assert (len(confirmed) == 1) == (i >= 2)
+    track = confirmed[0]
+    assert math.dist(track.velocity, (0.3, -0.2)) < 0.08
+    assert math.dist(track.position, (1.0 + 0.3 * 3.9, -0.2 * 3.9)) < 0.05
+    assert track.moving
+    assert track.predict_position(1.0) == pytest.approx((track.position[0] + track.velocity[0],
+                                                         track.position[1] + track.velocity[1]))
+
+
+def test_crossing_tracks_keep_their_identities():
+    tracker = Tracker()
+    ids_before = ids_after = None
+    for i in range(50):
+        t = 0.1 * i        # two objects on an X, crossing at t = 2.5 s
+        a, b = (-1.0 + 0.4 * t, -1.0 + 0.4 * t), (-1.0 + 0.4 * t, 1.0 - 0.4 * t)
+        confirmed = tracker.update(t, [_detection(*a), _detection(*b)])
+        by_side = {("up" if tr.velocity[1] > 0 else "down"): tr.id for tr in confirmed}
+        if i == 20:
+            ids_before = by_side
+        ids_after = by_side
+    assert ids_before == ids_after and len(ids_after) == 2
+
+
+def test_a_missed_detection_coasts_and_a_vanished_object_is_deleted():
+    params = TrackerParams()
+    tracker = Tracker(params)
+    for i in range(10):
+        tracker.update(0.1 * i, [_detection(0.2 * 0.1 * i, 0.0)])
+    (track,) = tracker.confirmed
+    for i in range(10, 13):                    # three scans without it: it coasts on its velocity
+        assert tracker.update(0.1 * i, []) == [track]
+    confirmed = tracker.update(1.3, [_detection(0.2 * 1.3, 0.0)])
+    assert [t.id for t in confirmed] == [track.id] and track.misses == 0
+    for i in range(14, 14 + params.max_misses + 1):
+        tracker.update(0.1 * i, [])
+    assert tracker.tracks == []
+
+
+def test_a_new_object_gets_a_new_track_and_clutter_dies():
+    tracker = Tracker()
+    for i in range(10):
+        detections = [_detection(0.0, 0.0)] + ([_detection(2.0, 2.0)] if i >= 5 else [])
+        if i == 3:
+            detections.append(_detection(-2.0, 1.0))      # clutter: seen once
+        confirmed = tracker.update(0.1 * i, detections)
+    assert sorted(round(t.position[0]) for t in confirmed) == [0, 2]
+    assert len({t.id for t in confirmed}) == 2
+    assert all(not t.moving for t in confirmed)        # standing objects are static
+    assert not any(round(t.position[0]) == -2 for t in tracker.tracks)
+
+
+def test_time_going_back_is_an_error_until_reset():
+    tracker = Tracker()
+    tracker.update(1.0, [_detection(0.0, 0.0)])
+    with pytest.raises(ValueError, match="time went back"):
+        tracker.update(0.5, [_detection(0.0, 0.0)])
+    tracker.reset()
+    assert tracker.update(0.5, [_detection(0.0, 0.0)]) == []
+
+
+def _scan_of_circles(circles, origin=(0.0, 0.0), beams=667, fov=math.radians(220.0), noise=0.0, seed=0):
+    angles = -fov / 2 + fov / (beams - 1) * np.arange(beams)
+    ranges = np.full(beams, np.inf)
+    for (cx, cy), r in circles:
+        dx, dy = cx - origin[0], cy - origin[1]
+        along = dx * np.cos(angles) + dy * np.sin(angles)
+        across2 = dx * dx + dy * dy - along ** 2
+        hit = (across2 <= r * r) & (along > 0)
+        ranges = np.where(hit, np.minimum(ranges, along - np.sqrt(np.maximum(r * r - across2, 0))), ranges)
+    ranges = ranges + np.random.default_rng(seed).normal(0, noise, beams) * np.isfinite(ranges)
+    return origin, float(angles[0]), float(angles[1] - angles[0]), ranges
+
+
+def test_a_circle_is_detected_at_its_centre_not_its_near_side():
+    origin, angle_min, increment, ranges = _scan_of_circles([((2.0, 0.5), 0.25), ((1.0, -1.5), 0.3)], noise=0.01)
+    detections = scan_detections(origin, angle_min, increment, ranges)
+    assert len(detections) == 2
+    nearest = min(detections, key=lambda d: math.dist(d.position, (2.0, 0.5)))
+    assert math.dist(nearest.position, (2.0, 0.5)) < 0.04 and nearest.yaw is None
+    assert nearest.radius == pytest.approx(0.25, abs=0.05)
+
+
+def test_a_wall_is_not_an_object_and_a_box_face_is_a_rectangle():
+    params = DetectionParams()
+    beams = 400
+    angles = np.linspace(-1.2, 1.2, beams)
+    wall = 2.0 / np.cos(angles)                    # the line x = 2 m, 5 m long in view
+    assert scan_detections((0.0, 0.0), float(angles[0]), float(angles[1] - angles[0]), wall, params) == []
+    face = np.where(np.abs(2.0 * np.tan(angles)) <= 0.4, wall, np.inf)   # a 0.8 m face at x = 2 m
+    (box,) = scan_detections((0.0, 0.0), float(angles[0]), float(angles[1] - angles[0]), face, params)
+    assert box.yaw is not None and min(abs(box.yaw), abs(box.yaw - math.pi / 2)) < math.radians(4)
+    assert max(box.extent) == pytest.approx(0.8, abs=0.05)
+
+
+def test_bad_scans_raise_typed_errors_or_give_nothing():
+    assert scan_detections((0.0, 0.0), 0.0, 0.01, np.array([])) == []
+    assert scan_detections((0.0, 0.0), 0.0, 0.01, np.full(50, np.nan)) == []
+    with pytest.raises(ValueError, match="not finite"):
+        scan_detections((math.nan, 0.0), 0.0, 0.01, np.ones(10))
+
+
+def test_the_simulators_moving_people_are_tracked_with_their_velocities():
+    result = bench_tracking(("dynamic_1",), duration=20.0)
+    (world,) = result["worlds"]
+    assert world["matched_pairs"] > 300, world
+    assert world["position_rmse_converged_m"] < 0.15, world
+    assert world["velocity_rmse_converged_mps"] < 0.25, world
+    assert result["tracker_update_ms_median_10_tracks"] < 5.0
