@@ -11,7 +11,9 @@
   <arg name="state_size" default="14" doc="RL state on /sinav/clusters: 14 or 8 (clusters), 2 + sectors"/>
   <arg name="sectors" default="0" doc="0: the thesis' cluster state; 16 for sinav_agent4's sector state"/>
   <arg name="nav_profile" default="default" doc="move_base's settings: default, or subgoal (the DDPG agent's short subgoals)"/>
+  <arg name="tracking" default="true" doc="run the obstacle tracker (/sinav/tracks, /sinav/tracks/markers)"/>
   <node pkg="sinav_core" type="costmap_node" name="local_costmap" output="screen"/>
+  <node if="$(arg tracking)" pkg="sinav_core" type="tracker_node" name="obstacle_tracker" output="screen"/>
   <node pkg="sinav_core" type="preprocessing_node" name="preprocessing" output="screen">
     <param name="algorithm" value="$(arg clustering)"/>
     <param name="threshold" value="$(arg threshold)"/>

@@ -15,7 +15,7 @@ INPUT_TOPICS = (
 OUTPUT_TOPICS = (
     "/move_base/local_costmap/costmap", "/sinav/clusters", "/sinav/decision", "/sinav/policy_grids",
     "/move_base/goal", "/move_base/status", "/move_base/result", "/move_base/feedback", "/move_base/plan",
-    "/mobile_base_controller/cmd_vel", "/sinav/event", "/sinav/ground_truth",
+    "/mobile_base_controller/cmd_vel", "/sinav/event", "/sinav/ground_truth", "/sinav/tracks",
 )
 
 #: The parameters of the run that made the bag (std_msgs/String, YAML; fast mode writes it), for its replay.

@@ -1,0 +1,120 @@
+"""Obstacle tracker node: /scan (posed through tf in the odom frame) -> /sinav/tracks
+(sinav_msgs/TrackedObstacles: id, position, velocity, covariances, radius, moving) and
+/sinav/tracks/markers (visualization_msgs/MarkerArray for RViz: a cylinder per track, an arrow
+for its velocity, red when moving).
+
+Parameters (private): every field of sinav_core.tracking.DetectionParams and TrackerParams under
+its own name (docs/design.md, "Tracking"), ~odom_frame ("odom"). A RESET on /sinav/event or ROS
+time moving backwards forgets every track. A scan that cannot be used is logged and dropped.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import numpy as np
+import rospy
+import tf2_ros
+from geometry_msgs.msg import Point, Vector3
+from sensor_msgs.msg import LaserScan
+from sinav_msgs.msg import Event, TrackedObstacle, TrackedObstacles
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+from sinav_core.params import ParamsError
+from sinav_core.ros.conversions import transform_xyyaw
+from sinav_core.ros.params import private_params
+from sinav_core.tracking import DetectionParams, Track, Tracker, TrackerParams, scan_detections
+
+__all__ = ["TrackerNode", "main"]
+
+_MOVING, _STATIC = ColorRGBA(0.9, 0.1, 0.1, 0.8), ColorRGBA(0.3, 0.3, 0.9, 0.5)
+
+
+class TrackerNode:
+    def __init__(self) -> None:
+        self.detection = private_params(DetectionParams)
+        self.tracker = Tracker(private_params(TrackerParams))
+        self.frame = rospy.get_param("~odom_frame", "odom")
+        self.lock = threading.Lock()
+        self.tf_buffer = tf2_ros.Buffer(rospy.Duration(10.0))
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        self.tracks_pub = rospy.Publisher("/sinav/tracks", TrackedObstacles, queue_size=2)
+        self.markers_pub = rospy.Publisher("/sinav/tracks/markers", MarkerArray, queue_size=2)
+        self._shown: set[int] = set()
+        rospy.Subscriber("/scan", LaserScan, self._on_scan, queue_size=1)
+        rospy.Subscriber("/sinav/event", Event, self._on_event, queue_size=10)
+
+    def _on_event(self, msg: Event) -> None:
+        if msg.type == Event.RESET:
+            with self.lock:
+                self.tracker.reset()
+
+    def _on_scan(self, msg: LaserScan) -> None:
+        try:
+            t = self.tf_buffer.lookup_transform(self.frame, msg.header.frame_id, msg.header.stamp, rospy.Duration(0.2))
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
+            rospy.logwarn_throttle(5.0, f"tracker: no transform {self.frame} -> {msg.header.frame_id}: {exc}")
+            return
+        x, y, yaw = transform_xyyaw(t.transform)
+        stamp = msg.header.stamp.to_sec()
+        try:
+            detections = scan_detections((x, y), yaw + msg.angle_min, msg.angle_increment,
+                                         np.asarray(msg.ranges, dtype=float), self.detection)
+            with self.lock:
+                if self.tracker.tracks and stamp < max(track.time for track in self.tracker.tracks):
+                    rospy.logwarn("tracker: time moved backwards; tracks forgotten")
+                    self.tracker.reset()
+                tracks = self.tracker.update(stamp, detections)
+        except ValueError as exc:
+            rospy.logwarn_throttle(5.0, f"tracker: dropped /scan: {exc}")
+            return
+        self._publish(tracks, msg.header.stamp)
+
+    def _publish(self, tracks: list[Track], stamp: rospy.Time) -> None:
+        out = TrackedObstacles(obstacles=[self._obstacle(track) for track in tracks])
+        out.header.stamp, out.header.frame_id = stamp, self.frame
+        self.tracks_pub.publish(out)
+        markers = MarkerArray()
+        for track in tracks:
+            markers.markers += self._markers(track, stamp)
+        for gone in self._shown - {track.id for track in tracks}:
+            for namespace in ("tracks", "velocities"):
+                markers.markers.append(Marker(ns=namespace, id=gone, action=Marker.DELETE))
+        self._shown = {track.id for track in tracks}
+        self.markers_pub.publish(markers)
+
+    @staticmethod
+    def _obstacle(track: Track) -> TrackedObstacle:
+        (x, y), (vx, vy) = track.position, track.velocity
+        return TrackedObstacle(id=track.id, position=Point(x=x, y=y), velocity=Vector3(x=vx, y=vy),
+                               position_covariance=track.position_covariance.ravel().tolist(),
+                               velocity_covariance=track.velocity_covariance.ravel().tolist(),
+                               radius=track.radius, moving=track.moving, hits=track.hits)
+
+    def _markers(self, track: Track, stamp: rospy.Time) -> list[Marker]:
+        (x, y), (vx, vy) = track.position, track.velocity
+        colour = _MOVING if track.moving else _STATIC
+        body = Marker(ns="tracks", id=track.id, type=Marker.CYLINDER, action=Marker.ADD, color=colour,
+                      scale=Vector3(2 * track.radius, 2 * track.radius, 0.3))
+        body.pose.position = Point(x=x, y=y, z=0.15)
+        body.pose.orientation.w = 1.0
+        arrow = Marker(ns="velocities", id=track.id, type=Marker.ARROW, action=Marker.ADD, color=colour,
+                       scale=Vector3(0.04, 0.08, 0.1), points=[Point(x=x, y=y, z=0.3), Point(x=x + vx, y=y + vy, z=0.3)])
+        for marker in (body, arrow):
+            marker.header.stamp, marker.header.frame_id = stamp, self.frame
+            marker.lifetime = rospy.Duration(1.0)
+        if math.hypot(vx, vy) < 1e-3:
+            arrow.action = Marker.DELETE
+        return [body, arrow]
+
+
+def main() -> None:
+    rospy.init_node("obstacle_tracker")
+    try:
+        TrackerNode()
+    except ParamsError as exc:
+        rospy.logfatal(f"tracker: {exc}")
+        raise SystemExit(1) from exc
+    rospy.spin()

@@ -1,0 +1,42 @@
+"""The obstacle tracker node on a real roscore: in dynamic_1 (people walking around the robot) it
+publishes confirmed moving tracks with velocities near the people's speeds, and RViz markers."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import pytest
+
+from sinav_core.testing import RosLaunch
+
+pytestmark = pytest.mark.ros
+
+
+def _settled_moving(msg) -> int:
+    """Moving tracks with 1.5 s of detections (a young track's velocity is still settling)."""
+    return sum(o.moving and o.hits >= 15 for o in msg.obstacles)
+
+
+def test_tracker_node_publishes_moving_tracks(rospy_node, roscore, tmp_path):
+    from sinav_msgs.msg import TrackedObstacles
+    from visualization_msgs.msg import MarkerArray
+
+    tracks, markers = [], []
+    subs = [rospy_node.Subscriber("/sinav/tracks", TrackedObstacles, tracks.append),
+            rospy_node.Subscriber("/sinav/tracks/markers", MarkerArray, markers.append)]
+    with RosLaunch(roscore, "sinav_core", "sim_navigation.launch", tmp_path / "launch.log", world="dynamic_1",
+                   rate=2, seed=0) as launch:
+        launch.wait_for_topics("/sinav/tracks", timeout_s=60)
+        deadline = time.monotonic() + 60
+        while not any(_settled_moving(m) >= 2 for m in tracks[-20:]):
+            assert time.monotonic() < deadline, launch.output()[-3000:]
+            time.sleep(0.2)
+    for sub in subs:
+        sub.unregister()
+    latest = next(m for m in reversed(tracks) if _settled_moving(m) >= 2)
+    assert latest.header.frame_id == "odom"
+    speeds = [math.hypot(o.velocity.x, o.velocity.y) for o in latest.obstacles if o.moving and o.hits >= 15]
+    assert all(0.1 < s < 0.8 for s in speeds), speeds     # the people and carts move at 0.2-0.4 m/s
+    assert len({o.id for o in latest.obstacles}) == len(latest.obstacles)
+    assert markers and any(m.type == m.CYLINDER for array in markers for m in array.markers)
