@@ -27,6 +27,20 @@ def _ms(values: list[float], q: float) -> float:
     return round(float(np.percentile(values, q)) * 1000, 3) if values else float("nan")
 
 
+def _hit_while_standing(outcome) -> bool:
+    """Whether the trial's first contact came while the robot stood (under 5 cm/s over the 0.2 s
+    before it): a moving obstacle ran into it, rather than it into something."""
+    if not outcome.collisions:
+        return False
+    t, xy = outcome.trajectory[:, 0], outcome.trajectory[:, 1:]
+    at = outcome.collisions[0].time
+    before = (t >= at - 0.2) & (t <= at)
+    if before.sum() < 2:
+        return False
+    path = xy[before]
+    return float(np.hypot(*(path[-1] - path[0]))) / max(float(np.ptp(t[before])), 1e-9) < 0.05
+
+
 def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: int = 20, seed: int = 0,
               timeout: float = 60.0, progress: bool = True) -> dict:
     timings: dict[str, list[float]] = {"costmap_update": [], "plan": []}
@@ -50,6 +64,7 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
             "trials": trials,
             "success_rate": round(len(successes) / trials, 4),
             "trials_with_collision": sum(bool(o.collisions) for o in outcomes),
+            "trials_hit_while_standing": sum(_hit_while_standing(o) for o in outcomes),
             "mean_time_s": round(float(np.mean([o.duration for o in successes])), 2) if successes else None,
             "mean_path_m": round(float(np.mean([o.path_length for o in successes])), 2) if successes else None,
             "failures": dict(Counter(o.reason.split(" (")[0].split(" for ")[0] for o in outcomes if not o.succeeded)),

@@ -92,7 +92,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="costmap/planner speed and planner-only success in the test worlds",
         description="Costmap update and global planning times (median, p95), and point-to-point "
                     "navigation with random reachable goals (planner only, no RL): success rate and trials "
-                    "with a collision, pooled over the static worlds (success_rate, collisions) and the "
+                    "with a collision (and those where the robot stood when hit: a moving obstacle ran into it), "
+                    "pooled over the static worlds (success_rate, collisions) and the "
                     "dynamic ones (*_dynamic), and per world.")
     nav.add_argument("--worlds", default="static_1,static_2,static_3,dynamic_1,dynamic_2",
                      help="comma-separated world names or paths")
