@@ -62,7 +62,10 @@ def test_topics_types_and_counts(recorded):
     assert [(e.type, e.detail) for e in events] == [(2, "target 1 of 2"), (2, "target 2 of 2")]
     assert all(e.header.frame_id == "map" for e in events)
     ticks = round(run.duration / 0.02)
-    assert len(messages["/clock"]) == len(messages["/tf"]) == len(messages["/sinav/ground_truth"]) == ticks
+    assert len(messages["/clock"]) == ticks
+    # odometry and ground truth also of the first look at t = 0, before the first tick
+    assert len(messages["/tf"]) == len(messages["/sinav/ground_truth"]) == ticks + 1
+    assert len(messages["/sinav/run_config"]) == 1
     assert len(messages["/tf_static"]) == 1
     frames = [t.child_frame_id for t in messages["/tf_static"][0][1].transforms]
     assert frames == ["base_laser_link", "base_sonar_01_link", "base_sonar_02_link", "base_sonar_03_link"]
@@ -72,9 +75,11 @@ def test_stamps_are_the_simulator_ticks_in_whole_nanoseconds(recorded):
     _, run, path = recorded
     messages = read_all(path)
     for topic, items in messages.items():
-        if topic not in ("/clock", "/tf", "/tf_static"):
-            assert all(timestamp == stamp(msg) for timestamp, msg in items), topic
-    scans = [timestamp for timestamp, _ in messages["/scan"]]
+        if topic not in ("/clock", "/tf", "/tf_static", "/sinav/run_config"):
+            # bag time 0 is invalid for rosbag play: the first instant's messages are stored at 1 ns
+            assert all(timestamp == max(stamp(msg), 1) for timestamp, msg in items), topic
+    scans = [stamp(msg) for _, msg in messages["/scan"]]
+    assert scans[0] == 0                                             # the first look, before the first tick
     assert set(np.diff(scans)) == {100_000_000}                      # 10 Hz, exactly
     assert all(t % 20_000_000 == 0 for t in scans)                    # on the 50 Hz physics ticks
     decisions = [timestamp for timestamp, _ in messages["/sinav/decision"]]
@@ -189,7 +194,7 @@ def test_cli_checks_bag_dir_before_running(tmp_path, capsys):
                  "--out", str(out)]) == 2
     assert "si_seed0.bag already exists" in capsys.readouterr().err and not out.exists()
     assert main(["experiment", "si", "--runs", "1", "--systems", "si", "--bag-bz2", "--out", str(out)]) == 2
-    assert "--bag-bz2 needs --bag-dir" in capsys.readouterr().err and not out.exists()
+    assert "--bag-bz2 and --bag-grids need --bag-dir" in capsys.readouterr().err and not out.exists()
     (tmp_path / "file").write_text("")
     assert main(["experiment", "si", "--bag-dir", str(tmp_path / "file"), "--out", str(out)]) == 2
     assert "not a directory" in capsys.readouterr().err and not out.exists()

@@ -8,7 +8,8 @@ from sinav_core.bags import sinav_typestore
 from sinav_core.testing import filled_message, message_classes, rosbags_type, wire_bytes
 
 SINAV_MESSAGES = message_classes("sinav_msgs")
-EXPECTED = {"Decision", "Event", "FloatGrid", "ObstacleCluster", "ObstacleClusters", "PolicyGrids", "UserCommand"}
+EXPECTED = {"Decision", "Event", "FloatGrid", "ObstacleCluster", "ObstacleClusters", "PolicyGrids", "TrackedObstacle",
+            "TrackedObstacles", "UserCommand"}
 
 
 
