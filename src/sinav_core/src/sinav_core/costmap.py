@@ -70,8 +70,12 @@ class Observation:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.origin[0]) and math.isfinite(self.origin[1]) and math.isfinite(self.angle_min)):
             raise ValueError(f"observation pose not finite: origin {self.origin}, angle_min {self.angle_min}")
-        if self.angle_increment <= 0 and len(self.ranges) > 1:
-            raise ValueError(f"observation angle_increment must be > 0, got {self.angle_increment}")
+        if np.ndim(self.ranges) != 1 or len(self.ranges) == 0:
+            raise ValueError(f"observation ranges must be a non-empty 1-D array, got shape {np.shape(self.ranges)}")
+        if not (math.isfinite(self.angle_increment) and (self.angle_increment > 0 or len(self.ranges) == 1)):
+            raise ValueError(f"observation angle_increment must be finite and > 0, got {self.angle_increment}")
+        if math.isnan(self.range_min) or math.isnan(self.range_max):
+            raise ValueError(f"observation range limits must not be NaN: {self.range_min}, {self.range_max}")
 
 
 #: Sonar echoes farther than this do not mark: across a 0.5 rad cone the echo's direction is uncertain

@@ -29,6 +29,11 @@ from sinav_sim.se2 import wrap_angle
 __all__ = ["NavParams", "NavStatus", "Navigator"]
 
 
+def _check_finite(what: str, values: tuple[float, ...]) -> None:
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{what} not finite: {tuple(values)}")
+
+
 class NavStatus(enum.Enum):
     IDLE = "idle"
     ACTIVE = "active"
@@ -74,6 +79,12 @@ class Navigator:
         self.goal, self.plan, self.path_xy = None, None, np.zeros((0, 2))
         self.status, self.reason = NavStatus.IDLE, ""
 
+    def _beyond(self, distance: float) -> str:
+        """For an abort: that the goal lies beyond the costmap window, where nothing is known (the
+        window is the navigator's whole map, so "outside the map" is all it can say)."""
+        half = self.costmap.size * self.costmap.resolution / 2
+        return f"; the goal is {distance:.1f} m away, outside the {2 * half:.0f} m costmap window" if distance > half else ""
+
     def _finish(self, status: NavStatus, reason: str) -> None:
         self.status, self.reason = status, reason
         self.plan = None
@@ -111,6 +122,7 @@ class Navigator:
         """Plan from the robot to the goal on the current costmap; abort per the rules above."""
         if self.status is not NavStatus.ACTIVE:
             return
+        _check_finite("robot pose", robot)
         if math.hypot(self.goal[0] - robot[0], self.goal[1] - robot[1]) <= self.params.direct_range \
                 and segment_free(self.costmap, robot, self.goal):
             return   # go-to-point control needs no plan (see control)
@@ -156,6 +168,8 @@ class Navigator:
         p = self.params
         if self.status is not NavStatus.ACTIVE:
             return 0.0, 0.0
+        _check_finite("robot pose", robot)
+        _check_finite("robot velocity", velocity)
         gx, gy, gyaw = self.goal
         distance = math.hypot(gx - robot[0], gy - robot[1])
         if p.goal_timeout and now - self._goal_time > p.goal_timeout:
@@ -175,7 +189,7 @@ class Navigator:
         if remaining < self._best_remaining - 0.05:
             self._best_remaining, self._progress_time = remaining, now
         elif now - self._progress_time > p.progress_timeout:
-            self._finish(NavStatus.ABORTED, f"no progress for {p.progress_timeout:.1f} s (blocked)")
+            self._finish(NavStatus.ABORTED, f"no progress for {p.progress_timeout:.1f} s (blocked){self._beyond(distance)}")
             return 0.0, 0.0
         if distance <= p.direct_range and segment_free(self.costmap, robot, self.goal):
             return go_to_point(p, robot, (gx, gy), velocity, distance)

@@ -43,6 +43,17 @@ class ProbabilityGrid:
         p = np.where(values < 0, unknown_probability, values / 100.0).reshape(height, width)
         return cls(p, float(resolution), (float(origin[0]), float(origin[1])))
 
+    def require_inside(self, point: tuple[float, float]) -> None:
+        """Raise PreprocessingError unless ``point`` (the robot) lies on the grid: a costmap that
+        does not contain the robot (a 10 x 10-cell scrap, another robot's window) says nothing
+        about its surroundings, and a state computed from it would read as "all clear"."""
+        height, width = self.p.shape
+        col = (point[0] - self.origin[0]) / self.resolution
+        row = (point[1] - self.origin[1]) / self.resolution
+        if not (0 <= col < width and 0 <= row < height):
+            raise PreprocessingError(f"grid ({width} x {height} cells of {self.resolution} m at {self.origin}) does not "
+                                     f"contain the robot at ({point[0]:.2f}, {point[1]:.2f})")
+
     def occupied_points(self, threshold: float) -> np.ndarray:
         """World (x, y) of the cell centres with p >= threshold, as an (N, 2) array."""
         if not 0.0 < threshold <= 1.0:

@@ -4,13 +4,22 @@ and /move_base_simple/goal, planning on /move_base/local_costmap/costmap, comman
 
 Parameters (private; defaults from sinav_core.planner.NavParams): ~controller_frequency,
 ~planner_frequency, ~xy_goal_tolerance, ~yaw_goal_tolerance, ~max_vel_x, ~max_vel_theta,
-~planner_patience, ~progress_timeout, ~goal_timeout, ~goal_blocked_patience, ~odom_frame ("odom").
+~planner_patience, ~progress_timeout, ~goal_timeout, ~goal_blocked_patience, ~odom_frame ("odom");
+~costmap_timeout and ~odom_timeout (1.0 s of ROS time each).
 
 The costmap's size and resolution come from its messages (a square window of any size).
 Goals may be given in any frame tf can relate to odom (usually ``map``). A new goal replaces the
 current one without stopping the robot (the old goal ends PREEMPTED); a cancel stops it. Results
 carry the reason in their text: SUCCEEDED "goal reached"; ABORTED "no path ...", "goal in an
 obstacle ...", "no progress ...", "timeout ...".
+
+Reliability (docs/design.md): costmaps and odometry are checked (sinav_sim.validation) and invalid
+ones dropped, counted and reported on /diagnostics. Goals are checked as move_base does: a named
+frame, a finite position and a quaternion of norm 1 (within 0.01; normalised) — anything else is
+ABORTED with a text that echoes the goal as received. With a goal active, no costmap for
+~costmap_timeout or no odometry for ~odom_timeout stops the robot and ABORTS the goal ("costmap
+stale ...", "odometry stale ..."); ROS time moving backwards aborts it too and forgets the inputs
+from before the jump. New goals work again once fresh inputs arrive.
 """
 
 from __future__ import annotations
@@ -29,7 +38,9 @@ from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from sinav_core.costmap import Costmap, CostmapParams
 from sinav_core.planner import NavParams, NavStatus, Navigator
 from sinav_core.ros.conversions import costmap_from_msg, pose_xyyaw, quaternion_of, transform_xyyaw
-from sinav_sim.se2 import compose
+from sinav_sim.ros.guard import Guard
+from sinav_sim.se2 import compose, quaternion_to_yaw
+from sinav_sim.validation import InvalidMessage, check_grid, check_odometry, goal_pose
 
 __all__ = ["MoveBaseNode", "main"]
 
@@ -45,23 +56,29 @@ class MoveBaseNode:
     def __init__(self) -> None:
         self.params = _params_from_ros()
         self.frame = rospy.get_param("~odom_frame", "odom")
+        self.costmap_timeout = float(rospy.get_param("~costmap_timeout", 1.0))
+        self.odom_timeout = float(rospy.get_param("~odom_timeout", 1.0))
         self.costmap = Costmap()
         self.navigator = Navigator(self.costmap, self.params)
         self.lock = threading.Lock()
         self.odom: tuple[float, float, float] | None = None
         self.velocity = (0.0, 0.0)
-        self.have_costmap = False
+        self.costmap_time: rospy.Time | None = None    # ROS time the last costmap / odometry arrived
+        self.odom_time: rospy.Time | None = None
         self.goal_frame = "map"
+        self.goal_time = rospy.Time(0)
         self.tf_buffer = tf2_ros.Buffer(rospy.Duration(10.0))
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.cmd_pub = rospy.Publisher("/mobile_base_controller/cmd_vel", Twist, queue_size=1)
         self.plan_pub = rospy.Publisher("/move_base/plan", Path, queue_size=1)
-        rospy.Subscriber("/move_base/local_costmap/costmap", OccupancyGrid, self._on_costmap, queue_size=1)
-        rospy.Subscriber("/mobile_base_controller/odom", Odometry, self._on_odom, queue_size=1)
-        rospy.Subscriber("/move_base_simple/goal", PoseStamped, self._on_simple_goal, queue_size=1)
+        self.guard = Guard(rospy.get_name())
+        self.guard.subscribe("/move_base/local_costmap/costmap", OccupancyGrid, self._on_costmap, check_grid)
+        self.guard.subscribe("/mobile_base_controller/odom", Odometry, self._on_odom, check_odometry)
+        self.guard.subscribe("/move_base_simple/goal", PoseStamped, self._on_simple_goal)
+        self.guard.on_time_jump(self._on_time_jump)
         self.server = actionlib.SimpleActionServer("move_base", MoveBaseAction, auto_start=False)
-        self.server.register_goal_callback(self._on_goal)
-        self.server.register_preempt_callback(self._on_preempt)
+        self.server.register_goal_callback(lambda: self.guard.call("move_base/goal", self._on_goal))
+        self.server.register_preempt_callback(lambda: self.guard.call("move_base/cancel", self._on_preempt))
         self.server.start()
         self.simple_client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
 
@@ -85,44 +102,75 @@ class MoveBaseNode:
 
     def _on_costmap(self, msg: OccupancyGrid) -> None:
         with self.lock:
-            try:
-                self._adopt_geometry(msg.info)
-                costmap_from_msg(msg, self.costmap)
-            except ValueError as exc:
-                rospy.logwarn_throttle(5.0, f"move_base: dropped costmap: {exc}")
-                return
-            self.have_costmap = True
+            self._adopt_geometry(msg.info)
+            costmap_from_msg(msg, self.costmap)
+            self.costmap_time = rospy.Time.now()
 
     def _on_odom(self, msg: Odometry) -> None:
         with self.lock:
             self.odom = pose_xyyaw(msg.pose.pose)
             self.velocity = (msg.twist.twist.linear.x, msg.twist.twist.angular.z)
+            self.odom_time = rospy.Time.now()
+
+    def _on_time_jump(self, before: rospy.Time, after: rospy.Time) -> None:
+        """Like move_base on a backward jump: the goal is given up, the inputs from before are
+        forgotten (their stamps lie in the future now), the robot stops."""
+        with self.lock:
+            self.odom, self.costmap_time, self.odom_time = None, None, None
+        self.tf_buffer.clear()
+        self._abort(f"ROS time moved backwards from {before.to_sec():.3f} to {after.to_sec():.3f} s; "
+                    f"goal given up, inputs reset")
+
+    def _abort(self, reason: str) -> None:
+        """Stop and end the active goal ABORTED. Not with the lock held: the action server calls
+        _on_goal with its own lock held, and _on_goal takes ours."""
+        with self.lock:
+            self.navigator.cancel()
+        self.cmd_pub.publish(Twist())
+        if self.server.is_active():
+            self.server.set_aborted(MoveBaseResult(), reason)
+            rospy.logwarn("move_base: goal aborted: %s", reason)
+
+    def _stale_input(self, now: rospy.Time) -> str | None:
+        """Why the costmap or odometry cannot be trusted now (None: both fresh). A new goal gives
+        each input its timeout to arrive, so a goal sent as the nodes start is not aborted."""
+        for name, parameter, arrived, timeout in (
+                ("costmap", "costmap_timeout", self.costmap_time, self.costmap_timeout),
+                ("odometry", "odom_timeout", self.odom_time, self.odom_timeout)):
+            since = self.goal_time if arrived is None or arrived < self.goal_time else arrived
+            age = (now - since).to_sec()
+            if age > timeout:
+                what = "none received" if arrived is None else "none"
+                return f"{name} stale: {what} for {age:.1f} s (~{parameter} {timeout:.1f} s)"
+        return None
 
     def _on_simple_goal(self, msg: PoseStamped) -> None:
         # Like move_base: a simple goal becomes an action goal of our own server.
         self.simple_client.send_goal(MoveBaseGoal(target_pose=msg))
 
-    def _goal_in_odom(self, target: PoseStamped) -> tuple[float, float, float] | None:
-        frame = target.header.frame_id or self.frame
+    def _goal_in_odom(self, target: PoseStamped) -> tuple[float, float, float]:
+        """The checked goal in the odom frame. Raises ValueError with the reason to abort."""
+        x, y, q = goal_pose(target)
+        frame = target.header.frame_id
         try:
             t = self.tf_buffer.lookup_transform(self.frame, frame, rospy.Time(0), rospy.Duration(1.0))
         except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
-            rospy.logwarn(f"move_base: cannot transform goal from '{frame}' to '{self.frame}': {exc}")
-            return None
-        return compose(transform_xyyaw(t.transform), pose_xyyaw(target.pose))
+            raise ValueError(f"goal frame '{frame}' not connected to '{self.frame}': {exc}") from exc
+        return compose(transform_xyyaw(t.transform), (x, y, quaternion_to_yaw(*q)))
 
     def _on_goal(self) -> None:
         goal = self.server.accept_new_goal()
-        self.goal_frame = goal.target_pose.header.frame_id or self.frame
-        target = self._goal_in_odom(goal.target_pose)
-        if target is None:
-            self.server.set_aborted(MoveBaseResult(), f"goal frame '{self.goal_frame}' not connected to '{self.frame}'")
-            return
+        self.goal_frame = goal.target_pose.header.frame_id
+        self.goal_time = rospy.Time.now()
         try:
+            target = self._goal_in_odom(goal.target_pose)
             with self.lock:
                 self.navigator.set_goal(*target, now=rospy.Time.now().to_sec())
         except ValueError as exc:
-            self.server.set_aborted(MoveBaseResult(), f"invalid goal: {exc}")
+            text = f"invalid goal: {exc}" if isinstance(exc, InvalidMessage) else str(exc)
+            self.guard.drop("move_base/goal", exc)
+            self.server.set_aborted(MoveBaseResult(), text)
+            self.cmd_pub.publish(Twist())
             return
         rospy.loginfo("move_base: new goal (%.2f, %.2f) in %s", goal.target_pose.pose.position.x,
                       goal.target_pose.pose.position.y, self.goal_frame)
@@ -163,39 +211,41 @@ class MoveBaseNode:
         self.server.publish_feedback(feedback)
 
     def spin(self) -> None:
-        rate = rospy.Rate(self.params.controller_frequency)
-        plan_every = max(1, round(self.params.controller_frequency / self.params.planner_frequency))
-        cycle = 0
-        while not rospy.is_shutdown():
-            try:
-                rate.sleep()
-            except rospy.ROSTimeMovedBackwardsException:
-                continue
-            except rospy.ROSInterruptException:
-                return
-            cycle += 1
-            if not self.server.is_active():
-                continue
-            now = rospy.Time.now()
-            with self.lock:
-                if self.odom is None or not self.have_costmap:
-                    continue
-                robot, velocity = self.odom, self.velocity
-                if cycle % plan_every == 0 or self.navigator.plan is None:
-                    self.navigator.replan(now.to_sec(), robot)
-                    self._publish_plan(now)
-                command = self.navigator.control(now.to_sec(), robot, velocity)
-                status, reason = self.navigator.status, self.navigator.reason
-            self.cmd_pub.publish(Twist(linear=type(Twist().linear)(x=command[0]),
-                                       angular=type(Twist().angular)(z=command[1])))
-            if status is NavStatus.SUCCEEDED:
-                self.server.set_succeeded(MoveBaseResult(), reason)
-            elif status is NavStatus.ABORTED:
-                self.cmd_pub.publish(Twist())
-                self.server.set_aborted(MoveBaseResult(), reason)
-                rospy.logwarn("move_base: goal aborted: %s", reason)
-            else:
-                self._feedback(now, robot)
+        """The control loop at ~controller_frequency (a guarded loop: it survives time jumps and
+        any exception of one cycle)."""
+        self._cycles = 0
+        self._plan_every = max(1, round(self.params.controller_frequency / self.params.planner_frequency))
+        self.guard.loop(self.params.controller_frequency, self._cycle, "control").join()
+
+    def _cycle(self, now: rospy.Time) -> None:
+        self._cycles += 1
+        if not self.server.is_active():
+            return
+        with self.lock:
+            stale = self._stale_input(now)
+            waiting = self.odom is None or self.costmap_time is None
+        if stale is not None:
+            self._abort(f"{stale}: stopped for safety")
+            return
+        if waiting:
+            return
+        with self.lock:
+            robot, velocity = self.odom, self.velocity
+            if self._cycles % self._plan_every == 0 or self.navigator.plan is None:
+                self.navigator.replan(now.to_sec(), robot)
+                self._publish_plan(now)
+            command = self.navigator.control(now.to_sec(), robot, velocity)
+            status, reason = self.navigator.status, self.navigator.reason
+        self.cmd_pub.publish(Twist(linear=type(Twist().linear)(x=command[0]),
+                                   angular=type(Twist().angular)(z=command[1])))
+        if status is NavStatus.SUCCEEDED:
+            self.server.set_succeeded(MoveBaseResult(), reason)
+        elif status is NavStatus.ABORTED:
+            self.cmd_pub.publish(Twist())
+            self.server.set_aborted(MoveBaseResult(), reason)
+            rospy.logwarn("move_base: goal aborted: %s", reason)
+        else:
+            self._feedback(now, robot)
 
 
 def main() -> None:

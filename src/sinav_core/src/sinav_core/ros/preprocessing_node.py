@@ -6,8 +6,11 @@ thesis' cluster state; K > 0: the sector state of sinav_agent4), ~unknown_probab
 ~odom_frame ("odom").
 
 One message per costmap update, in the costmap's frame: clusters nearest first (closest point,
-centroid, size, distance) and, once a goal is known, the RL state. Malformed costmaps or goals are
-logged and dropped.
+centroid, size, distance) and, once a goal is known, the RL state.
+
+Reliability (docs/design.md): odometry, goals and costmaps are checked (sinav_sim.validation; a
+costmap must also contain the robot) and invalid ones dropped, counted and reported on
+/diagnostics. ROS time moving backwards forgets the robot, the goal and the transforms.
 """
 
 from __future__ import annotations
@@ -22,7 +25,9 @@ from sinav_msgs.msg import ObstacleCluster, ObstacleClusters
 
 from sinav_core.preprocessing import L_MAX, ClusterParams, PreprocessingError, ProbabilityGrid, find_clusters, rl_state
 from sinav_core.ros.conversions import pose_xyyaw, transform_xyyaw
+from sinav_sim.ros.guard import Guard
 from sinav_sim.se2 import compose
+from sinav_sim.validation import check_grid, check_odometry, goal_pose
 
 __all__ = ["PreprocessingNode", "main"]
 
@@ -42,24 +47,30 @@ class PreprocessingNode:
         self.tf_buffer = tf2_ros.Buffer(rospy.Duration(10.0))
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.publisher = rospy.Publisher("/sinav/clusters", ObstacleClusters, queue_size=5)
-        rospy.Subscriber("/mobile_base_controller/odom", Odometry, self._on_odom, queue_size=1)
-        rospy.Subscriber("/sinav/goal", PoseStamped, self._on_goal, queue_size=1)
-        rospy.Subscriber("/move_base/local_costmap/costmap", OccupancyGrid, self._on_costmap, queue_size=1)
+        self.guard = Guard(rospy.get_name())
+        self.guard.subscribe("/mobile_base_controller/odom", Odometry, self._on_odom, check_odometry)
+        self.guard.subscribe("/sinav/goal", PoseStamped, self._on_goal, goal_pose)
+        self.guard.subscribe("/move_base/local_costmap/costmap", OccupancyGrid, self._on_costmap, check_grid)
+        self.guard.on_time_jump(self._on_time_jump)
 
     def _on_odom(self, msg: Odometry) -> None:
         with self.lock:
             self.robot = pose_xyyaw(msg.pose.pose)[:2]
 
     def _on_goal(self, msg: PoseStamped) -> None:
-        frame = msg.header.frame_id or self.frame
+        frame = msg.header.frame_id
         try:
             t = self.tf_buffer.lookup_transform(self.frame, frame, rospy.Time(0), rospy.Duration(1.0))
         except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
-            rospy.logwarn(f"preprocessing: dropped /sinav/goal: no transform {frame} -> {self.frame}: {exc}")
-            return
+            raise ValueError(f"no transform {frame} -> {self.frame}: {exc}") from exc
         x, y, _ = compose(transform_xyyaw(t.transform), pose_xyyaw(msg.pose))
         with self.lock:
             self.goal = (x, y)
+
+    def _on_time_jump(self, _before: rospy.Time, _after: rospy.Time) -> None:
+        with self.lock:
+            self.robot = self.goal = None
+        self.tf_buffer.clear()
 
     def _on_costmap(self, msg: OccupancyGrid) -> None:
         with self.lock:
@@ -67,15 +78,12 @@ class PreprocessingNode:
         if robot is None:
             return
         info = msg.info
-        try:
-            grid = ProbabilityGrid.from_occupancy(msg.data, info.width, info.height, info.resolution,
-                                                  (info.origin.position.x, info.origin.position.y),
-                                                  self.unknown_probability)
-            clusters = find_clusters(grid, robot, self.params)
-            state = rl_state(grid, robot, goal, clusters, self.state_size, self.sectors) if goal is not None else []
-        except PreprocessingError as exc:
-            rospy.logwarn_throttle(5.0, f"preprocessing: dropped costmap: {exc}")
-            return
+        grid = ProbabilityGrid.from_occupancy(msg.data, info.width, info.height, info.resolution,
+                                              (info.origin.position.x, info.origin.position.y),
+                                              self.unknown_probability)
+        grid.require_inside(robot)
+        clusters = find_clusters(grid, robot, self.params)
+        state = rl_state(grid, robot, goal, clusters, self.state_size, self.sectors) if goal is not None else []
         out = ObstacleClusters(algorithm=self.params.algorithm, boundary=self.params.boundary,
                                threshold=self.params.threshold, robot=Point(x=robot[0], y=robot[1]),
                                state=list(state))

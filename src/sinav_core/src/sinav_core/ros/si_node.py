@@ -12,8 +12,11 @@ Parameters (private): every field of sinav_core.si.params.SIParams under its own
 and reasons: docs/shared_intelligence.md), ~policy ("" or "none": no RL), ~odom_frame ("odom"),
 ~costmap_timeout (1.0 s: older costmaps are stale; no decision is made on them).
 
-Bad input never stops the node: an unknown command value, a malformed or stale costmap are logged
-(throttled) and dropped. A policy file that cannot be used stops it at start with the reason.
+Bad input never stops the node (docs/design.md, "Reliability"): costmaps and odometry are checked
+(sinav_sim.validation), and an invalid message, an unknown command value, a costmap that does not
+contain the robot are dropped, counted and reported on /diagnostics; a stale costmap is logged
+(throttled) and no decision made. ROS time moving backwards forgets the costmap, the pose and the
+user's intent. A policy file that cannot be used stops the node at start with the reason.
 """
 
 from __future__ import annotations
@@ -29,11 +32,13 @@ from nav_msgs.msg import MapMetaData, OccupancyGrid, Odometry
 from sinav_msgs.msg import Decision, FloatGrid, PolicyGrids, UserCommand
 
 from sinav_core.params import ParamsError
-from sinav_core.preprocessing import PreprocessingError, ProbabilityGrid
+from sinav_core.preprocessing import ProbabilityGrid
 from sinav_core.ros.conversions import pose_xyyaw, quaternion_of
 from sinav_core.ros.params import private_params
 from sinav_core.si.params import SIParams
 from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence, SIDecision, SubgoalHandover
+from sinav_sim.ros.guard import Guard
+from sinav_sim.validation import check_grid, check_odometry
 
 __all__ = ["SharedIntelligenceNode", "load_rl", "main"]
 
@@ -69,10 +74,12 @@ class SharedIntelligenceNode:
         self.grids_pub = rospy.Publisher("/sinav/policy_grids", PolicyGrids, queue_size=2)
         self.decision_pub = rospy.Publisher("/sinav/decision", Decision, queue_size=10)
         self.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
-        rospy.Subscriber("/move_base/local_costmap/costmap", OccupancyGrid, self._on_costmap, queue_size=1)
-        rospy.Subscriber("/mobile_base_controller/odom", Odometry, self._on_odom, queue_size=1)
-        rospy.Subscriber("/sinav/user_command", UserCommand, self._on_command, queue_size=10)
-        self.timer = rospy.Timer(rospy.Duration(1.0 / self.params.decision_rate), self._decide)
+        self.guard = Guard(rospy.get_name())
+        self.guard.subscribe("/move_base/local_costmap/costmap", OccupancyGrid, self._on_costmap, check_grid)
+        self.guard.subscribe("/mobile_base_controller/odom", Odometry, self._on_odom, check_odometry)
+        self.guard.subscribe("/sinav/user_command", UserCommand, self._on_command, queue_size=10)
+        self.guard.on_time_jump(self._on_time_jump)
+        self.guard.loop(self.params.decision_rate, self._decide, "decide")
         rospy.loginfo("shared intelligence: %s, deciding at %.1f Hz", "with RL policy" if self.rl else "without RL",
                       self.params.decision_rate)
 
@@ -84,12 +91,8 @@ class SharedIntelligenceNode:
 
     def _on_costmap(self, msg: OccupancyGrid) -> None:
         info = msg.info
-        try:
-            grid = ProbabilityGrid.from_occupancy(msg.data, info.width, info.height, info.resolution,
-                                                  (info.origin.position.x, info.origin.position.y))
-        except PreprocessingError as exc:
-            rospy.logwarn_throttle(5.0, f"shared intelligence: dropped costmap: {exc}")
-            return
+        grid = ProbabilityGrid.from_occupancy(msg.data, info.width, info.height, info.resolution,
+                                              (info.origin.position.x, info.origin.position.y))
         with self.lock:
             self.grid, self.grid_info, self.grid_stamp = grid, info, msg.header.stamp
 
@@ -99,27 +102,30 @@ class SharedIntelligenceNode:
         if robot is None:
             rospy.logwarn_throttle(5.0, "shared intelligence: user command before any odometry, dropped")
             return
-        try:
-            self.si.command(msg.command, rospy.Time.now().to_sec(), robot)
-        except ValueError as exc:
-            rospy.logwarn_throttle(2.0, f"shared intelligence: dropped /sinav/user_command: {exc}")
+        self.si.command(msg.command, rospy.Time.now().to_sec(), robot)
+
+    def _on_time_jump(self, _before: rospy.Time, _after: rospy.Time) -> None:
+        with self.lock:
+            self.grid, self.grid_info, self.grid_stamp, self.robot = None, None, rospy.Time(0), None
+            self.si.reset()
+            self.handover.reset()
 
     # --- decisions -------------------------------------------------------------------------------------
 
-    def _decide(self, _event) -> None:
+    def _decide(self, now: rospy.Time) -> None:
         with self.lock:
             grid, info, stamp, robot = self.grid, self.grid_info, self.grid_stamp, self.robot
         if grid is None or robot is None:
             return
-        now = rospy.Time.now()
         age = (now - stamp).to_sec()
         if age > self.costmap_timeout:
             rospy.logwarn_throttle(5.0, f"shared intelligence: costmap is {age:.1f} s old (> ~costmap_timeout "
                                         f"{self.costmap_timeout:.1f} s); no decision")
             return
         try:
+            grid.require_inside(robot[:2])
             decision = self.si.decide(grid, robot, now.to_sec())
-        except (PreprocessingError, ValueError) as exc:
+        except ValueError as exc:   # PreprocessingError among them
             rospy.logwarn_throttle(5.0, f"shared intelligence: no decision: {exc}")
             return
         self.decisions += 1

@@ -8,6 +8,10 @@ reached, /sinav/event (GOAL_REACHED, detail "target K of N").
 
 Parameters (private): ~world (the world whose ``targets`` to visit, default si_experiment), ~seed
 (0), and every field of sinav_core.si.params.UserParams under its own name.
+
+Ground-truth messages are checked (sinav_sim.validation) and invalid ones dropped, counted and
+reported on /diagnostics (docs/design.md, "Reliability"); ROS time moving backwards forgets the pose
+and the user's reaction times, not the targets already reached.
 """
 
 from __future__ import annotations
@@ -24,6 +28,8 @@ from sinav_core.ros.params import private_params
 from sinav_core.si.params import UserParams
 from sinav_core.si.system import Command
 from sinav_core.si.user import SimulatedUser
+from sinav_sim.ros.guard import Guard
+from sinav_sim.validation import check_odometry
 from sinav_sim.world import WorldError, load_world
 
 __all__ = ["SimulatedUserNode", "main"]
@@ -40,8 +46,10 @@ class SimulatedUserNode:
         self.pose: tuple[float, float, float] | None = None
         self.command_pub = rospy.Publisher("/sinav/user_command", UserCommand, queue_size=10)
         self.event_pub = rospy.Publisher("/sinav/event", Event, queue_size=10)
-        rospy.Subscriber("/sinav/ground_truth", Odometry, self._on_truth, queue_size=1)
-        self.timer = rospy.Timer(rospy.Duration(1.0 / params.rate), self._look)
+        self.guard = Guard(rospy.get_name())
+        self.guard.subscribe("/sinav/ground_truth", Odometry, self._on_truth, check_odometry)
+        self.guard.on_time_jump(self._on_time_jump)
+        self.guard.loop(params.rate, self._look, "look")
         rospy.loginfo("simulated user: %d targets in '%s', accuracy %.2f", len(world.targets), world.name,
                       params.accuracy)
 
@@ -49,12 +57,16 @@ class SimulatedUserNode:
         with self.lock:
             self.pose = pose_xyyaw(msg.pose.pose)
 
-    def _look(self, _event) -> None:
+    def _on_time_jump(self, _before: rospy.Time, _after: rospy.Time) -> None:
+        with self.lock:
+            self.pose = None
+            self.user.restart_clock()
+
+    def _look(self, now: rospy.Time) -> None:
         with self.lock:
             pose = self.pose
         if pose is None or self.user.done:
             return
-        now = rospy.Time.now()
         if self.user.reached(pose):
             event = Event(type=Event.GOAL_REACHED, detail=f"target {self.user.index + 1} of {len(self.user.targets)}")
             event.header.stamp, event.header.frame_id = now, "map"

@@ -52,6 +52,12 @@ class SimulatedUser:
         self.index += 1
         self._error_since = None
 
+    def restart_clock(self) -> None:
+        """Forget the times of the reaction delay and of the last command (time jumped back: they
+        lie in the future now and would silence the user); the targets visited stay visited."""
+        self._error_since = None
+        self._last_command = -math.inf
+
     def bearing_error(self, pose: Sequence[float]) -> float:
         """Angle from the robot's heading to the current target, in [-pi, pi) (> 0: target to the left)."""
         target = self.target

@@ -14,6 +14,10 @@ Simulated time is published on /clock and never runs backwards: a reset restarts
 clock (moving obstacles back to their path starts) but /clock keeps counting. map -> odom comes from
 the simulator's ground truth (perfect localisation); odometry restarts at the origin on reset and
 teleport, which nodes see as a RESET event on /sinav/event.
+
+cmd_vel is checked (sinav_sim.validation: every component finite; an invalid one is dropped, counted
+and reported on /diagnostics) and clamped to the base's velocity limits (RobotParams: v in
+[-0.2, 1.0] m/s, |w| <= 2.09 rad/s), as a real base controller does.
 """
 
 from __future__ import annotations
@@ -31,8 +35,10 @@ from sinav_msgs.srv import Reset, ResetResponse, Teleport, TeleportResponse
 from tf2_msgs.msg import TFMessage
 
 from sinav_sim.robot import LaserParams, OdometryNoise, Pose2D, SimConfig
+from sinav_sim.ros.guard import Guard
 from sinav_sim.se2 import yaw_to_quaternion
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SimulatorError, SonarScan
+from sinav_sim.validation import check_twist
 from sinav_sim.world import WorldError, load_world
 
 __all__ = ["SimNode", "main"]
@@ -78,7 +84,8 @@ class SimNode:
         self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=10)
         self.event_pub = rospy.Publisher("/sinav/event", Event, queue_size=20)
         self.static_tf_pub = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
-        rospy.Subscriber("/mobile_base_controller/cmd_vel", Twist, self._on_cmd_vel, queue_size=1)
+        self.guard = Guard(rospy.get_name())
+        self.guard.subscribe("/mobile_base_controller/cmd_vel", Twist, self._on_cmd_vel, check_twist)
         rospy.Service("~reset", Reset, self._on_reset)
         rospy.Service("~teleport", Teleport, self._on_teleport)
         self._publish_static_tf()
@@ -89,10 +96,7 @@ class SimNode:
 
     def _on_cmd_vel(self, msg: Twist) -> None:
         with self.lock:
-            try:
-                self.sim.set_command(msg.linear.x, msg.angular.z)
-            except ValueError as exc:
-                rospy.logwarn_throttle(5.0, f"sinav_sim: dropped cmd_vel: {exc}")
+            self.sim.set_command(msg.linear.x, msg.angular.z)   # clamped to the base's limits
 
     def _on_reset(self, request) -> ResetResponse:
         with self.lock:
