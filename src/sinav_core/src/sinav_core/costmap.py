@@ -73,7 +73,7 @@ class Observation:
         if np.ndim(self.ranges) != 1 or len(self.ranges) == 0:
             raise ValueError(f"observation ranges must be a non-empty 1-D array, got shape {np.shape(self.ranges)}")
         if not (math.isfinite(self.angle_increment) and (self.angle_increment > 0 or len(self.ranges) == 1)):
-            raise ValueError(f"observation angle_increment must be finite and > 0, got {self.angle_increment}")
+            raise ValueError(f"observation angle_increment must be > 0 and finite, got {self.angle_increment}")
         if math.isnan(self.range_min) or math.isnan(self.range_max):
             raise ValueError(f"observation range limits must not be NaN: {self.range_min}, {self.range_max}")
 

@@ -102,9 +102,9 @@ class Navigator:
         dx, dy = gx - ox - rx, gy - oy - ry
         scale = 1.0
         for p, d in ((rx, dx), (ry, dy)):
-            if p + d > hi:
+            if d > 0 and p + d > hi:
                 scale = min(scale, (hi - p) / d)
-            elif p + d < lo:
+            elif d < 0 and p + d < lo:
                 scale = min(scale, (lo - p) / d)
         col, row = self.costmap.world_to_cell(ox + rx + scale * dx, oy + ry + scale * dy)
         cell = int(np.clip(col, 0, self.costmap.size - 1)), int(np.clip(row, 0, self.costmap.size - 1))
@@ -126,6 +126,13 @@ class Navigator:
         if math.hypot(self.goal[0] - robot[0], self.goal[1] - robot[1]) <= self.params.direct_range \
                 and segment_free(self.costmap, robot, self.goal):
             return   # go-to-point control needs no plan (see control)
+        if not self.costmap.in_window(*self.costmap.world_to_cell(robot[0], robot[1])):
+            # A costmap from before a jump of the odometry: wait for one around the robot.
+            self.plan = None
+            if now - self._last_plan_time > self.params.planner_patience:
+                self._finish(NavStatus.ABORTED, f"robot outside the costmap window for "
+                                                f"{self.params.planner_patience:.1f} s; no plan")
+            return
         goal_cell, beyond_window = self._goal_cell(robot)
         if beyond_window:
             # Only an intermediate target: steer to the passable cell nearest to it.

@@ -99,6 +99,8 @@ def _alpha_boundary(points: np.ndarray, alpha_radius: float) -> np.ndarray:
     area2 = np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
     circumradius = ab * bc * ca / np.maximum(2.0 * area2, 1e-12)
     kept = triangles[circumradius < alpha_radius]
+    if len(kept) == 0:   # cells too far apart for any triangle: each cell is its own outline
+        return np.repeat(points[:, None], 2, axis=1)
     edges = np.sort(np.concatenate([kept[:, [0, 1]], kept[:, [1, 2]], kept[:, [2, 0]]]), axis=1)
     unique, counts = np.unique(edges[:, 0] * len(points) + edges[:, 1], return_counts=True)
     boundary = unique[counts == 1]
