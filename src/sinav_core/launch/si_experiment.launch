@@ -11,8 +11,8 @@
   <arg name="seed" default="0"/>
   <arg name="accuracy" default="1.0" doc="simulated user: probability of the intended side"/>
   <arg name="keyboard_prefix" default="" doc="e.g. 'xterm -e' to read the keyboard in its own window"/>
-  <arg name="record" default="false" doc="true: rosbag record the run's topics into $(arg bag)"/>
   <arg name="bag" default="$(env PWD)/si_run.bag" doc="bag file for record:=true"/>
+  <arg name="record" default="false" doc="true: rosbag record the run's topics into $(arg bag)"/>
   <arg name="record_options" default="" doc="extra rosbag record options, e.g. --bz2"/>
   <include file="$(find sinav_core)/launch/sim_navigation.launch">
     <arg name="world" value="$(arg world)"/>
