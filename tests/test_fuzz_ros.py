@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import math
 import time
-import xmlrpc.client
 from collections import Counter
-from collections.abc import Callable
 
 import pytest
 
 from sinav_core.testing import RosLaunch
+from sinav_core.testing.diagnostics import answering_nodes, latest_diagnostics
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -141,42 +140,13 @@ def corpus() -> list[tuple[str, object]]:
     ]
 
 
-def diagnostics_of(rospy, names: list[str], timeout_s: float = 10.0) -> dict[str, object]:
-    """The newest DiagnosticStatus of each node in ``names`` (nodes publish once a second)."""
-    from diagnostic_msgs.msg import DiagnosticArray
-
-    latest: dict[str, object] = {}
-    sub = rospy.Subscriber("/diagnostics", DiagnosticArray,
-                           lambda m: latest.update({s.name: s for s in m.status}), queue_size=20)
-    deadline = time.monotonic() + timeout_s
-    while not set(names) <= set(latest) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    sub.unregister()
-    return latest
-
-
-def alive(roscore, names: list[str]) -> list[str]:
-    """The nodes in ``names`` that answer their XML-RPC API (what ``rosnode ping`` does)."""
-    master = xmlrpc.client.ServerProxy(roscore.uri)
-    answering = []
-    for name in names:
-        code, _, uri = master.lookupNode("/sinav_test", name)
-        if code == 1:
-            try:
-                if xmlrpc.client.ServerProxy(uri).getPid("/sinav_test")[0] == 1:
-                    answering.append(name)
-            except OSError:
-                pass
-    return answering
-
-
 def test_malformed_messages_on_every_input_leave_every_node_alive_and_its_outputs_flowing(rospy_node, roscore, graph):
     rospy = rospy_node
     before = measure_rates(rospy, WINDOW_S)
     assert all(rate > 0 for rate in before.values()), before
 
     messages = corpus()
-    publishers: dict[str, Callable] = {}
+    publishers = {}
     for topic, msg in messages:
         if topic not in publishers:
             publishers[topic] = rospy.Publisher(topic, type(msg), queue_size=100)
@@ -193,11 +163,11 @@ def test_malformed_messages_on_every_input_leave_every_node_alive_and_its_output
 
     after = measure_rates(rospy, WINDOW_S)
     print(f"fuzz: {len(messages)} messages x 3 in {fuzz_s:.1f} s; rates before {before}; after {after}")
-    assert alive(roscore, NODES) == NODES, graph.output()[-3000:]
+    assert answering_nodes(roscore, NODES) == NODES, graph.output()[-3000:]
     slowed = {t: (before[t], after[t]) for t in OUTPUTS if after[t] < 0.5 * before[t]}
     assert not slowed, f"outputs slowed down after the fuzz (before, after msgs/s): {slowed}"
 
-    status = diagnostics_of(rospy, NODES)
+    status = latest_diagnostics(rospy, NODES)
     dropped = {name: {v.key for v in s.values if v.key.startswith("dropped")} for name, s in status.items()}
     assert "dropped /scan len(ranges)" in dropped["/local_costmap"], dropped
     assert "dropped /sonar_base field_of_view" in dropped["/local_costmap"], dropped

@@ -80,7 +80,16 @@ class MoveBaseNode:
         self.server.register_goal_callback(lambda: self.guard.call("move_base/goal", self._on_goal))
         self.server.register_preempt_callback(lambda: self.guard.call("move_base/cancel", self._on_preempt))
         self.server.start()
+        self._survive_time_jumps(self.server.action_server)
         self.simple_client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+
+    @staticmethod
+    def _survive_time_jumps(action_server: actionlib.ActionServer) -> None:
+        """actionlib publishes /move_base/status from a rospy.Timer, whose thread dies when ROS time
+        moves backwards (clients would then see no status again): run it on a timer that resets."""
+        timer = action_server.status_timer
+        timer.shutdown()
+        action_server.status_timer = rospy.Timer(timer._period, action_server.publish_status_async, reset=True)
 
     # --- inputs ----------------------------------------------------------------------------------------
 
