@@ -12,8 +12,8 @@
   <arg name="episodes" default="10"/>
   <arg name="max_actions" default="70"/>
   <arg name="out" default="" doc="directory for episodes.csv (and checkpoint.pt when training)"/>
-  <arg name="record" default="false" doc="true: rosbag record the run's topics into $(arg bag)"/>
   <arg name="bag" default="$(env PWD)/ddpg_run.bag" doc="bag file for record:=true"/>
+  <arg name="record" default="false" doc="true: rosbag record the run's topics into $(arg bag)"/>
   <arg name="record_options" default="" doc="extra rosbag record options, e.g. --bz2"/>
   <include file="$(find sinav_core)/launch/sim_navigation.launch">
     <arg name="world" value="$(arg world)"/>

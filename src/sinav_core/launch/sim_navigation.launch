@@ -6,8 +6,8 @@
   <arg name="seed" default="0"/>
   <arg name="state_size" default="14" doc="RL state size (see navigation.launch)"/>
   <arg name="sectors" default="0" doc="sector state (see navigation.launch)"/>
-  <arg name="record" default="false" doc="true: rosbag record the run's topics (sinav_core.bags.topics) into $(arg bag)"/>
   <arg name="bag" default="$(env PWD)/sinav_run.bag" doc="bag file for record:=true"/>
+  <arg name="record" default="false" doc="true: rosbag record the run's topics (sinav_core.bags.topics) into $(arg bag)"/>
   <arg name="record_options" default="" doc="extra rosbag record options, e.g. --bz2"/>
   <include file="$(find sinav_sim)/launch/sim.launch">
     <arg name="world" value="$(arg world)"/>
