@@ -133,7 +133,8 @@ def test_si_node_drops_bad_input_and_keeps_deciding(rospy_node, roscore, tmp_pat
         sub.unregister()
         assert decisions[-1].subgoal.position.x == pytest.approx(0.8, abs=0.06)   # straight ahead at d_min
         output = (tmp_path / "si_node.log").read_text()
-        assert "dropped costmap" in output and "unknown user command 7" in output and "s old" in output
+        assert "dropped /move_base/local_costmap/costmap: len(data) = 100" in output
+        assert "dropped /sinav/user_command" in output and "unknown user command 7" in output and "s old" in output
     finally:
         from sinav_core.testing.roscore import stop_process_group
 

@@ -115,7 +115,7 @@ def check_range(msg: Any) -> None:
 
 def check_grid(msg: Any) -> None:
     """nav_msgs/OccupancyGrid: len(data) == width x height > 0, a finite positive resolution and a
-    finite origin."""
+    finite origin position."""
     info = msg.info
     if info.width * info.height == 0:
         raise InvalidMessage("info.width x info.height", (info.width, info.height), "grid is empty")
@@ -123,7 +123,9 @@ def check_grid(msg: Any) -> None:
         raise InvalidMessage("len(data)", len(msg.data), f"!= width x height = {info.width * info.height}")
     if not (math.isfinite(info.resolution) and info.resolution > 0):
         raise InvalidMessage("info.resolution", info.resolution, "must be finite and > 0")
-    check_pose(info.origin, "info.origin")
+    # Only the origin's position: sinav's grids are axis-aligned, and hand-made grids commonly leave
+    # the orientation at its all-zero default.
+    _check_point(info.origin.position, "info.origin.position")
 
 
 def goal_pose(msg: Any) -> tuple[float, float, tuple[float, float, float, float]]:
