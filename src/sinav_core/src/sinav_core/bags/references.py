@@ -46,15 +46,6 @@ def make_si_fast(path: Path) -> Path:
     return path
 
 
-def _wait_for_valid_time(rospy, timeout: float = 30.0) -> None:
-    """Under /use_sim_time, ROS time is 0 until the first /clock: a client must wait for it."""
-    deadline = time.monotonic() + timeout
-    while rospy.Time.now().is_zero():
-        if time.monotonic() > deadline:
-            raise RuntimeError("no /clock within 30 s: is the simulator running?")
-        time.sleep(0.05)
-
-
 def _wait_for_recorder(core, timeout: float = 30.0) -> None:
     """Until ``rosbag record`` subscribes to every run topic that is published (it subscribes to
     each as it first appears, polling the master), so that the bag has /tf from the start."""
@@ -94,8 +85,10 @@ def make_nav_ros(path: Path, goal_timeout: float = 60.0) -> Path:
             from geometry_msgs.msg import PoseStamped
             from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 
+            from sinav_core.ros.clock import wait_for_valid_time
+
             rospy.init_node("sinav_reference", anonymous=True, disable_signals=True)
-            _wait_for_valid_time(rospy)
+            wait_for_valid_time()
             client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
             if not client.wait_for_server(rospy.Duration(30)):
                 raise RuntimeError(f"no move_base action server:\n{launch.output()[-2000:]}")

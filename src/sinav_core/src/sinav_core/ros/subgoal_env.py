@@ -35,6 +35,7 @@ from sinav_core.costmap import INSCRIBED, UNKNOWN, Costmap, CostmapParams
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import STEP_TIME_LIMIT
 from sinav_core.ddpg.episode import outcome, state_shaping
+from sinav_core.ros.clock import wait_for_valid_time
 from sinav_core.ros.conversions import costmap_from_msg, pose_xyyaw, quaternion_of
 from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.world import load_world
@@ -72,10 +73,7 @@ class RosSubgoalEnv(gym.Env):
     def wait_for_graph(self, timeout: float = 30.0) -> None:
         """Until sim time runs and move_base and the simulator's reset service answer."""
         deadline = time.monotonic() + timeout
-        while rospy.Time.now().is_zero():      # under /use_sim_time, time is 0 until the first /clock
-            if time.monotonic() > deadline:
-                raise TimeoutError("no /clock: is the simulator running?")
-            time.sleep(0.05)
+        wait_for_valid_time(timeout)
         if not self.move_base.wait_for_server(rospy.Duration(max(1.0, deadline - time.monotonic()))):
             raise TimeoutError("move_base action server not available")
         self.reset_service.wait_for_service(timeout=max(1.0, deadline - time.monotonic()))
