@@ -303,4 +303,6 @@ def load_world(name_or_path: str | Path) -> World:
         document = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise WorldError(f"{path}: not valid YAML: {exc}") from exc
+    except (UnicodeDecodeError, OSError) as exc:
+        raise WorldError(f"{path}: cannot read a world file: {exc}") from exc
     return parse_world(document, str(path))

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from sinav_core.cli.types import count, positive_float
+
 __all__ = ["register"]
 
 
@@ -97,7 +99,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "dynamic ones (*_dynamic), and per world.")
     nav.add_argument("--worlds", default="static_1,static_2,static_3,dynamic_1,dynamic_2",
                      help="comma-separated world names or paths")
-    nav.add_argument("--trials", type=int, default=20, help="trials per world")
+    nav.add_argument("--trials", type=count, default=20, help="trials per world")
     nav.add_argument("--seed", type=int, default=0)
     nav.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per trial")
     clusters = _bench(
@@ -109,7 +111,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "simulator's ground truth: merged, split, closest-point error), bar charts of the times "
                     "and cluster pictures into --out.")
     clusters.add_argument("--out", default="runs/bench_clusters", help="output directory")
-    clusters.add_argument("--repeats", type=int, default=3, help="timed runs per costmap and combination")
+    clusters.add_argument("--repeats", type=count, default=3, help="timed runs per costmap and combination")
     clusters.add_argument("--make-dataset", action="store_true", help="regenerate the 18 costmaps first")
     preprocess = _bench(
         bench_sub, "preprocess", _preprocess,
@@ -118,7 +120,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "14-element state) over the 18 pilot costmaps (median_ms, p95_ms), against plain "
                     "sklearn BIRCH fit on every occupied cell with the same settings "
                     "(naive_birch_median_ms), with the quality figures of both.")
-    preprocess.add_argument("--repeats", type=int, default=5)
+    preprocess.add_argument("--repeats", type=count, default=5)
     ddpg = _bench(
         bench_sub, "ddpg", _ddpg,
         help="DDPG updates per second and training-environment steps per second",
@@ -128,8 +130,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "torch thread count they ran with (OMP_NUM_THREADS sets it; the figures depend on it and on "
                     "whatever else runs on the machine).")
     ddpg.add_argument("--config", default="table5_2_agent4", help="agent config name or YAML path")
-    ddpg.add_argument("--updates", type=int, default=300, help="timed gradient updates (after 10 untimed)")
-    ddpg.add_argument("--env-steps", type=int, default=60,
+    ddpg.add_argument("--updates", type=count, default=300, help="timed gradient updates (after 10 untimed)")
+    ddpg.add_argument("--env-steps", type=count, default=60,
                       help="timed environment steps (an untrained agent acting with exploration noise)")
     ddpg.add_argument("--seed", type=int, default=0, help="seeds the networks, the synthetic buffer and the episodes")
     fusion = _bench(
@@ -140,7 +142,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "actor (decision_ms_median), on costmaps recorded from a fast-mode run of the "
                     "shared-intelligence experiment.")
     fusion.add_argument("--policy", default=None, help="DDPG policy for the RL proposal (default: the shipped one)")
-    fusion.add_argument("--repeats", type=int, default=5, help="timed passes over the recorded costmaps")
+    fusion.add_argument("--repeats", type=count, default=5, help="timed passes over the recorded costmaps")
     fusion.add_argument("--seed", type=int, default=0)
     tracking = _bench(
         bench_sub, "tracking", _tracking,
@@ -151,5 +153,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "those at least 1 s old), identity_switches, the per-scan update time, and the tracker's update "
                     "time with 10 synthetic tracks.")
     tracking.add_argument("--worlds", default="dynamic_1,dynamic_2", help="comma-separated worlds with moving obstacles")
-    tracking.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per world")
+    tracking.add_argument("--seconds", type=positive_float, default=60.0, help="simulated seconds per world")
     tracking.add_argument("--seed", type=int, default=0)

@@ -13,6 +13,8 @@ import csv
 import logging
 from pathlib import Path
 
+from sinav_core.cli.types import count
+
 __all__ = ["register"]
 
 log = logging.getLogger("sinav.demo")
@@ -140,10 +142,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="the goal-driven demo (random goals, the policy or --planner drives)")
     parser.add_argument("--world", help="world: si_experiment (shared intelligence) or office (--goal-driven) "
                                         "by default")
-    parser.add_argument("--runs", type=int, default=1, help="shared intelligence: runs per system")
+    parser.add_argument("--runs", type=count, default=1, help="shared intelligence: runs per system")
     parser.add_argument("--user-accuracy", type=float, default=1.0,
                         help="shared intelligence: probability that a user command has the intended side")
-    parser.add_argument("--goals", type=int, default=5, help="--goal-driven: number of goals in sequence")
+    parser.add_argument("--goals", type=count, default=5, help="--goal-driven: number of goals in sequence")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per goal")
     parser.add_argument("--policy", default=str(SHIPPED_POLICY),

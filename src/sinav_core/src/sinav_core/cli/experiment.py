@@ -8,6 +8,8 @@ import logging
 import sys
 from pathlib import Path
 
+from sinav_core.cli.types import count
+
 __all__ = ["add_bag_arguments", "bag_options", "register"]
 
 log = logging.getLogger("sinav.experiment")
@@ -167,7 +169,7 @@ every parameter, its default and why; docs/shared_intelligence.md).""")
     si.add_argument("--systems", default="si,si+rl",
                     help="comma-separated: si (no RL), si+NAME (the shipped policy), si+NAME=POLICY.pt "
                          "(default: si,si+rl)")
-    si.add_argument("--runs", type=int, default=3, help="runs per system (seeds SEED..SEED+RUNS-1; thesis: 3)")
+    si.add_argument("--runs", type=count, default=3, help="runs per system (seeds SEED..SEED+RUNS-1; thesis: 3)")
     si.add_argument("--seed", type=int, default=0, help="first seed")
     si.add_argument("--user", choices=["simulated"], default="simulated",
                     help="who commands: the simulated user (the keyboard user runs in ROS: si_experiment.launch)")
@@ -178,7 +180,7 @@ every parameter, its default and why; docs/shared_intelligence.md).""")
     si.add_argument("--params", help="YAML file with si:, user:, experiment: sections overriding the defaults")
     si.add_argument("--grids-at", help="simulated times [s] (comma-separated) at which the first run of each "
                                        "system saves a picture of its decision grids (thesis Fig. 4.2)")
-    si.add_argument("--workers", type=int, default=1, help="processes running runs in parallel")
+    si.add_argument("--workers", type=count, default=1, help="processes running runs in parallel")
     si.add_argument("--out", default="runs/si_experiment", help="output directory")
     add_bag_arguments(si)
     si.add_argument("--print-params", action="store_true", help="print every parameter with its default and exit")

@@ -73,6 +73,9 @@ def load_config(path: str | Path, **overrides) -> AgentConfig:
     path = Path(path)
     if not path.is_file() and (CONFIG_DIR / f"{path}.yaml").is_file():
         path = CONFIG_DIR / f"{path}.yaml"
+    elif not path.is_file():
+        shipped = ", ".join(sorted(p.stem for p in CONFIG_DIR.glob("*.yaml")))
+        raise ConfigError(f"{path}: no such agent config file or shipped config; shipped: {shipped}")
     try:
         data = yaml.safe_load(path.read_text()) or {}
     except (OSError, yaml.YAMLError) as exc:

@@ -1,0 +1,31 @@
+"""argparse value types that refuse what makes no sense before anything runs (argparse then prints
+one usage line naming the flag and exits 2)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+__all__ = ["count", "positive_float"]
+
+
+def count(text: str) -> int:
+    """An integer >= 1 (episodes, trials, runs, goals, repeats)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (durations, timeouts)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
