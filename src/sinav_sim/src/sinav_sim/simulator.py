@@ -158,7 +158,8 @@ class Simulator:
             candidate = Pose2D(*region.sample(self.rng))
             if self.scene.clearance(np.array([candidate[:2]]))[0][0] >= margin:
                 return candidate
-        raise SimulatorError(f"world '{self.world.name}': no free pose found in region {region} after {attempts} tries")
+        raise SimulatorError(f"{self.world.source or self.world.name}: no free pose for the robot in region "
+                             f"{region} after {attempts} tries (move the region off the obstacles)")
 
     def teleport(self, pose: Pose2D | tuple[float, float, float]) -> None:
         """Place the robot at rest at ``pose`` (world frame); odometry restarts at the origin."""
