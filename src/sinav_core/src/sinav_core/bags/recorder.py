@@ -22,6 +22,7 @@ interrupted run never looks like a finished one.
 from __future__ import annotations
 
 import importlib
+import math
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -35,7 +36,10 @@ from sinav_sim.robot import SimConfig
 from sinav_sim.se2 import yaw_to_quaternion
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from sinav_core.costmap import Costmap
+    from sinav_core.preprocessing import Cluster, ClusterParams
     from sinav_core.preprocessing import ProbabilityGrid
     from sinav_core.si.system import SIDecision
     from sinav_core.stack import NavStack
@@ -47,8 +51,9 @@ __all__ = ["BagError", "BagRecorder", "PARTIAL_SUFFIX", "RECORDED_TYPES", "stamp
 #: Appended to the bag's name while it is written, and kept when the run was interrupted.
 PARTIAL_SUFFIX = ".partial"
 
-#: The topics of RUN_TOPICS a fast-mode run has, with their types (fast mode has no move_base action,
-#: clusters or cmd_vel topics: the planner and controller are called, not messaged).
+#: The topics of RUN_TOPICS a fast-mode run has, with their types (fast mode has no move_base action
+#: or cmd_vel topics: the planner and controller are called, not messaged). A shared-intelligence run
+#: records no /sinav/goal or /sinav/clusters; a DDPG episode (SubgoalEnv with a recorder) does.
 RECORDED_TYPES = {
     "/clock": "rosgraph_msgs/msg/Clock",
     "/scan": "sensor_msgs/msg/LaserScan",
@@ -62,6 +67,8 @@ RECORDED_TYPES = {
     "/move_base/local_costmap/costmap": "nav_msgs/msg/OccupancyGrid",
     "/sinav/policy_grids": "sinav_msgs/msg/PolicyGrids",
     "/sinav/decision": "sinav_msgs/msg/Decision",
+    "/sinav/goal": "geometry_msgs/msg/PoseStamped",
+    "/sinav/clusters": "sinav_msgs/msg/ObstacleClusters",
 }
 #: Published latched in ROS mode (rosbag record keeps the flag, rosbag play latches them again).
 _LATCHED = ("/tf_static", "/move_base/local_costmap/costmap")
@@ -96,6 +103,7 @@ class BagRecorder:
         self._connections: dict[str, object] = {}
         self._static_written = False
         self._costmap_updates = 0
+        self._costmap_time: float | None = None
         self._decisions = 0
 
     # --- lifetime --------------------------------------------------------------------------------------
@@ -262,6 +270,7 @@ class BagRecorder:
     def costmap(self, t: float, costmap: Costmap) -> None:
         """The local costmap as the costmap node publishes it (costmap_2d's 0..100, -1 values)."""
         info = self._map_info(costmap.resolution, costmap.size, costmap.size, costmap.origin)
+        self._costmap_time = t
         self._write("/move_base/local_costmap/costmap", t, self._type("nav_msgs/msg/OccupancyGrid")(
             header=self._header(t, self.odom_frame), info=info,
             data=np.asarray(costmap.occupancy(), dtype=np.int8).ravel()))
@@ -303,3 +312,51 @@ class BagRecorder:
         """A delivered LEFT / RIGHT command (no frame: a command is not a place)."""
         self._write("/sinav/user_command", t, self._type("sinav_msgs/msg/UserCommand")(
             header=self._header(t, ""), command=int(command)))
+
+    # --- what the DDPG node and the pre-processing node publish ----------------------------------------
+
+    @property
+    def static_written(self) -> bool:
+        """Whether this bag has its /tf_static message (written once per bag)."""
+        return self._static_written
+
+    def goal(self, t: float, x: float, y: float, yaw: float = 0.0, frame: str = "map") -> None:
+        """The episode's goal on /sinav/goal (geometry_msgs/PoseStamped), in the map frame as the DDPG
+        node publishes it (orientation: yaw 0, w = 1, unless given)."""
+        self._write("/sinav/goal", t, self._type("geometry_msgs/msg/PoseStamped")(
+            header=self._header(t, frame), pose=self._pose(x, y, yaw)))
+
+    def clusters(self, t: float, robot: tuple[float, float], clusters: Sequence[Cluster], state,
+                 params: ClusterParams, stamp: float | None = None) -> None:
+        """A sinav_msgs/ObstacleClusters as the pre-processing node fills it: the costmap's header
+        (stamp ``stamp``, default the last costmap this recorder wrote, else ``t``; the odom frame),
+        the clustering parameters, the robot position the distances are relative to, the clusters
+        nearest first with distances clipped to l_max, and the RL state (empty without a goal).
+        The bag time is ``t`` (when the message was published)."""
+        from sinav_core.preprocessing.state import L_MAX
+
+        types = self.store.types
+        point = types["geometry_msgs/msg/Point"]
+        cluster_type = types["sinav_msgs/msg/ObstacleCluster"]
+        if stamp is None:
+            stamp = self._costmap_time if self._costmap_time is not None else t
+        items = [cluster_type(closest_point=point(x=float(c.closest_point[0]), y=float(c.closest_point[1]), z=0.0),
+                              centroid=point(x=float(c.centroid[0]), y=float(c.centroid[1]), z=0.0),
+                              size=int(c.size), distance=float(min(c.distance, L_MAX))) for c in clusters]
+        self._write("/sinav/clusters", t, types["sinav_msgs/msg/ObstacleClusters"](
+            header=self._header(stamp, self.odom_frame), algorithm=params.algorithm, boundary=params.boundary,
+            threshold=float(params.threshold), robot=point(x=float(robot[0]), y=float(robot[1]), z=0.0),
+            clusters=items, state=np.asarray(state, np.float32)))
+
+    def rl_decision(self, t: float, episode: int, step: int, state, action, subgoal: tuple[float, float]) -> None:
+        """A sinav_msgs/Decision of the DDPG agent as the DDPG node publishes it: source rl, the
+        episode and the step (from 1 in each episode), the state and the executed action (dx, dy), the
+        subgoal in the odom frame facing along the action; no policies, fused maximum or intent."""
+        types = self.store.types
+        decision_type = types["sinav_msgs/msg/Decision"]
+        action = np.asarray(action, np.float32)
+        self._write("/sinav/decision", t, decision_type(
+            header=self._header(t, self.odom_frame), source=decision_type.SOURCE_RL, episode=int(episode),
+            step=int(step), state=np.asarray(state, np.float32), action=action,
+            subgoal=self._pose(subgoal[0], subgoal[1], math.atan2(float(action[1]), float(action[0]))),
+            policies=[], fused_max=0.0, intent=types["geometry_msgs/msg/Point"](x=0.0, y=0.0, z=0.0)))

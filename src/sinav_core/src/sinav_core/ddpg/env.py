@@ -12,11 +12,23 @@ the navigator gives up, a step time limit passes, or the robot collides.
 - truncated: max_actions reached (bootstrap from it).
 Reward: APF shaping difference sh_t - sh_{t-1} (sinav_core.ddpg.reward), the config's step reward
 and the terminal reward (sinav_core.ddpg.episode.outcome, shared with the ROS node).
+
+With a ``recorder`` (an open :class:`sinav_core.bags.BagRecorder`, settable per episode as
+``env.recorder``) the episode is also written as the ROS graph would publish it during a
+``ddpg_sim.launch`` run: every tick's clock, odometry, tf, ground truth, scans and sonars and each
+costmap update (``BagRecorder.stack_step``), /tf_static once per bag; at reset a RESET event
+("reset", as the simulator node) and the goal on /sinav/goal (map frame); per step the
+/sinav/decision (source rl, the episode, the step from 1, the state, the executed action, the
+subgoal) and, after the step, the observation as /sinav/clusters (the state in its ``state``
+field); the episode's end as GOAL_REACHED, COLLISION ("subgoal in cost N"; physical contacts are
+the simulator's COLLISION events with their detail) or TIMEOUT (truncation). The recorder only
+reads: states, rewards and outcomes are the same with and without it.
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import gymnasium as gym
 import numpy as np
@@ -31,6 +43,9 @@ from sinav_core.stack import NavStack
 from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.simulator import Simulator
 
+if TYPE_CHECKING:
+    from sinav_core.bags.recorder import BagRecorder
+
 __all__ = ["SubgoalEnv", "SUBGOAL_NAV"]
 
 #: Navigator settings for subgoals 2..35 cm away: a tolerance below the smallest offset (the lower
@@ -43,10 +58,14 @@ SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, prog
 
 
 class SubgoalEnv(gym.Env):
+    """The subgoal environment (module docstring); ``recorder``: record the episodes into this open
+    bag recorder (``env.recorder`` may be replaced between episodes, e.g. one bag per episode)."""
+
     metadata = {"render_modes": []}
 
     def __init__(self, config: AgentConfig, world: str | None = None, seed: int = 0,
-                 step_time_limit: float = 4.0, clusters: ClusterParams | None = None) -> None:
+                 step_time_limit: float = 4.0, clusters: ClusterParams | None = None,
+                 recorder: BagRecorder | None = None) -> None:
         self.config = config
         self.sim = Simulator(world or config.world, seed=seed)
         self.stack = NavStack(self.sim, nav_params=SUBGOAL_NAV)
@@ -56,6 +75,9 @@ class SubgoalEnv(gym.Env):
         self.observation_space = gym.spaces.Box(-10.0, 10.0, (config.state_size,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-config.action_upper, config.action_upper, (2,), dtype=np.float32)
         self.goal_map = (0.0, 0.0)
+        self.recorder = recorder
+        #: Episode number of the decisions recorded (``options["episode"]`` at reset, else counted from 0).
+        self.episode = -1
 
     # --- helpers ---------------------------------------------------------------------------------------
 
@@ -65,6 +87,8 @@ class SubgoalEnv(gym.Env):
         robot = self.sim.odom_pose[:2]
         clusters = find_clusters(grid, robot, self.clusters)   # the reward's repulsion needs them either way
         state = rl_state(grid, robot, self.goal_odom, clusters, self.config.state_size, self.config.sectors)
+        if self.recorder is not None:
+            self.recorder.clusters(self.sim.time, robot, clusters, state, self.clusters)
         return state, state_shaping(self.config, self._goal_distance(), [c.distance for c in clusters])
 
     def _goal_distance(self) -> float:
@@ -83,15 +107,20 @@ class SubgoalEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Options: ``sim_seed`` (the simulator's reset seed, default drawn from ``seed``), ``goal``
-        ((x, y) in the map frame; default a random reachable goal in the local window) and
-        ``continue`` (keep the robot where it is — a new goal for the same run, e.g. a goal sequence)."""
+        ((x, y) in the map frame; default a random reachable goal in the local window),
+        ``continue`` (keep the robot where it is — a new goal for the same run, e.g. a goal sequence)
+        and ``episode`` (the number recorded in the decisions; default the previous one + 1)."""
         super().reset(seed=seed)
         options = options or {}
+        self.episode = int(options["episode"]) if options.get("episode") is not None else self.episode + 1
+        recorder = self.recorder
         if options.get("continue"):
             start = self.sim.pose
         else:
             start = self.sim.reset(seed=options.get("sim_seed", int(self.np_random.integers(2**31))))
             self.stack.reset_perception()
+            if recorder is not None:
+                self._record_reset(recorder)
         if options.get("goal") is not None:
             goal = (*options["goal"], 0.0)
         elif self.config.unchecked_goals > 0 and self.sim.rng.random() < self.config.unchecked_goals:
@@ -103,8 +132,24 @@ class SubgoalEnv(gym.Env):
         self.goal_odom = (gx, gy)
         self.steps = 0
         self.trajectory = [(self.sim.time, *self.sim.pose[:2])]   # ground truth t, x, y (for evaluation)
+        if recorder is not None:
+            recorder.goal(self.sim.time, *self.goal_map)
         state, self._shaping = self._observe()
+        self._state = state
         return state, {"goal": self.goal_map, "start": tuple(start)}
+
+    def _record_reset(self, recorder: BagRecorder) -> None:
+        """After a simulator reset: /tf_static (once per bag), the RESET event, the robot where it now
+        is (clock, odometry and tf, ground truth, as the simulator node's next tick) and the fresh costmap."""
+        sim = self.sim
+        t = sim.time
+        if not recorder.static_written:
+            recorder.tf_static(t)
+        recorder.event(t, "RESET", sim.pose, "reset")
+        recorder.clock(t)
+        recorder.odom(t, sim.odom_pose, sim.odom_velocity, sim.odom_origin)
+        recorder.ground_truth(t, sim.pose, sim.velocity)
+        recorder.stack_step(self.stack)
 
     def step(self, action):
         config = self.config
@@ -113,15 +158,22 @@ class SubgoalEnv(gym.Env):
         x, y, _ = self.sim.odom_pose
         subgoal = (x + action[0], y + action[1])
         navigator = self.stack.navigator
+        recorder = self.recorder
+        if recorder is not None:
+            recorder.rl_decision(self.sim.time, self.episode, self.steps, self._state, action, subgoal)
         collided, reason = False, ""
         cost = self.stack.costmap.cost_at(*subgoal)
         if INSCRIBED <= cost < UNKNOWN:
             collided, reason = True, f"subgoal in cost {cost}"
+            if recorder is not None:
+                recorder.event(self.sim.time, "COLLISION", self.sim.pose, reason)
         else:
             navigator.set_goal(*subgoal, math.atan2(action[1], action[0]), now=self.sim.time)
             start = self.sim.time
             while navigator.status is NavStatus.ACTIVE and self.sim.time - start < self.step_time_limit:
                 tick = self.stack.step()
+                if recorder is not None:
+                    recorder.stack_step(self.stack, tick)
                 self.trajectory.append((self.sim.time, *self.sim.pose[:2]))
                 if tick.collisions:
                     collided, reason = True, f"hit '{tick.collisions[0].obstacle}'"
@@ -130,7 +182,12 @@ class SubgoalEnv(gym.Env):
             self.sim.set_command(0.0, 0.0)
         state, value = self._observe()
         result = outcome(config, self._shaping, value, self._goal_distance(), collided, self.steps)
-        self._shaping = value
+        self._shaping, self._state = value, state
+        if recorder is not None:
+            if result.goal_reached:
+                recorder.event(self.sim.time, "GOAL_REACHED", self.sim.pose, f"episode {self.episode}")
+            elif result.truncated:
+                recorder.event(self.sim.time, "TIMEOUT", self.sim.pose, f"{self.steps} actions")
         info = {"collision": collided, "goal_reached": result.goal_reached, "reason": reason,
                 "steps": self.steps, "sim_time": self.sim.time, "subgoal": subgoal}
         return state, result.reward, result.terminated, result.truncated, info
