@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import functools
 import logging
+import sys
 from pathlib import Path
 
 __all__ = ["register"]
@@ -12,17 +13,77 @@ __all__ = ["register"]
 log = logging.getLogger("sinav.train")
 
 
+def _usage_error(message: str) -> int:
+    """A user error: one line on stderr, exit code 2."""
+    print(message.replace("\n", "; "), file=sys.stderr)
+    return 2
+
+
+def _bag_dir_check(args: argparse.Namespace, names) -> None:
+    """--bag-dir / --bag-bz2 checked before anything runs (ValueError naming the flag)."""
+    from sinav_core.bags.episodes import check_bag_dir
+
+    if args.bag_dir is None:
+        if args.bag_bz2:
+            raise ValueError("--bag-bz2 needs --bag-dir")
+        return
+    check_bag_dir(args.bag_dir, names)
+
+
+def _train_offline(args: argparse.Namespace, config) -> int:
+    from sinav_core.bags.transitions import bag_files
+    from sinav_core.ddpg.offline import ALGORITHMS, OfflineArgs, OfflineDataError, train_offline
+
+    out = Path(args.out or f"runs/{config.name}_{args.algorithm}_seed{args.seed}")
+    try:
+        for flag, value in (("--episodes", args.episodes), ("--bag-dir", args.bag_dir)):
+            if value is not None:
+                raise ValueError(f"{flag} has no meaning with --from-bags (offline training runs no episodes)")
+        if args.algorithm not in ALGORITHMS:
+            raise ValueError(f"--algorithm must be one of {', '.join(ALGORITHMS)}, got {args.algorithm!r}")
+        if args.updates is None or args.updates < 1:
+            raise ValueError("--from-bags needs --updates N (N >= 1)")
+        if not (args.resume and (out / "checkpoint.pt").is_file()) and not bag_files(args.from_bags):
+            raise ValueError(f"--from-bags {' '.join(args.from_bags)}: no .bag files there")
+        checkpoint = train_offline(config, OfflineArgs(
+            out=out, bags=tuple(args.from_bags), updates=args.updates, algorithm=args.algorithm, seed=args.seed,
+            resume=args.resume, checkpoint_every=args.checkpoint_every_updates, eval_every=args.eval_every or 0,
+            eval_episodes=args.eval_episodes, tensorboard=not args.no_tensorboard))
+    except (ValueError, OfflineDataError, FileNotFoundError) as exc:
+        return _usage_error(f"sinav train: {exc}")
+    except KeyboardInterrupt:
+        return 130
+    log.info("done: %s (export with `sinav export %s --out POLICY.pt`)", checkpoint, out)
+    return 0
+
+
 def _train(args: argparse.Namespace) -> int:
-    from sinav_core.ddpg.config import load_config
+    from sinav_core.bags.episodes import episode_bag_name
+    from sinav_core.ddpg.config import ConfigError, load_config
     from sinav_core.ddpg.train import TrainArgs, train
 
-    config = load_config(args.config, world=args.world, max_actions=args.max_actions)
+    try:
+        config = load_config(args.config, world=args.world, max_actions=args.max_actions)
+    except ConfigError as exc:
+        return _usage_error(f"sinav train: {exc}")
+    if args.from_bags:
+        return _train_offline(args, config)
     out = Path(args.out or f"runs/{config.name}_seed{args.seed}")
     try:
+        if args.updates is not None or args.algorithm != "td3bc":
+            raise ValueError("--updates and --algorithm are for offline training (--from-bags)")
+        if not args.resume:
+            _bag_dir_check(args, [episode_bag_name(e) for e in range(args.episodes or config.episodes)])
+        elif args.bag_bz2 and args.bag_dir is None:
+            raise ValueError("--bag-bz2 needs --bag-dir")
         checkpoint = train(config, TrainArgs(out=out, seed=args.seed, episodes=args.episodes, resume=args.resume,
                                              checkpoint_every=args.checkpoint_every,
-                                             eval_every=args.eval_every, eval_episodes=args.eval_episodes,
-                                             tensorboard=not args.no_tensorboard))
+                                             eval_every=50 if args.eval_every is None else args.eval_every,
+                                             eval_episodes=args.eval_episodes, tensorboard=not args.no_tensorboard,
+                                             bag_dir=Path(args.bag_dir) if args.bag_dir else None,
+                                             bag_bz2=args.bag_bz2))
+    except ValueError as exc:
+        return _usage_error(f"sinav train: {exc}")
     except KeyboardInterrupt:
         return 130
     log.info("done: %s (plot with `sinav plot training %s`)", checkpoint, out)
@@ -53,11 +114,19 @@ def _eval_policy(args: argparse.Namespace) -> int:
     from sinav_core.ddpg.rollout import evaluation_env, run_episodes
     from sinav_sim.seeding import held_out_seed
 
-    agent = load_agent(args.policy)
+    from sinav_core.bags.episodes import EpisodeBags, episode_bag_name
+    from sinav_core.ddpg.policy import PolicyFileError
+
+    try:
+        _bag_dir_check(args, [episode_bag_name(e) for e in range(args.episodes)])
+        agent = load_agent(args.policy)
+    except (ValueError, FileNotFoundError, PolicyFileError) as exc:
+        return _usage_error(f"sinav eval-policy: {exc}")
     env = evaluation_env(agent.config, world=args.world, seed=args.seed)
+    bags = EpisodeBags(Path(args.bag_dir), args.bag_bz2) if args.bag_dir else None
     with tqdm(total=args.episodes, desc="episodes", unit="ep") as bar:
         stats = run_episodes(agent, env, args.episodes, seed_of=functools.partial(held_out_seed, args.seed),
-                             progress=bar)
+                             progress=bar, bags=bags)
     result = {"policy": str(args.policy), "world": args.world or agent.config.world, "seed": args.seed,
               **stats.as_dict()}
     print(json.dumps(result))
@@ -87,12 +156,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--world", help="training world (default: the config's, office)")
     train.add_argument("--max-actions", type=int, help="actions per episode (default: the config's, 70)")
     train.add_argument("--checkpoint-every", type=int, default=25, help="episodes between checkpoints")
-    train.add_argument("--eval-every", type=int, default=50,
-                       help="episodes between noise-free evaluations that keep the best actor in "
-                            "OUT/best_actor.pt, each evaluated one in OUT/actors/ and log OUT/evaluations.csv "
-                            "(0: none)")
+    train.add_argument("--eval-every", type=int,
+                       help="episodes (offline: updates) between noise-free evaluations that keep the best actor "
+                            "in OUT/best_actor.pt, each evaluated one in OUT/actors/ and log OUT/evaluations.csv "
+                            "(0: none; default 50 episodes online, none offline)")
     train.add_argument("--eval-episodes", type=int, default=20, help="episodes per evaluation")
     train.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard scalars")
+    train.add_argument("--bag-dir", help="also record every training episode as a ROS1 bag DIR/episode_NNNNN.bag "
+                                         "(the topics a ddpg_sim.launch run publishes); bags are never overwritten")
+    train.add_argument("--bag-bz2", action="store_true", help="BZ2-compress those bags")
+    offline = train.add_argument_group(
+        "offline training", "Train from recorded episodes without a simulator (`sinav bag collect`, --bag-dir or "
+                            "`rosbag record` bags). Same run directory (checkpoints, TensorBoard, best_actor.pt with "
+                            "--eval-every, `sinav export`), updates.csv instead of episodes.csv, dataset.json with "
+                            "what was read and skipped; --eval-every/--checkpoint-every count updates.")
+    offline.add_argument("--from-bags", nargs="+", metavar="DIR_OR_BAG",
+                         help="bag files or directories of bags; unusable bags are reported and skipped")
+    offline.add_argument("--algorithm", default="td3bc",
+                         help="ddpg | td3 | td3bc (TD3+BC, Fujimoto & Gu 2021; default)")
+    offline.add_argument("--updates", type=int, help="gradient updates (required with --from-bags)")
+    offline.add_argument("--checkpoint-every-updates", type=int, default=5000, help="updates between checkpoints")
     train.set_defaults(handler=_train)
 
     plot = subparsers.add_parser("plot", help="plots of runs", description="Plots of training runs.")
@@ -129,4 +212,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     score.add_argument("--world", help="world name or file (default: the policy's training world)")
     score.add_argument("--episodes", type=int, default=100, help="number of episodes")
     score.add_argument("--seed", type=int, default=0, help="selects the episodes")
+    score.add_argument("--bag-dir", help="also record every episode as a ROS1 bag DIR/episode_NNNNN.bag; bags are "
+                                         "never overwritten")
+    score.add_argument("--bag-bz2", action="store_true", help="BZ2-compress those bags")
     score.set_defaults(handler=_eval_policy)

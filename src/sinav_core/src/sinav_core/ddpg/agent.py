@@ -9,6 +9,14 @@ and actor / target updates every ``policy_delay`` critic updates. They counter t
 that made plain DDPG diverge here (docs/training.md). A penalty on the actor's pre-tanh output
 keeps tanh out of saturation, where the actor's gradient vanishes and the policy freezes at the
 action bounds.
+
+TD3+BC (Fujimoto & Gu 2021, for offline training from a fixed dataset; ``bc_alpha`` > 0): the actor
+loss is -lambda * mean Q(s, pi(s)) + MSE(pi(s) / a_max, a / a_max) with lambda = alpha / mean |Q|
+(mean over the batch, not differentiated), so the policy improves on the dataset's actions but stays
+near them, where the critic was trained; without the second term the actor chases the critic's
+errors on actions the data never tried (extrapolation error). Actions enter the cloning term in
+units of the bound (TD3+BC's actions lie in [-1, 1]). ``normalize_states``: the networks
+standardise states with the dataset's mean and std (:meth:`DDPG.set_state_normalization`).
 """
 
 from __future__ import annotations
@@ -55,11 +63,13 @@ class DDPG:
         # Input scales: offsets by l_max (2 m), actions by their bound, when the config asks for it.
         state_scale, action_scale = (L_MAX, config.action_upper) if config.normalize_inputs else (1.0, 1.0)
         self.actor = Actor(dim, config.actor_hidden, config.action_upper, batch_norm=config.batch_norm,
-                           state_scale=state_scale, goal_direction=config.goal_direction)
+                           state_scale=state_scale, goal_direction=config.goal_direction,
+                           normalize_states=config.normalize_states)
 
         def critic() -> Critic:
             return Critic(dim, config.critic_hidden, batch_norm=config.batch_norm, state_scale=state_scale,
-                          action_scale=action_scale, goal_direction=config.goal_direction)
+                          action_scale=action_scale, goal_direction=config.goal_direction,
+                          normalize_states=config.normalize_states)
 
         self.critic = critic()
         self.critic_twin = critic() if config.twin_critics else None
@@ -81,6 +91,23 @@ class DDPG:
             self.noise = GaussianNoise(2, config.noise_sigma, config.noise_decay, config.noise_min_sigma, seed=seed + 1)
         self.updates = 0
         self._last_actor_loss = 0.0
+
+    def _networks(self) -> list[nn.Module]:
+        return [n for n in (self.actor, self.critic, self.critic_twin, self.actor_target, self.critic_target,
+                            self.critic_twin_target) if n is not None]
+
+    def set_state_normalization(self, mean, std) -> None:
+        """Standardise states in every network: (s - ``mean``) / ``std`` (TD3+BC: the dataset's mean and
+        its std + 1e-3). Needs ``config.normalize_states``."""
+        if not self.config.normalize_states:
+            raise ValueError("set_state_normalization needs a config with normalize_states: true")
+        mean = torch.as_tensor(np.asarray(mean), dtype=torch.float32)
+        std = torch.as_tensor(np.asarray(std), dtype=torch.float32)
+        if not bool((std > 0).all()):
+            raise ValueError("state normalization: every std must be > 0")
+        for network in self._networks():
+            network.features.state_mean.copy_(mean)
+            network.features.state_std.copy_(std)
 
     def _target_action(self, next_states: torch.Tensor) -> torch.Tensor:
         action = self.actor_target(next_states)
@@ -136,7 +163,15 @@ class DDPG:
             # The actor's gradient flows through the critic, but the critic's weights need none here.
             self.critic.requires_grad_(False)
             preactivation = self.actor.preactivation(batch.states)
-            actor_loss = -self.critic(batch.states, self.actor.squash(preactivation)).mean()
+            policy_action = self.actor.squash(preactivation)
+            policy_q = self.critic(batch.states, policy_action)
+            if config.bc_alpha > 0:
+                # TD3+BC: lambda = alpha / mean |Q| keeps the two terms on the same scale.
+                lam = config.bc_alpha / policy_q.abs().mean().detach().clamp(min=1e-6)
+                cloning = nn.functional.mse_loss(policy_action / config.action_upper, batch.actions / config.action_upper)
+                actor_loss = -lam * policy_q.mean() + cloning
+            else:
+                actor_loss = -policy_q.mean()
             if config.preactivation_penalty > 0:
                 # Only beyond the free band (if set): pulling every output towards 0 can hold the
                 # actor in the lower bound's dead zone (+-2 cm dithering) where the critic is flat.

@@ -66,6 +66,10 @@ class AgentConfig:
     world: str = "office"                   # training world
     unchecked_goals: float = 0.0            # share of episodes whose goal skips the reachability check, like a
                                             # test goal (may lie on or behind an obstacle; the thesis: 0)
+    # Offline training (TD3+BC, Fujimoto & Gu 2021); the defaults leave online training as it was.
+    bc_alpha: float = 0.0                   # > 0: actor loss -alpha/mean|Q| * Q(s, pi(s)) + MSE(pi(s)/a_max, a/a_max)
+    normalize_states: bool = False          # states (s - mean) / std with the dataset's statistics, stored in the
+                                            # networks (so every user of the policy file applies them)
 
 
 def load_config(path: str | Path, **overrides) -> AgentConfig:
@@ -102,6 +106,8 @@ def load_config(path: str | Path, **overrides) -> AgentConfig:
                           f"got {values['unchecked_goals']!r}")
     if values.get("noise", "ou") not in ("ou", "gaussian"):
         raise ConfigError(f"{path}, field 'noise': must be 'ou' or 'gaussian', got {values['noise']!r}")
+    if values.get("bc_alpha", 0.0) < 0:
+        raise ConfigError(f"{path}, field 'bc_alpha': must be >= 0, got {values['bc_alpha']!r}")
     for key in ("policy_delay", "updates_per_step"):
         if not (isinstance(values.get(key, 1), int) and values.get(key, 1) >= 1):
             raise ConfigError(f"{path}, field '{key}': must be an integer >= 1, got {values[key]!r}")

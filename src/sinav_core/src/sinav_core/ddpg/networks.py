@@ -45,15 +45,23 @@ class StateFeatures(nn.Module):
     """The networks' view of a state: divided by ``scale``, and with ``goal_direction`` the goal
     offset's unit vector appended. Near the goal the offset (the state's first two values) is
     almost zero, so a network reading only the offset outputs almost the same action for every
-    direction and dithers there; the unit vector says where the goal is at any distance."""
+    direction and dithers there; the unit vector says where the goal is at any distance.
 
-    def __init__(self, state_dim: int, scale: float = 1.0, goal_direction: bool = False) -> None:
+    With ``normalize`` the state is standardised instead, (s - mean) / std, with the buffers
+    ``state_mean`` and ``state_std`` (TD3+BC's dataset statistics; identity until set): they are part
+    of the module's state dict, so a policy file carries them to every user."""
+
+    def __init__(self, state_dim: int, scale: float = 1.0, goal_direction: bool = False,
+                 normalize: bool = False) -> None:
         super().__init__()
-        self.scale, self.goal_direction = scale, goal_direction
+        self.scale, self.goal_direction, self.normalize = scale, goal_direction, normalize
         self.size = state_dim + 2 * goal_direction
+        if normalize:
+            self.register_buffer("state_mean", torch.zeros(state_dim))
+            self.register_buffer("state_std", torch.ones(state_dim))
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
-        features = state / self.scale
+        features = (state - self.state_mean) / self.state_std if self.normalize else state / self.scale
         if not self.goal_direction:
             return features
         offset = state[..., :2]
@@ -62,9 +70,10 @@ class StateFeatures(nn.Module):
 
 class Actor(nn.Module):
     def __init__(self, state_dim: int, hidden: Sequence[int], upper_bound: float, action_dim: int = 2,
-                 batch_norm: bool = False, state_scale: float = 1.0, goal_direction: bool = False) -> None:
+                 batch_norm: bool = False, state_scale: float = 1.0, goal_direction: bool = False,
+                 normalize_states: bool = False) -> None:
         super().__init__()
-        self.features = StateFeatures(state_dim, state_scale, goal_direction)
+        self.features = StateFeatures(state_dim, state_scale, goal_direction, normalize_states)
         self.body = _mlp([self.features.size, *hidden], batch_norm)
         self.head = _output(hidden[-1], action_dim)
         self.upper_bound = upper_bound
@@ -83,9 +92,10 @@ class Actor(nn.Module):
 
 class Critic(nn.Module):
     def __init__(self, state_dim: int, hidden: Sequence[int], action_dim: int = 2, batch_norm: bool = False,
-                 state_scale: float = 1.0, action_scale: float = 1.0, goal_direction: bool = False) -> None:
+                 state_scale: float = 1.0, action_scale: float = 1.0, goal_direction: bool = False,
+                 normalize_states: bool = False) -> None:
         super().__init__()
-        self.features = StateFeatures(state_dim, state_scale, goal_direction)
+        self.features = StateFeatures(state_dim, state_scale, goal_direction, normalize_states)
         self.body = _mlp([self.features.size + action_dim, *hidden], batch_norm)
         self.head = _output(hidden[-1], 1)
         self.action_scale = action_scale

@@ -6,13 +6,16 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from typing import NamedTuple, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
 from sinav_sim.seeding import selection_seed
+
+if TYPE_CHECKING:
+    from sinav_core.bags.episodes import EpisodeBags
 
 __all__ = ["EpisodeStats", "Policy", "RandomPolicy", "evaluation_env", "run_episodes"]
 
@@ -55,17 +58,20 @@ class EpisodeStats(NamedTuple):
 
 
 def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_of: Callable[[int], int] = selection_seed,
-                 progress=None) -> EpisodeStats:
+                 progress=None, bags: EpisodeBags | None = None) -> EpisodeStats:
     """``episodes`` episodes with the deterministic policy, reset seeds ``seed_of(i)`` (default:
-    the selection episodes)."""
+    the selection episodes); with ``bags`` each recorded as episode_NNNNN.bag (i = NNNNN)."""
+    from sinav_core.bags.episodes import maybe_recording
+
     goals, collisions, steps, rewards = [], [], [], []
     for i in range(episodes):
-        state, _ = env.reset(seed=seed_of(i))
-        total, done = 0.0, False
-        while not done:
-            state, reward, terminated, truncated, info = env.step(agent.act(state, explore=False))
-            total += reward
-            done = terminated or truncated
+        with maybe_recording(bags, env, i):
+            state, _ = env.reset(seed=seed_of(i), options={"episode": i})
+            total, done = 0.0, False
+            while not done:
+                state, reward, terminated, truncated, info = env.step(agent.act(state, explore=False))
+                total += reward
+                done = terminated or truncated
         goals.append(info["goal_reached"])
         collisions.append(info["collision"])
         steps.append(info["steps"])

@@ -11,6 +11,9 @@ ones, in a separate environment so training is unaffected); the best actor so fa
 ``best_actor.pt`` — DDPG's returns oscillate, and the last actor is rarely the best one — and
 every evaluated actor in ``actors/episode_NNNNN.pt`` (policy files, like best_actor.pt), so a larger
 held-out evaluation can pick among them afterwards (`sinav eval-policy`).
+
+With ``bag_dir`` every training episode is also recorded as ``bag_dir/episode_NNNNN.bag``
+(sinav_core.bags.episodes; the recorder only reads, so the run is the same with or without it).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import torch
 import yaml
 from tqdm import tqdm
 
+from sinav_core.bags.episodes import EpisodeBags, check_bag_dir, episode_bag_name, maybe_recording
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.buffer import ReplayBuffer
 from sinav_core.ddpg.config import AgentConfig
@@ -57,6 +61,8 @@ class TrainArgs:
     eval_episodes: int = 20        # episodes per evaluation
     tensorboard: bool = True
     progress: bool = True
+    bag_dir: Path | None = None    # record every episode as DIR/episode_NNNNN.bag (never overwritten)
+    bag_bz2: bool = False          # BZ2-compress those bags
 
 
 def save_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer, episode: int,
@@ -123,6 +129,11 @@ def train(config: AgentConfig, args: TrainArgs) -> Path:
     if args.resume and checkpoint.is_file():
         start, best = load_checkpoint(checkpoint, agent, buffer)
         log.info("resumed %s at episode %d", checkpoint, start)
+    bags = None
+    if args.bag_dir is not None:
+        # Before any episode runs: none of this run's bags may exist yet.
+        check_bag_dir(args.bag_dir, [episode_bag_name(e) for e in range(start, episodes)])
+        bags = EpisodeBags(Path(args.bag_dir), args.bag_bz2)
     # Rows logged after the checkpoint are dropped: the resumed run logs them again.
     _truncate_csv(csv_path, CSV_FIELDS, start)
     _truncate_csv(eval_path, EVAL_FIELDS, start + 1)
@@ -140,19 +151,20 @@ def train(config: AgentConfig, args: TrainArgs) -> Path:
         try:
             for episode in bar:
                 wall = time.perf_counter()
-                state, _ = env.reset(seed=episode_seed(args.seed, episode))
-                agent.noise.reset()
-                total, qs, losses, done = 0.0, [], [], False
-                while not done:
-                    action = agent.act(state, explore=True)
-                    qs.append(agent.q_value(state, action))
-                    next_state, reward, terminated, truncated, info = env.step(action)
-                    buffer.add(state, action, reward, next_state, terminated)
-                    if len(buffer) >= max(config.warmup_steps, config.batch_size):
-                        for _ in range(config.updates_per_step):
-                            losses.append(agent.update(buffer.sample(config.batch_size)))
-                    state, total, done = next_state, total + reward, terminated or truncated
-                agent.noise.end_episode()
+                with maybe_recording(bags, env, episode):
+                    state, _ = env.reset(seed=episode_seed(args.seed, episode), options={"episode": episode})
+                    agent.noise.reset()
+                    total, qs, losses, done = 0.0, [], [], False
+                    while not done:
+                        action = agent.act(state, explore=True)
+                        qs.append(agent.q_value(state, action))
+                        next_state, reward, terminated, truncated, info = env.step(action)
+                        buffer.add(state, action, reward, next_state, terminated)
+                        if len(buffer) >= max(config.warmup_steps, config.batch_size):
+                            for _ in range(config.updates_per_step):
+                                losses.append(agent.update(buffer.sample(config.batch_size)))
+                        state, total, done = next_state, total + reward, terminated or truncated
+                    agent.noise.end_episode()
                 row = {"episode": episode, "reward": round(total, 4), "mean_q": round(float(np.mean(qs)), 4),
                        "collision": int(info["collision"]), "goal": int(info["goal_reached"]),
                        "critic_loss": round(float(np.mean([l.critic_loss for l in losses])), 6) if losses else "",
