@@ -196,6 +196,7 @@ def bag_files(paths: Iterable[str | Path]) -> list[Path]:
 class _Message:
     key: tuple[int, int]        # (bag time [ns], position in the bag's order)
     raw: bytes
+    chunk: int                  # byte offset of its chunk in the file
     value: object = None
 
 
@@ -264,7 +265,7 @@ class _BagMessages:
             except Exception as exc:   # noqa: BLE001
                 raise BagReadError(path, f"corrupt message record at offset {offset} of its chunk: "
                                          f"{exc or type(exc).__name__}", topic, pos) from exc
-            self.by_topic[topic].append(_Message((time, order), raw))
+            self.by_topic[topic].append(_Message((time, order), raw, pos))
         self._positions = {topic: [m.key for m in items] for topic, items in self.by_topic.items()}
 
     @staticmethod
@@ -289,7 +290,8 @@ class _BagMessages:
                 message.value = self.store.deserialize_ros1(message.raw, self._types[topic])
             except Exception as exc:   # noqa: BLE001 - corrupt bytes fail in many ways
                 raise BagReadError(self.path, f"cannot deserialize the {self._types[topic]} message at bag time "
-                                              f"{message.key[0]} ns: {exc or type(exc).__name__}", topic) from exc
+                                              f"{message.key[0]} ns in the chunk there: {exc or type(exc).__name__}",
+                                   topic, message.chunk) from exc
         return message.value
 
     def values(self, topic: str) -> list[tuple[tuple[int, int], object]]:

@@ -61,6 +61,12 @@ def _ddpg(args: argparse.Namespace) -> int:
     return _print(bench_ddpg(args.config, args.updates, args.env_steps, args.seed), args.json)
 
 
+def _bags(args: argparse.Namespace) -> int:
+    from sinav_core.benchmarks.bags import bench_bags
+
+    return _print(bench_bags(args.bags, args.episodes, args.config, args.updates, args.seed, args.repeats), args.json)
+
+
 def _fusion(args: argparse.Namespace) -> int:
     from sinav_core.benchmarks.fusion import bench_fusion
 
@@ -135,3 +141,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fusion.add_argument("--policy", default=None, help="DDPG policy for the RL proposal (default: the shipped one)")
     fusion.add_argument("--repeats", type=int, default=5, help="timed passes over the recorded costmaps")
     fusion.add_argument("--seed", type=int, default=0)
+    bags = _bench(
+        bench_sub, "bags", _bags,
+        help="offline training speed: reading episode bags into transitions, TD3+BC updates per second",
+        description="Read DDPG episode bags into training transitions (read_mb_per_s: bag bytes per second, "
+                    "best of --repeats; transitions_per_s) and time TD3+BC gradient updates on them "
+                    "(updates_per_s). Without --bags it first records --episodes noisy-planner office episodes "
+                    "into a temporary directory (write_mb_per_s, simulation included); those files are in "
+                    "the page cache, so the read figure is a warm-cache one.")
+    bags.add_argument("--bags", nargs="+", help="bag files or directories to read (default: record --episodes)")
+    bags.add_argument("--episodes", type=int, default=20, help="episodes to record when no --bags are given")
+    bags.add_argument("--config", default="sinav_offline", help="agent config (state size, networks, batch size)")
+    bags.add_argument("--updates", type=int, default=300, help="timed TD3+BC updates (after 10 untimed)")
+    bags.add_argument("--repeats", type=int, default=3, help="timed reading passes")
+    bags.add_argument("--seed", type=int, default=0)

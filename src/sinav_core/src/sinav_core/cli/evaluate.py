@@ -3,12 +3,29 @@
 from __future__ import annotations
 
 import argparse
+import json
 import logging
+import sys
 from pathlib import Path
 
 __all__ = ["register"]
 
 log = logging.getLogger("sinav.eval")
+
+
+def _check_bags(args: argparse.Namespace, specs, results: Path) -> None:
+    """--bag-dir: none of the bags of the trials still to run may exist (ValueError naming the flag)."""
+    from sinav_core.bags.episodes import check_bag_dir, trial_bag_name
+
+    if args.bag_dir is None:
+        if args.bag_bz2:
+            raise ValueError("--bag-bz2 needs --bag-dir")
+        return
+    done = set()
+    if results.is_file():
+        done = {json.loads(line)["key"] for line in results.read_text().splitlines() if line.strip()}
+    check_bag_dir(args.bag_dir, [trial_bag_name(s.agent.name, s.world, s.trial) for s in specs
+                                 if s.key not in done and s.agent.kind != "planner"])
 
 
 def _handle(args: argparse.Namespace) -> int:
@@ -27,9 +44,14 @@ def _handle(args: argparse.Namespace) -> int:
         agents.append(AgentSpec(name or default, "ddpg", str(path)))
     worlds = [load_world(w).name if not Path(w).suffix else w for w in args.worlds.split(",")]
     dynamic = tuple(w for w in worlds if w in DYNAMIC_WORLDS or load_world(w).is_dynamic)
-    specs = [TrialSpec(agent, world, trial, args.seed, args.max_actions)
-             for agent in agents for world in worlds for trial in range(args.trials)]
     out = Path(args.out)
+    specs = [TrialSpec(agent, world, trial, args.seed, args.max_actions, args.bag_dir or "", args.bag_bz2)
+             for agent in agents for world in worlds for trial in range(args.trials)]
+    try:
+        _check_bags(args, specs, out / "trials.jsonl")
+    except ValueError as exc:
+        print(f"sinav eval: {exc}", file=sys.stderr)
+        return 2
     by_agent = run_trials(specs, out / "trials.jsonl", workers=args.workers)
     write_report(by_agent, worlds, dynamic, out, pictures=not args.no_pictures)
     print((out / "evaluation.md").read_text())
@@ -58,4 +80,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--workers", type=int, default=1, help="processes running trials in parallel")
     parser.add_argument("--out", default="runs/eval", help="output directory")
     parser.add_argument("--no-pictures", action="store_true", help="skip the trajectory PNGs")
+    parser.add_argument("--bag-dir", help="also record every RL and random trial as a ROS1 bag "
+                                          "DIR/AGENT_WORLD_trialNNN.bag (the planner baseline makes no decisions "
+                                          "and is not recorded); bags are never overwritten")
+    parser.add_argument("--bag-bz2", action="store_true", help="BZ2-compress those bags")
     parser.set_defaults(handler=_handle)

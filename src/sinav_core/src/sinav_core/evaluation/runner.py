@@ -5,6 +5,8 @@ A trial's seed fixes the simulator's start pose, noise and the goal, drawn unifo
 goal region — so, as in the thesis, a goal may lie on an obstacle; its ground-truth feasibility is
 recorded. Trials are independent, so they run in any number of worker processes with identical
 results; finished trials are appended to a JSON-lines file, and a re-run skips them (resume).
+A spec with ``bag_dir`` also records an RL or random trial as a ROS1 bag (``AGENT_WORLD_trialNNN.bag``,
+sinav_core.bags.episodes); the planner baseline makes no subgoal decisions and is not recorded.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from sinav_core.bags.episodes import EpisodeBags, maybe_recording, trial_bag_name
 from sinav_core.evaluation.metrics import TrialRecord
 from sinav_sim.seeding import trial_seed
 
@@ -43,6 +46,8 @@ class TrialSpec:
     trial: int
     seed: int
     max_actions: int = 70
+    bag_dir: str = ""          # record the trial (RL and random agents) as BAG_DIR/AGENT_WORLD_trialNNN.bag
+    bag_bz2: bool = False
 
     @property
     def key(self) -> str:
@@ -102,12 +107,14 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
         sim = env.sim
         start = sim.reset(seed=seed)
         goal, feasible = _goal(sim.world, start, seed)
-        observation, _ = env.reset(seed=seed, options={"sim_seed": seed, "goal": goal})
-        collided, done = False, False
-        while not done:
-            observation, _, terminated, truncated, info = env.step(agent.act(observation, explore=False))
-            collided |= info["collision"]
-            done = terminated or truncated
+        bags = EpisodeBags(Path(spec.bag_dir), spec.bag_bz2) if spec.bag_dir else None
+        with maybe_recording(bags, env, spec.trial, trial_bag_name(spec.agent.name, spec.world, spec.trial)):
+            observation, _ = env.reset(seed=seed, options={"sim_seed": seed, "goal": goal, "episode": spec.trial})
+            collided, done = False, False
+            while not done:
+                observation, _, terminated, truncated, info = env.step(agent.act(observation, explore=False))
+                collided |= info["collision"]
+                done = terminated or truncated
         trajectory = np.array(env.trajectory)
     end = trajectory[-1, 1:]
     # Every agent, the planner too, is judged by the training's goal criterion.
