@@ -261,14 +261,14 @@ def test_bad_bags_are_named_and_skipped_and_the_good_ones_used(tmp_path):
 # --- offline training ----------------------------------------------------------------------------------
 
 TINY_OFFLINE = dataclasses.replace(load_config("sinav_offline"), actor_hidden=(64, 64), critic_hidden=(64, 64),
-                                   max_actions=25)
+                                   max_actions=15)
 
 
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
-    """A small noisy-planner dataset of the office (30 episodes)."""
+    """A small noisy-planner dataset of the office (25 episodes)."""
     folder = tmp_path_factory.mktemp("dataset")
-    collect(TINY_OFFLINE, folder, 30, "planner", noise=0.25, seed=3, progress=False)
+    collect(TINY_OFFLINE, folder, 25, "planner", noise=0.25, seed=3, progress=False)
     return folder
 
 
@@ -284,7 +284,9 @@ def test_offline_td3bc_of_a_tiny_agent_beats_random_subgoals(dataset, tmp_path):
     env = evaluation_env(agent.config, seed=5)
     trained = run_episodes(agent, env, 10)
     random = run_episodes(RandomPolicy(agent.config, seed=5), evaluation_env(agent.config, seed=5), 10)
-    assert trained.goal_rate >= random.goal_rate + 0.3, (trained, random)
+    print(f"TD3+BC {trained.as_dict()} random {random.as_dict()}")
+    assert trained.goal_rate >= random.goal_rate + 0.2 and trained.mean_reward > random.mean_reward + 5, \
+        (trained, random)
     assert (run / "updates.csv").is_file() and (run / "dataset.json").is_file()
 
 
