@@ -139,7 +139,7 @@ def _cluster(distance: float) -> Cluster:
     return Cluster((distance, 0.0), (distance, 0.1), 4, distance)
 
 
-def write_hand_bag(path: Path, goal: bool = True) -> None:
+def write_hand_bag(path: Path, goal: bool = True, terminal_events: bool = True) -> None:
     """Three episodes: 0 reaches the goal in one step, 1 is truncated after two, 2 collides (its
     first state only in the decision). Map -> odom is (1, 2); goals are in the map frame."""
     origin = (1.0, 2.0, 0.0)
@@ -154,7 +154,8 @@ def write_hand_bag(path: Path, goal: bool = True) -> None:
         at(0.0, (0.0, 0.0), [1.0], [2.0, 0.0, 1.0, 1.0])
         rec.rl_decision(0.0, 0, 1, [2.0, 0.0, 1.0, 1.0], (0.25, 0.0), (0.25, 0.0))
         at(1.0, (1.9, 0.0), [0.5], [0.1, 0.0, 0.5, 0.5])
-        rec.event(1.0, "GOAL_REACHED", origin, "episode 0")
+        if terminal_events:
+            rec.event(1.0, "GOAL_REACHED", origin, "episode 0")
 
         rec.event(2.0, "RESET", origin, "reset")
         if goal:
@@ -164,14 +165,16 @@ def write_hand_bag(path: Path, goal: bool = True) -> None:
         at(3.0, (0.0, 0.2), [2.0], [0.0, 1.8, 2.0, 2.0])
         rec.rl_decision(3.0, 1, 2, [0.0, 1.8, 2.0, 2.0], (0.0, 0.2), (0.0, 0.4))
         at(4.0, (0.0, 0.4), [2.0], [0.0, 1.6, 2.0, 2.0])
-        rec.event(4.0, "TIMEOUT", origin, "2 actions")
+        if terminal_events:
+            rec.event(4.0, "TIMEOUT", origin, "2 actions")
 
         rec.event(5.0, "RESET", origin, "reset")
         if goal:
             rec.goal(5.0, 2.0, 2.0)                       # odom (1, 0)
         at(5.0, (0.0, 0.0), [0.3], [1.0, 0.0, 0.3, 2.0], with_state=False)
         rec.rl_decision(5.0, 2, 1, [1.0, 0.0, 0.3, 2.0], (0.0, -0.25), (0.0, -0.25))
-        rec.event(5.0, "COLLISION", origin, "subgoal in cost 254")
+        if terminal_events:
+            rec.event(5.0, "COLLISION", origin, "subgoal in cost 254")
         at(5.0, (0.0, 0.0), [0.3], [1.0, 0.0, 0.3, 2.0])
 
 
@@ -199,6 +202,19 @@ def test_transitions_of_a_hand_made_bag_equal_hand_computed_ones(tmp_path):
     assert transitions.episode_ids[:, 1].tolist() == [0, 1, 1, 2]
     assert report.notes == {"state taken from the decision (its clusters message has none of the right size)": 1}
     assert report.messages["/sinav/decision"] == 4 and report.messages["/sinav/event"] == 6
+
+
+def test_episodes_without_terminal_events_follow_the_training_rule(tmp_path):
+    """As a live bag: the ROS graph publishes no GOAL_REACHED / TIMEOUT (nor a subgoal-cost COLLISION)."""
+    path = tmp_path / "live_like.bag"
+    write_hand_bag(path, terminal_events=False)
+    transitions, report = read_transitions(path, HAND)
+    assert transitions.terminated.tolist() == [1, 0, 0, 0]     # the goal by its distance
+    assert transitions.truncated.tolist() == [0, 0, 1, 1]      # the rest bootstraps
+    assert transitions.rewards[0] == pytest.approx(shaping_by_hand(0.1, [0.5]) - shaping_by_hand(2.0, [1.0]) + 9.8,
+                                                   abs=1e-5)
+    assert transitions.rewards[3] == pytest.approx(-0.2, abs=1e-6)    # no event, no collision
+    assert report.notes["episode ended without a terminal event: goal by the goal distance, else truncated"] == 3
 
 
 # --- bad bags ----------------------------------------------------------------------------------------

@@ -13,8 +13,10 @@ Per /sinav/decision of source ``rl`` (grouped by its ``episode``, in step order)
   first /sinav/clusters after it at or after the episode's terminal event (else the last one after
   it in the episode);
 - **terminal flags** from /sinav/event between the decision and the next one: GOAL_REACHED or
-  COLLISION terminate (no bootstrap), TIMEOUT truncates (bootstrap, stored as not terminated); an
-  episode that ends without an event is treated as truncated (counted);
+  COLLISION terminate (no bootstrap), TIMEOUT truncates (bootstrap, stored as not terminated). The
+  live ROS graph publishes only the simulator's events (RESET, contacts as COLLISION); an episode
+  whose last decision has no terminal event gets the training's own rule: goal reached if the
+  goal distance is within the tolerance, else truncated (counted in the notes);
 - **reward** recomputed with the training's own rules (``sinav_core.ddpg.episode.outcome`` and
   ``state_shaping``): the shaping of each state from the goal distance — the /sinav/goal pose
   brought into the odom frame with the map -> odom transform on /tf, against the robot position of
@@ -389,7 +391,11 @@ def read_transitions(path: str | Path, config: AgentConfig) -> tuple[Transitions
         decisions = sorted(episode.decisions, key=lambda d: d[1].step)
         first_key = decisions[0][0]
         bound = ordered[number + 1].decisions[0][0] if number + 1 < len(ordered) else (math.inf, math.inf)
-        goal_index = bisect.bisect_right([k for k, _ in goals], first_key) - 1
+        goal_keys = [k for k, _ in goals]
+        goal_index = bisect.bisect_right(goal_keys, first_key) - 1
+        if goal_index + 1 < len(goals):
+            # The next goal starts the next episode: the last state of this one comes before it.
+            bound = min(bound, goal_keys[goal_index + 1])
         if goal_index < 0:
             report.skipped["episode without a /sinav/goal before its first decision"] += len(decisions)
             continue
@@ -442,18 +448,23 @@ def read_transitions(path: str | Path, config: AgentConfig) -> tuple[Transitions
             types = {e.type for _, e in terminal}
             collided = _COLLISION in types
             result = outcome(config, before[0], now[0], now[1], collided, decision.step)
-            goal_event = _GOAL in types and not collided
-            if goal_event != result.goal_reached:
-                report.notes["GOAL_REACHED event and the goal distance disagree (the event counts)"] += 1
             reward = result.reward
-            if goal_event and not result.goal_reached:
-                reward += config.goal_reward
-            elif result.goal_reached and not goal_event:
-                reward -= config.goal_reward
-            terminated = collided or goal_event
-            truncated = not terminated and (_TIMEOUT in types or last)
-            if last and not terminal:
-                report.notes["episode ended without a terminal event: treated as truncated"] += 1
+            if terminal:
+                goal_event = _GOAL in types and not collided
+                if goal_event != result.goal_reached:
+                    report.notes["GOAL_REACHED event and the goal distance disagree (the event counts)"] += 1
+                    reward += config.goal_reward if goal_event else -config.goal_reward
+                terminated = collided or goal_event
+                truncated = not terminated
+            elif last:
+                # No event (the live graph publishes none for goals and timeouts): the training's rule.
+                terminated, truncated = result.goal_reached, not result.goal_reached
+                report.notes["episode ended without a terminal event: goal by the goal distance, else truncated"] += 1
+            else:
+                terminated = truncated = False
+                if result.goal_reached:
+                    report.notes["goal distance reached but the episode went on"] += 1
+                    reward -= config.goal_reward
             columns["s"].append(state)
             columns["a"].append(np.asarray(decision.action, np.float32))
             columns["r"].append(reward)
