@@ -405,19 +405,20 @@ def read_transitions(path: str | Path, config: AgentConfig) -> tuple[Transitions
         if steps != list(range(steps[0], steps[0] + len(steps))):
             report.notes["episode with missing or repeated steps"] += 1
         for i, (key, decision) in enumerate(decisions):
-            last = i == len(decisions) - 1
+            rest = len(decisions) - i            # decisions a skip drops (this one and the episode's rest)
+            last = rest == 1
             window_end = bound if last else decisions[i + 1][0]
             terminal = [(k, e) for k, e in events if key[0] <= k[0] and k < window_end and e.type in _TERMINAL_EVENTS]
             # the state the decision was made from
             ci = bisect.bisect_right(cluster_keys, key) - 1
             if ci < 0 or cluster_keys[ci] < goals[goal_index][0]:
-                report.skipped["no /sinav/clusters of this goal at or before the decision"] += 1
+                report.skipped["no /sinav/clusters of this goal at or before the decision"] += rest
                 break
             state_msg = bag.value("/sinav/clusters", clusters[ci])
             state = state_at(cluster_keys[ci], state_msg)
             if state is None:
                 if len(decision.state) != size:
-                    report.skipped[f"state of size {len(state_msg.state)}/{len(decision.state)}, not {size}"] += 1
+                    report.skipped[f"state of size {len(state_msg.state)}/{len(decision.state)}, not {size}"] += rest
                     break
                 state = np.asarray(decision.state, np.float32)
                 report.notes["state taken from the decision (its clusters message has none of the right size)"] += 1
@@ -426,24 +427,25 @@ def read_transitions(path: str | Path, config: AgentConfig) -> tuple[Transitions
                 ni = bisect.bisect_right(cluster_keys, decisions[i + 1][0]) - 1
             else:
                 after = terminal[0][0][0] if terminal else None
-                candidates = [j for j in range(ci + 1, len(clusters)) if key < cluster_keys[j] < window_end]
+                lo = max(ci + 1, bisect.bisect_right(cluster_keys, key))
+                candidates = range(lo, bisect.bisect_left(cluster_keys, window_end))
                 if after is not None:
-                    at_event = [j for j in candidates if cluster_keys[j][0] >= after]
-                    ni = at_event[0] if at_event else (candidates[-1] if candidates else -1)
+                    at_event = bisect.bisect_left(cluster_keys, (after, -1), lo=candidates.start, hi=candidates.stop)
+                    ni = at_event if at_event < candidates.stop else (candidates[-1] if candidates else -1)
                 else:
                     ni = candidates[-1] if candidates else -1
             if ni <= ci:
-                report.skipped["no /sinav/clusters after the decision"] += 1
+                report.skipped["no /sinav/clusters after the decision"] += rest
                 break
             next_msg = bag.value("/sinav/clusters", clusters[ni])
             next_state = state_at(cluster_keys[ni], next_msg)
             if next_state is None:
-                report.skipped["next state of the wrong size"] += 1
+                report.skipped["next state of the wrong size"] += rest
                 break
             before = shaping_of(cluster_keys[ci], state_msg, goal_msg)
             now = shaping_of(cluster_keys[ni], next_msg, goal_msg)
             if before is None or now is None:
-                report.skipped["goal not in the odom or map frame, or no map -> odom transform on /tf"] += 1
+                report.skipped["goal not in the odom or map frame, or no map -> odom transform on /tf"] += rest
                 break
             types = {e.type for _, e in terminal}
             collided = _COLLISION in types
@@ -474,7 +476,7 @@ def read_transitions(path: str | Path, config: AgentConfig) -> tuple[Transitions
             columns["ep"].append((0, episode.number))
             if terminated or (truncated and not last):
                 if not last:
-                    report.skipped["decisions after the episode's terminal event"] += len(decisions) - i - 1
+                    report.skipped["decisions after the episode's terminal event"] += rest - 1
                 break
     report.transitions = len(columns["r"])
     if report.transitions == 0:
