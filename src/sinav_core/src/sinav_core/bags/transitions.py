@@ -66,7 +66,7 @@ class BagReadError(ValueError):
 
     def __init__(self, path: str | Path, problem: str, topic: str | None = None, offset: int | None = None) -> None:
         self.path, self.problem, self.topic, self.offset = Path(path), problem, topic, offset
-        where = "".join([f", topic {topic}" if topic else "", f", at byte offset {offset}" if offset is not None else ""])
+        where = (f", topic {topic}" if topic else "") + (f", at byte offset {offset}" if offset is not None else "")
         super().__init__(f"{self.path}{where}: {problem}")
 
 

@@ -98,7 +98,8 @@ def buffer_of(transitions: Transitions, seed: int = 0) -> ReplayBuffer:
     """A replay buffer holding exactly the transitions (truncations stored as not terminated)."""
     n = len(transitions)
     buffer = ReplayBuffer(n, transitions.states.shape[1], 2, seed=seed)
-    buffer.states[:], buffer.actions[:], buffer.rewards[:] = transitions.states, transitions.actions, transitions.rewards
+    buffer.states[:], buffer.actions[:] = transitions.states, transitions.actions
+    buffer.rewards[:] = transitions.rewards
     buffer.next_states[:], buffer.terminated[:] = transitions.next_states, transitions.terminated
     buffer.size, buffer.position = n, 0
     return buffer
