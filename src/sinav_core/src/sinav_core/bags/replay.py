@@ -426,7 +426,7 @@ def setup_for(messages: list[Message], bag: Path, overrides: Path | None = None,
         setup.tolerances = ROS_TOLERANCES
     if recorded is not None:
         config = yaml.safe_load(recorded.data) or {}
-        sections = {k: config[k] for k in ("costmap", "si", "clusters") if config.get(k)}
+        sections = {k: config[k] for k in ("costmap", "si", "clusters", "preprocessing") if config.get(k)}
         setup.dt = config.get("dt")
         setup.source = f"{RUN_CONFIG} of the bag"
         rl_policy = config.get("rl_policy")
