@@ -64,6 +64,8 @@ def test_an_unknown_config_lists_the_shipped_ones(tmp_path):
     ("demo", "--goal-driven", "--goals", "-3"),
     ("bench", "nav", "--trials", "0"),
     ("experiment", "si", "--runs", "0"),
+    ("train", "--episodes", "-5", "--out", "run"),
+    ("eval", "--trials", "-1", "--out", "evaluation"),
     ("nonsense",),
 ])
 def test_bad_arguments_are_one_line_and_write_nothing(tmp_path, argv):

@@ -8,6 +8,8 @@ import logging
 import sys
 from pathlib import Path
 
+from sinav_core.cli.types import count
+
 __all__ = ["register"]
 
 log = logging.getLogger("sinav.eval")
@@ -74,10 +76,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "empty for none")
     parser.add_argument("--worlds", default="static_1,static_2,static_3,dynamic_1,dynamic_2",
                         help="comma-separated world names or YAML paths (held-out worlds work)")
-    parser.add_argument("--trials", type=int, default=25, help="trials per world and agent")
+    parser.add_argument("--trials", type=count, default=25, help="trials per world and agent")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--max-actions", type=int, default=70, help="subgoal actions per trial (RL and random)")
-    parser.add_argument("--workers", type=int, default=1, help="processes running trials in parallel")
+    parser.add_argument("--max-actions", type=count, default=70, help="subgoal actions per trial (RL and random)")
+    parser.add_argument("--workers", type=count, default=1, help="processes running trials in parallel")
     parser.add_argument("--out", default="runs/eval", help="output directory")
     parser.add_argument("--no-pictures", action="store_true", help="skip the trajectory PNGs")
     parser.add_argument("--bag-dir", help="also record every RL and random trial as a ROS1 bag "

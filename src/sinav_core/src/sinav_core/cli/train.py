@@ -8,6 +8,8 @@ import logging
 import sys
 from pathlib import Path
 
+from sinav_core.cli.types import count
+
 __all__ = ["register"]
 
 log = logging.getLogger("sinav.train")
@@ -149,18 +151,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     f"DDPG), and sinav_agent4 (the shipped policy's; docs/training.md).")
     train.add_argument("--config", required=True,
                        help="agent YAML file or a shipped name, e.g. sinav_agent4 or table5_2_agent4")
-    train.add_argument("--episodes", type=int, help="number of episodes (default: the config's, 1250)")
+    train.add_argument("--episodes", type=count, help="number of episodes (default: the config's, 1250)")
     train.add_argument("--seed", type=int, default=0, help="seeds the agent, noise, buffer and every episode")
     train.add_argument("--out", help="run directory (default runs/NAME_seedS)")
     train.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
     train.add_argument("--world", help="training world (default: the config's, office)")
-    train.add_argument("--max-actions", type=int, help="actions per episode (default: the config's, 70)")
-    train.add_argument("--checkpoint-every", type=int, default=25, help="episodes between checkpoints")
+    train.add_argument("--max-actions", type=count, help="actions per episode (default: the config's, 70)")
+    train.add_argument("--checkpoint-every", type=count, default=25, help="episodes between checkpoints")
     train.add_argument("--eval-every", type=int,
                        help="episodes (offline: updates) between noise-free evaluations that keep the best actor "
                             "in OUT/best_actor.pt, each evaluated one in OUT/actors/ and log OUT/evaluations.csv "
                             "(0: none; default 50 episodes online, none offline)")
-    train.add_argument("--eval-episodes", type=int, default=20, help="episodes per evaluation")
+    train.add_argument("--eval-episodes", type=count, default=20, help="episodes per evaluation")
     train.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard scalars")
     train.add_argument("--bag-dir", help="also record every training episode as a ROS1 bag DIR/episode_NNNNN.bag "
                                          "(the topics a ddpg_sim.launch run publishes); bags are never overwritten")
@@ -174,8 +176,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                          help="bag files or directories of bags; unusable bags are reported and skipped")
     offline.add_argument("--algorithm", default="td3bc",
                          help="ddpg | td3 | td3bc (TD3+BC, Fujimoto & Gu 2021; default)")
-    offline.add_argument("--updates", type=int, help="gradient updates (required with --from-bags)")
-    offline.add_argument("--checkpoint-every-updates", type=int, default=5000, help="updates between checkpoints")
+    offline.add_argument("--updates", type=count, help="gradient updates (required with --from-bags)")
+    offline.add_argument("--checkpoint-every-updates", type=count, default=5000, help="updates between checkpoints")
     train.set_defaults(handler=_train)
 
     plot = subparsers.add_parser("plot", help="plots of runs", description="Plots of training runs.")
@@ -210,7 +212,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "the evaluation episodes `sinav train` selects its best actor on.")
     score.add_argument("policy", help="policy file (sinav export) or training checkpoint")
     score.add_argument("--world", help="world name or file (default: the policy's training world)")
-    score.add_argument("--episodes", type=int, default=100, help="number of episodes")
+    score.add_argument("--episodes", type=count, default=100, help="number of episodes")
     score.add_argument("--seed", type=int, default=0, help="selects the episodes")
     score.add_argument("--bag-dir", help="also record every episode as a ROS1 bag DIR/episode_NNNNN.bag; bags are "
                                          "never overwritten")
