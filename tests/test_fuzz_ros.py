@@ -171,6 +171,7 @@ def test_malformed_messages_on_every_input_leave_every_node_alive_and_its_output
     dropped = {name: {v.key for v in s.values if v.key.startswith("dropped")} for name, s in status.items()}
     assert "dropped /scan len(ranges)" in dropped["/local_costmap"], dropped
     assert "dropped /sonar_base field_of_view" in dropped["/local_costmap"], dropped
+    assert "dropped /scan content" in dropped["/local_costmap"], dropped      # no transform: wrong frame, old stamp
     assert "dropped /move_base/local_costmap/costmap len(data)" in dropped["/move_base"], dropped
     assert "dropped /mobile_base_controller/odom pose.pose.position.x" in dropped["/move_base"], dropped
     assert "dropped /sinav/goal header.frame_id" in dropped["/preprocessing"], dropped

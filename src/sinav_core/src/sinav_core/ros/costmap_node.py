@@ -67,18 +67,17 @@ class CostmapNode:
         self.guard.on_time_jump(self._on_time_jump)
         self.guard.loop(self.params.update_rate, self._update, "update")
 
-    def _sensor_pose(self, frame: str, stamp: rospy.Time) -> tuple[float, float, float] | None:
+    def _sensor_pose(self, frame: str, stamp: rospy.Time) -> tuple[float, float, float]:
+        """The sensor's pose in the costmap frame at ``stamp``; a ValueError (a dropped reading)
+        when tf cannot say (unknown frame, a stamp too old or too new)."""
         try:
             t = self.tf_buffer.lookup_transform(self.frame, frame, stamp, rospy.Duration(0.2))
-        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
-            rospy.logwarn_throttle(5.0, f"costmap: no transform {self.frame} -> {frame}: {exc}")
-            return None
+        except tf2_ros.TransformException as exc:
+            raise ValueError(f"no transform {self.frame} -> '{frame}' at {stamp.to_sec():.3f} s: {exc}") from exc
         return transform_xyyaw(t.transform)
 
     def _on_scan(self, msg: LaserScan) -> None:
         pose = self._sensor_pose(msg.header.frame_id, msg.header.stamp)
-        if pose is None:
-            return
         observation = Observation(pose[:2], pose[2] + msg.angle_min, msg.angle_increment,
                                   np.asarray(msg.ranges, dtype=float), msg.range_min, msg.range_max)
         with self.lock:
@@ -86,8 +85,6 @@ class CostmapNode:
 
     def _on_sonar(self, msg: Range) -> None:
         pose = self._sensor_pose(msg.header.frame_id, msg.header.stamp)
-        if pose is None:
-            return
         observations = sonar_reading(pose[:2], pose[2], msg.range, msg.field_of_view, msg.min_range, msg.max_range)
         with self.lock:
             self.sonars[msg.header.frame_id] = observations

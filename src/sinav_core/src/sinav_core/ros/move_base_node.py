@@ -163,7 +163,7 @@ class MoveBaseNode:
         frame = target.header.frame_id
         try:
             t = self.tf_buffer.lookup_transform(self.frame, frame, rospy.Time(0), rospy.Duration(1.0))
-        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
+        except tf2_ros.TransformException as exc:
             raise ValueError(f"goal frame '{frame}' not connected to '{self.frame}': {exc}") from exc
         return compose(transform_xyyaw(t.transform), (x, y, quaternion_to_yaw(*q)))
 
@@ -213,7 +213,7 @@ class MoveBaseNode:
             t = self.tf_buffer.lookup_transform(self.goal_frame, self.frame, rospy.Time(0))
             robot = compose(transform_xyyaw(t.transform), robot)
             feedback.base_position.header.frame_id = self.goal_frame
-        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException):
+        except tf2_ros.TransformException:
             pass
         feedback.base_position.pose.position.x, feedback.base_position.pose.position.y = robot[0], robot[1]
         feedback.base_position.pose.orientation = quaternion_of(robot[2])

@@ -61,7 +61,7 @@ class PreprocessingNode:
         frame = msg.header.frame_id
         try:
             t = self.tf_buffer.lookup_transform(self.frame, frame, rospy.Time(0), rospy.Duration(1.0))
-        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
+        except tf2_ros.TransformException as exc:
             raise ValueError(f"no transform {frame} -> {self.frame}: {exc}") from exc
         x, y, _ = compose(transform_xyyaw(t.transform), pose_xyyaw(msg.pose))
         with self.lock:
