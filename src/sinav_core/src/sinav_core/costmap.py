@@ -72,8 +72,10 @@ class Observation:
             raise ValueError(f"observation pose not finite: origin {self.origin}, angle_min {self.angle_min}")
         if np.ndim(self.ranges) != 1 or len(self.ranges) == 0:
             raise ValueError(f"observation ranges must be a non-empty 1-D array, got shape {np.shape(self.ranges)}")
-        if not (math.isfinite(self.angle_increment) and (self.angle_increment > 0 or len(self.ranges) == 1)):
-            raise ValueError(f"observation angle_increment must be > 0 and finite, got {self.angle_increment}")
+        last_angle = self.angle_min + self.angle_increment * (len(self.ranges) - 1)
+        if not (math.isfinite(last_angle) and (self.angle_increment > 0 or len(self.ranges) == 1)):
+            raise ValueError(f"observation angle_increment must be > 0 and finite, got {self.angle_increment} "
+                             f"(last beam at {last_angle} rad)")
         if math.isnan(self.range_min) or math.isnan(self.range_max):
             raise ValueError(f"observation range limits must not be NaN: {self.range_min}, {self.range_max}")
 
