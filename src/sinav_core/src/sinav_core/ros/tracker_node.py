@@ -5,7 +5,8 @@ for its velocity, red when moving).
 
 Parameters (private): every field of sinav_core.tracking.DetectionParams and TrackerParams under
 its own name (docs/design.md, "Tracking"), ~odom_frame ("odom"). A RESET on /sinav/event or ROS
-time moving backwards forgets every track. A scan that cannot be used is logged and dropped.
+time moving backwards forgets every track. Scans are checked and invalid ones dropped, counted and
+reported on /diagnostics (sinav_sim.ros.guard).
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ from sinav_core.params import ParamsError
 from sinav_core.ros.conversions import transform_xyyaw
 from sinav_core.ros.params import private_params
 from sinav_core.tracking import DetectionParams, Track, Tracker, TrackerParams, scan_detections
+from sinav_sim.ros.guard import Guard
+from sinav_sim.validation import check_scan
 
 __all__ = ["TrackerNode", "main"]
 
@@ -43,33 +46,39 @@ class TrackerNode:
         self.tracks_pub = rospy.Publisher("/sinav/tracks", TrackedObstacles, queue_size=2)
         self.markers_pub = rospy.Publisher("/sinav/tracks/markers", MarkerArray, queue_size=2)
         self._shown: set[int] = set()
-        rospy.Subscriber("/scan", LaserScan, self._on_scan, queue_size=1)
-        rospy.Subscriber("/sinav/event", Event, self._on_event, queue_size=10)
+        self.guard = Guard(rospy.get_name())
+        self.guard.subscribe("/scan", LaserScan, self._on_scan, check_scan)
+        self.guard.subscribe("/sinav/event", Event, self._on_event, queue_size=10)
+        self.guard.on_time_jump(self._on_time_jump)
+
+    def _on_time_jump(self, _before: rospy.Time, _after: rospy.Time) -> None:
+        """Nothing from before the jump is kept: tracks and transforms (their stamps lie in the future now)."""
+        self._forget()
+        self.tf_buffer.clear()
+
+    def _forget(self) -> None:
+        """After a RESET or ROS time moving backwards: no track survives."""
+        with self.lock:
+            self.tracker.reset()
 
     def _on_event(self, msg: Event) -> None:
         if msg.type == Event.RESET:
-            with self.lock:
-                self.tracker.reset()
+            self._forget()
 
     def _on_scan(self, msg: LaserScan) -> None:
         try:
             t = self.tf_buffer.lookup_transform(self.frame, msg.header.frame_id, msg.header.stamp, rospy.Duration(0.2))
-        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
+        except tf2_ros.TransformException as exc:
             rospy.logwarn_throttle(5.0, f"tracker: no transform {self.frame} -> {msg.header.frame_id}: {exc}")
             return
         x, y, yaw = transform_xyyaw(t.transform)
         stamp = msg.header.stamp.to_sec()
-        try:
-            detections = scan_detections((x, y), yaw + msg.angle_min, msg.angle_increment,
-                                         np.asarray(msg.ranges, dtype=float), self.detection)
-            with self.lock:
-                if self.tracker.tracks and stamp < max(track.time for track in self.tracker.tracks):
-                    rospy.logwarn("tracker: time moved backwards; tracks forgotten")
-                    self.tracker.reset()
-                tracks = self.tracker.update(stamp, detections)
-        except ValueError as exc:
-            rospy.logwarn_throttle(5.0, f"tracker: dropped /scan: {exc}")
-            return
+        # A ValueError (a scan the detection cannot use, a stamp older than the tracks) is a drop the
+        # guard counts; time moving backwards as a whole resets the tracker (on_time_jump).
+        detections = scan_detections((x, y), yaw + msg.angle_min, msg.angle_increment,
+                                     np.asarray(msg.ranges, dtype=float), self.detection)
+        with self.lock:
+            tracks = self.tracker.update(stamp, detections)
         self._publish(tracks, msg.header.stamp)
 
     def _publish(self, tracks: list[Track], stamp: rospy.Time) -> None:
