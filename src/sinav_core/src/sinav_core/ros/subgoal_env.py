@@ -11,7 +11,9 @@ step: the subgoal robot + (dx, dy) (odom frame) goes to ``move_base`` (run it wi
 it, ``step_time_limit`` passes (the same limit as fast mode; move_base's 3 s no-progress abort
 comes first when the robot is stuck) or a COLLISION event arrives; then the next fresh state, and
 the reward and termination of the shared episode rules (``sinav_core.ddpg.episode``). A subgoal in
-inscribed or lethal cost of the latest costmap is a collision without moving, as in fast mode.
+inscribed or lethal cost of the latest costmap is a collision without moving, as in fast mode. The
+episode's events go to /sinav/event as fast-mode bags have them (COLLISION "subgoal in cost N",
+GOAL_REACHED, TIMEOUT), so that a live run's bag trains offline like a fast-mode one.
 Every wait is bounded, so every episode ends within ``max_actions`` steps.
 """
 
@@ -42,6 +44,9 @@ from sinav_sim.world import load_world
 
 __all__ = ["RosSubgoalEnv"]
 
+#: The detail of the COLLISION this environment reports for a subgoal in inscribed or lethal cost.
+_SUBGOAL_COST = "subgoal in cost"
+
 
 class RosSubgoalEnv(gym.Env):
     metadata = {"render_modes": []}
@@ -62,6 +67,7 @@ class RosSubgoalEnv(gym.Env):
         self.collision = ""
         self.goal_pub = rospy.Publisher("/sinav/goal", PoseStamped, queue_size=1, latch=True)
         self.decision_pub = rospy.Publisher("/sinav/decision", Decision, queue_size=10)
+        self.event_pub = rospy.Publisher("/sinav/event", Event, queue_size=10)
         rospy.Subscriber("/sinav/clusters", ObstacleClusters, self._on_clusters, queue_size=1)
         rospy.Subscriber("/mobile_base_controller/odom", Odometry, self._on_odom, queue_size=1)
         rospy.Subscriber("/sinav/ground_truth", Odometry, self._on_truth, queue_size=1)
@@ -93,7 +99,7 @@ class RosSubgoalEnv(gym.Env):
             self.truth = pose_xyyaw(msg.pose.pose)
 
     def _on_event(self, msg: Event) -> None:
-        if msg.type == Event.COLLISION:
+        if msg.type == Event.COLLISION and not msg.detail.startswith(_SUBGOAL_COST):   # not our own
             with self.lock:
                 self.collision = self.collision or f"hit '{msg.detail}'"
 
@@ -157,6 +163,18 @@ class RosSubgoalEnv(gym.Env):
         msg.subgoal.orientation = quaternion_of(math.atan2(action[1], action[0]))
         self.decision_pub.publish(msg)
 
+    def _publish_event(self, kind: int, detail: str) -> None:
+        """The episode's events as fast mode records them (the simulator publishes the contacts):
+        a subgoal in cost, the goal reached, the action limit; at the ground-truth pose (map)."""
+        msg = Event(type=kind, detail=detail)
+        msg.header.stamp, msg.header.frame_id = rospy.Time.now(), "map"
+        with self.lock:
+            truth = self.truth
+        if truth is not None:
+            msg.pose.position.x, msg.pose.position.y = truth[:2]
+            msg.pose.orientation = quaternion_of(truth[2])
+        self.event_pub.publish(msg)
+
     def step(self, action):
         config = self.config
         action = np.clip(np.asarray(action, dtype=np.float32), -config.action_upper, config.action_upper)
@@ -166,8 +184,10 @@ class RosSubgoalEnv(gym.Env):
             cost = self.costmap.cost_at(x + action[0], y + action[1]) if self.costmap is not None else UNKNOWN
         subgoal = (x + float(action[0]), y + float(action[1]))
         self._publish_decision(self._state, action, subgoal)
-        reason = f"subgoal in cost {cost}" if INSCRIBED <= cost < UNKNOWN else ""
-        if not reason:
+        reason = f"{_SUBGOAL_COST} {cost}" if INSCRIBED <= cost < UNKNOWN else ""
+        if reason:
+            self._publish_event(Event.COLLISION, reason)
+        else:
             goal = MoveBaseGoal()
             goal.target_pose.header.stamp, goal.target_pose.header.frame_id = rospy.Time.now(), "odom"
             goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = subgoal
@@ -181,6 +201,10 @@ class RosSubgoalEnv(gym.Env):
         self._state, collided = state, bool(reason)
         result = outcome(config, self._shaping, value, math.hypot(state[0], state[1]), collided, self.steps)
         self._shaping = value
+        if result.goal_reached:
+            self._publish_event(Event.GOAL_REACHED, f"episode {self.episode}")
+        elif result.truncated:
+            self._publish_event(Event.TIMEOUT, f"{self.steps} actions")
         info = {"collision": collided, "goal_reached": result.goal_reached, "reason": reason, "steps": self.steps,
                 "sim_time": rospy.Time.now().to_sec(), "subgoal": subgoal}
         return state, result.reward, result.terminated, result.truncated, info
