@@ -23,6 +23,7 @@ import numpy as np
 import torch
 
 from sinav_core.bags.transitions import bag_files, load_transitions
+from sinav_core.benchmarks.ddpg import updates_per_second
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.collect import collect
 from sinav_core.ddpg.config import load_config
@@ -52,12 +53,7 @@ def bench_bags(bags: list[str] | None = None, episodes: int = 20, config_name: s
     agent = DDPG(config, seed=seed)
     agent.set_state_normalization(transitions.states.mean(0), transitions.states.std(0) + 1e-3)
     buffer = buffer_of(transitions, seed)
-    for _ in range(10):
-        agent.update(buffer.sample(config.batch_size))
-    start = time.perf_counter()
-    for _ in range(updates):
-        agent.update(buffer.sample(config.batch_size))
-    updates_per_s = updates / (time.perf_counter() - start)
+    updates_per_s = updates_per_second(agent, buffer, config.batch_size, updates)
     return {"bags": len(files), "bags_used": len(report.used), "mb": round(size / 1e6, 1),
             "transitions": len(transitions), "read_mb_per_s": round(size / best / 1e6, 1),
             "read_mb_per_s_median": round(size / float(np.median(times)) / 1e6, 1),

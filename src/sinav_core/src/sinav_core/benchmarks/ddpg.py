@@ -11,7 +11,17 @@ import torch
 from sinav_core.ddpg import DDPG, ReplayBuffer, load_config
 from sinav_core.ddpg.env import SubgoalEnv
 
-__all__ = ["bench_ddpg"]
+__all__ = ["bench_ddpg", "updates_per_second"]
+
+
+def updates_per_second(agent: DDPG, buffer: ReplayBuffer, batch_size: int, updates: int) -> float:
+    """Gradient updates per second over ``updates`` timed ones, after 10 untimed (warm-up)."""
+    for _ in range(10):
+        agent.update(buffer.sample(batch_size))
+    start = time.perf_counter()
+    for _ in range(updates):
+        agent.update(buffer.sample(batch_size))
+    return updates / (time.perf_counter() - start)
 
 
 def bench_ddpg(config_name: str = "table5_2_agent4", updates: int = 300, env_steps: int = 60, seed: int = 0) -> dict:
@@ -22,12 +32,7 @@ def bench_ddpg(config_name: str = "table5_2_agent4", updates: int = 300, env_ste
     for _ in range(5000):
         buffer.add(rng.normal(size=config.state_size), rng.uniform(-0.25, 0.25, 2), rng.normal(),
                    rng.normal(size=config.state_size), rng.random() < 0.05)
-    for _ in range(10):
-        agent.update(buffer.sample(config.batch_size))
-    start = time.perf_counter()
-    for _ in range(updates):
-        agent.update(buffer.sample(config.batch_size))
-    updates_per_s = updates / (time.perf_counter() - start)
+    updates_per_s = updates_per_second(agent, buffer, config.batch_size, updates)
 
     env = SubgoalEnv(config, seed=seed)
     state, _ = env.reset(seed=seed)
