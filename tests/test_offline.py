@@ -84,7 +84,7 @@ def test_env_bags_have_the_ros_graphs_topics_and_rosbag_reads_them_as_rosbags_do
         topics = {c.topic for c in reader.connections}
     assert {"/sinav/goal", "/sinav/clusters", "/sinav/decision", "/sinav/event", "/mobile_base_controller/odom",
             "/tf", "/tf_static", "/scan", "/sonar_base", "/clock", "/move_base/local_costmap/costmap",
-            "/sinav/ground_truth"} == topics
+            "/sinav/ground_truth", "/sinav/run_config"} == topics
     with rosbag.Bag(str(path)) as bag:
         native = [(topic, t.to_nsec(), raw[1]) for topic, raw, t in bag.read_messages(raw=True)]
         decoded = {topic: [msg for _, msg, _ in bag.read_messages(topics=[topic])]

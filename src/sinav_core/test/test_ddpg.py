@@ -279,9 +279,9 @@ def test_bench_ddpg_and_training_cli(tmp_path, capsys):
     assert main(["export", str(out), "--episode", str(best_episode), "--out", str(tmp_path / "ep.pt")]) == 0
     assert np.array_equal(load_agent(tmp_path / "ep.pt").act(state, explore=False),
                           load_agent(tmp_path / "best.pt").act(state, explore=False))
-    with pytest.raises(FileNotFoundError, match="episode_00007.pt"):
-        main(["export", str(out), "--episode", "7", "--out", str(tmp_path / "none.pt")])
     capsys.readouterr()
+    assert main(["export", str(out), "--episode", "7", "--out", str(tmp_path / "none.pt")]) == 2
+    assert "episode_00007.pt" in capsys.readouterr().err and not (tmp_path / "none.pt").exists()
     assert main(["eval-policy", str(tmp_path / "best.pt"), "--episodes", "2"]) == 0
     scores = json.loads(capsys.readouterr().out)
     assert scores["episodes"] == 2 and 0 <= scores["goal_rate"] <= 1 and scores["world"] == "static_1"
