@@ -74,6 +74,10 @@ OUTPUT_TOPICS = (COSTMAP, CLUSTERS, GRIDS, DECISION)
 _ORDER = {topic: i for i, topic in enumerate(
     (RUN_CONFIG, TF_STATIC, TF, ODOM, SCAN, SONAR, GOAL, COMMAND, COSTMAP, CLUSTERS, GRIDS, DECISION, EVENT))}
 _RESET = 6          # sinav_msgs/Event RESET
+#: Odometry messages (50 Hz) a ROS node may lag behind by when it takes a user command: 0.1 s.
+_ODOM_CANDIDATES = 5
+#: User-intent hypotheses a ROS replay keeps between two decisions.
+_MOST_HYPOTHESES = 32
 
 
 class ReplayError(ValueError):
@@ -483,7 +487,7 @@ class _Pipeline:
         self.intents = [self.si.intent]               # the user-intent hypotheses (one in fast mode)
         self.mounts: dict[str, tuple[float, float, float]] = {}
         self.odom: tuple[float, float, float] | None = None
-        self.odoms: list[tuple[float, float, float]] = []     # the last two, newest last
+        self.odoms: list[tuple[float, float, float]] = []     # the last few, newest last
         self.lasers: list[Observation] = []        # the last two scans, newest last
         self.sonars: dict[str, list[Observation]] = {}
         self.latest_costmap: ProbabilityGrid | None = None
@@ -498,7 +502,7 @@ class _Pipeline:
                 self.mounts[t.child_frame_id] = _xyyaw(t.transform.translation, t.transform.rotation)
         elif topic == ODOM:
             self.odom = _xyyaw(msg.pose.pose.position, msg.pose.pose.orientation)
-            self.odoms = [*self.odoms[-1:], self.odom]
+            self.odoms = [*self.odoms[-(_ODOM_CANDIDATES - 1):], self.odom]
         elif topic == SCAN:
             pose = self._sensor_pose(msg.header.frame_id)
             if pose is not None:
@@ -511,16 +515,21 @@ class _Pipeline:
                 self.sonars[msg.header.frame_id] = sonar_reading(pose[:2], pose[2], msg.range, msg.field_of_view,
                                                                  msg.min_range, msg.max_range)
         elif topic == COMMAND:
-            # A ROS node took the odometry it had when the command arrived: one of the last two;
-            # each is kept as a hypothesis until the next decision shows which (si_decision).
-            odoms = self.odoms[-2:] if self.ambiguous else self.odoms[-1:]
+            # A ROS node took the command at its own clock's now (near the bag time or the stamp:
+            # which decides whether the previous command was still live) with the odometry it had
+            # (one of the last few: a busy node lags); each is kept as a hypothesis until the next
+            # decision shows which.
+            odoms = self.odoms[-_ODOM_CANDIDATES:] if self.ambiguous else self.odoms[-1:]
+            times = sorted({self.seconds(message.stamp), self.seconds(_stamp_ns(msg.header))}) if self.ambiguous \
+                else [self.seconds(message.stamp)]
             branches = []
             for intent in self.intents:
-                for odom in odoms:
-                    branch = copy.deepcopy(intent) if len(odoms) > 1 else intent
-                    branch.on_command(msg.command, self.seconds(message.stamp), odom)
-                    branches.append(branch)
-            self.intents = branches[:8] or self.intents
+                for now in times:
+                    for odom in odoms:
+                        branch = copy.deepcopy(intent) if self.ambiguous else intent
+                        branch.on_command(msg.command, now, odom)
+                        branches.append(branch)
+            self.intents = branches[:_MOST_HYPOTHESES] or self.intents
         elif topic == EVENT and msg.type == _RESET:
             # what the costmap node and the shared-intelligence node do on a RESET
             self.costmap.reset()
