@@ -96,6 +96,9 @@ def test_sim_node_drives_senses_and_resets(rospy_node, sim_launch):
     assert event.type == Event.RESET
     time.sleep(0.5)
     assert clock.messages[-1].clock.to_sec() >= before, "/clock must keep counting across a reset"
+    # Time is whole physics ticks in integer nanoseconds, also across the reset (no 78.299999999 s).
+    assert all(m.clock.to_nsec() % 20_000_000 == 0 for m in clock.messages)
+    assert all(m.header.stamp.to_nsec() % 20_000_000 == 0 for m in scans.messages + odom.messages)
     assert abs(odom.messages[-1].pose.pose.position.x) < 0.05, "odometry restarts at the origin"
     for latest in (clock, scans, odom, sonar, tf, events):
         latest.sub.unregister()

@@ -151,6 +151,12 @@ class Simulator:
         self.teleport(start)
         return start
 
+    @property
+    def time_ns(self) -> int:
+        """The simulated time in whole nanoseconds: ticks x dt, exact (dt is a whole number of
+        nanoseconds), for message stamps that compare and replay exactly."""
+        return self._tick * round(self.config.dt * 1e9)
+
     def sample_free_pose(self, region, attempts: int = 1000) -> Pose2D:
         """A pose in ``region`` whose footprint (plus the start clearance) touches no obstacle now."""
         margin = self.config.robot.radius + self.config.start_clearance

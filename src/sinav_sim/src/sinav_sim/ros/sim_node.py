@@ -74,7 +74,7 @@ class SimNode:
         if self.start_pose is not None:
             self.sim.reset(pose=Pose2D(*map(float, self.start_pose)))
         self.lock = threading.Lock()
-        self.clock_offset = 0.0   # /clock = offset + the world's own time, so /clock never runs backwards
+        self.clock_offset_ns = 0   # /clock = offset + the world's own time, so /clock never runs backwards
 
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
         self.scan_pub = rospy.Publisher("/scan", LaserScanMsg, queue_size=5)
@@ -100,7 +100,7 @@ class SimNode:
 
     def _on_reset(self, request) -> ResetResponse:
         with self.lock:
-            self.clock_offset += self.sim.time
+            self.clock_offset_ns += self.sim.time_ns
             try:
                 pose = self.sim.reset(seed=None if request.seed < 0 else int(request.seed),
                                       pose=None if self.start_pose is None else Pose2D(*map(float, self.start_pose)))
@@ -122,7 +122,8 @@ class SimNode:
     # --- outputs ---------------------------------------------------------------------------------------
 
     def now(self) -> rospy.Time:
-        return rospy.Time.from_sec(self.clock_offset + self.sim.time)
+        """The /clock and stamp time: integer nanoseconds (no float seconds such as 78.299999999)."""
+        return rospy.Time(*divmod(self.clock_offset_ns + self.sim.time_ns, 10**9))
 
     def _publish_static_tf(self) -> None:
         stamp = rospy.Time(0)
