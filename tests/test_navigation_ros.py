@@ -95,3 +95,27 @@ def test_preprocessing_node_publishes_clusters_and_state(rospy_node, navigation)
     assert distances == sorted(distances) and all(0 <= d <= 2.0 for d in distances)
     sub.unregister()
     goal_pub.unregister()
+
+
+def test_clear_costmaps_service_wipes_the_map_and_it_is_rebuilt(rospy_node, navigation):
+    """move_base's /move_base/clear_costmaps (std_srvs/Empty): the map starts again from the
+    sensors (no more known cells than before), and the costmap keeps being published."""
+    rospy = rospy_node
+    from nav_msgs.msg import OccupancyGrid
+    from std_srvs.srv import Empty
+
+    grids = []
+    sub = rospy.Subscriber("/move_base/local_costmap/costmap", OccupancyGrid, grids.append)
+    rospy.wait_for_service("/move_base/clear_costmaps", timeout=20)
+    deadline = time.monotonic() + 20
+    while len(grids) < 3:
+        assert time.monotonic() < deadline, "no costmap"
+        time.sleep(0.05)
+    known_before = sum(v != -1 for v in grids[-1].data)
+    rospy.ServiceProxy("/move_base/clear_costmaps", Empty)()
+    count = len(grids)
+    while len(grids) < count + 2:
+        assert time.monotonic() < deadline + 20, "the costmap stopped after clear_costmaps"
+        time.sleep(0.05)
+    sub.unregister()
+    assert 0 < sum(v != -1 for v in grids[count].data) <= known_before

@@ -6,7 +6,7 @@ Parameters (private; defaults from CostmapParams): ~update_rate [Hz], ~obstacle_
 
 Sensor poses come from tf (odom -> the scan's / range's frame at its stamp), so the node works
 with any robot that publishes them. A RESET on /sinav/event (simulator reset or teleport) clears
-the map, and so does ROS time moving backwards (a second ``rosbag play``), which also forgets the
+the map, as does the service /move_base/clear_costmaps (std_srvs/Empty, move_base's name), and so does ROS time moving backwards (a second ``rosbag play``), which also forgets the
 sensor readings and transforms from before the jump.
 
 Reliability (docs/design.md): every message is checked (sinav_sim.validation) and an invalid one
@@ -27,6 +27,7 @@ from nav_msgs.msg import OccupancyGrid, Odometry
 from sensor_msgs.msg import LaserScan, Range
 from diagnostic_msgs.msg import DiagnosticStatus
 from sinav_msgs.msg import Event
+from std_srvs.srv import Empty, EmptyResponse
 
 from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
 from sinav_core.ros.conversions import costmap_to_msg, pose_xyyaw, transform_xyyaw
@@ -66,6 +67,9 @@ class CostmapNode:
         self.guard.subscribe("/sinav/event", Event, self._on_event, queue_size=10)
         self.guard.on_time_jump(self._on_time_jump)
         self.guard.loop(self.params.update_rate, self._update, "update")
+        # move_base's service name: what its users call to wipe the obstacles it has marked.
+        rospy.Service("/move_base/clear_costmaps", Empty,
+                      lambda _request: self.guard.call("clear_costmaps", self._clear) or EmptyResponse())
 
     def _sensor_pose(self, frame: str, stamp: rospy.Time) -> tuple[float, float, float]:
         """The sensor's pose in the costmap frame at ``stamp``; a ValueError (a dropped reading)
@@ -96,9 +100,13 @@ class CostmapNode:
 
     def _on_event(self, msg: Event) -> None:
         if msg.type == Event.RESET:
-            with self.lock:
-                self.costmap.reset()
-                self.laser, self.sonars = None, {}
+            self._clear()
+
+    def _clear(self) -> None:
+        """Forget the map and the readings; the next update starts from the sensors alone."""
+        with self.lock:
+            self.costmap.reset()
+            self.laser, self.sonars = None, {}
 
     def _on_time_jump(self, _before: rospy.Time, _after: rospy.Time) -> None:
         """Like costmap_2d: nothing from before the jump is kept (its stamps lie in the future now)."""
