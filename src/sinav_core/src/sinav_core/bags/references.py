@@ -13,7 +13,6 @@ computes something else from the same inputs — a bug, or a change to regenerat
 
 from __future__ import annotations
 
-import math
 import tempfile
 import time
 from pathlib import Path
@@ -99,7 +98,7 @@ def make_nav_ros(path: Path, goal_timeout: float = 60.0) -> Path:
                 goal.target_pose.header.frame_id = "map"
                 goal.target_pose.header.stamp = rospy.Time.now()
                 goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = x, y
-                goal.target_pose.pose.orientation.z, goal.target_pose.pose.orientation.w = math.sin(0), math.cos(0)
+                goal.target_pose.pose.orientation.w = 1.0
                 goal_pub.publish(goal.target_pose)
                 client.send_goal(goal)
                 if not client.wait_for_result(rospy.Duration(goal_timeout)) or \

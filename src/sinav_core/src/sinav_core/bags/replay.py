@@ -31,7 +31,7 @@ import hashlib
 import json
 import math
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -200,8 +200,8 @@ def _decision_item(msg) -> DecisionItem:
     q = msg.subgoal.orientation
     has_subgoal = (q.x, q.y, q.z, q.w) != (0.0, 0.0, 0.0, 0.0)     # the all-zero pose means "no subgoal"
     return DecisionItem((msg.subgoal.position.x, msg.subgoal.position.y) if has_subgoal else None,
-                        float(np.float32(msg.fused_max)), tuple(msg.policies), np.asarray(msg.state, np.float32),
-                        np.asarray(msg.action, np.float32))
+                        float(np.float32(msg.fused_max)), tuple(msg.policies), np.array(msg.state, np.float32),
+                        np.array(msg.action, np.float32))      # copies: rosbags' arrays are read-only views
 
 
 RECORDED_ITEM = {COSTMAP: _costmap_item, CLUSTERS: _clusters_item, GRIDS: _grids_item, DECISION: _decision_item}
@@ -650,12 +650,9 @@ class _Pipeline:
     def rl_action(self, msg) -> DecisionItem | str:
         if self.setup.rl is None:
             return "a DDPG decision needs the policy (--policy)"
-        state = np.asarray(msg.state, np.float32)
-        action = self.setup.rl.agent.act(state, explore=False)
-        q = msg.subgoal.orientation
-        return DecisionItem((msg.subgoal.position.x, msg.subgoal.position.y) if (q.x, q.y, q.z, q.w) != (0, 0, 0, 0)
-                            else None, float(np.float32(msg.fused_max)), tuple(msg.policies), state,
-                            np.asarray(action, np.float32))
+        recorded = _decision_item(msg)      # the recorded decision, its action recomputed
+        action = self.setup.rl.agent.act(recorded.state, explore=False)
+        return replace(recorded, action=np.asarray(action, np.float32))
 
 
 def _si_items(decision) -> tuple[GridsItem, DecisionItem]:
