@@ -11,17 +11,12 @@ import logging
 import sys
 from pathlib import Path
 
-from sinav_core.cli.types import count
+from sinav_core.cli.types import count, usage_error
 
 __all__ = ["register"]
 
 log = logging.getLogger("sinav.bag")
 
-
-def _usage_error(message: str) -> int:
-    """A user error: one line on stderr, exit code 2, nothing written."""
-    print(message, file=sys.stderr)
-    return 2
 
 _REPLAY_DESCRIPTION = """\
 Recompute a bag's outputs from its recorded inputs with the library, stage by stage (the costmap
@@ -43,11 +38,9 @@ def _replay(args: argparse.Namespace) -> int:
     topics = args.topics.split(",") if args.topics else list(OUTPUT_TOPICS)
     unknown = [t for t in topics if t not in OUTPUT_TOPICS]
     if unknown:
-        print(f"--topics: unknown topic {unknown[0]}; valid: {', '.join(OUTPUT_TOPICS)}", file=sys.stderr)
-        return 2
+        return usage_error(f"--topics: unknown topic {unknown[0]}; valid: {', '.join(OUTPUT_TOPICS)}")
     if args.report is not None and Path(args.report).exists() and any(Path(args.report).iterdir()):
-        print(f"--report {args.report}: exists and is not empty (reports are never overwritten)", file=sys.stderr)
-        return 2
+        return usage_error(f"--report {args.report}: exists and is not empty (reports are never overwritten)")
     try:
         if args.against is not None:
             tolerances = from_yaml(Tolerances, args.params, "tolerances") if args.params else Tolerances()
@@ -57,8 +50,7 @@ def _replay(args: argparse.Namespace) -> int:
     except (ReplayError, ParamsError) as exc:
         if args.debug:
             raise
-        print(exc, file=sys.stderr)
-        return 2
+        return usage_error(str(exc))
     print(report.to_markdown(), end="")
     if args.report is not None:
         for path in report.write(args.report):
@@ -80,8 +72,7 @@ def _references(args: argparse.Namespace) -> int:
     makers = {"si_fast.bag": make_si_fast, "nav_ros.bag": make_nav_ros}
     names = args.only.split(",") if args.only else list(makers)
     if unknown := [n for n in names if n not in makers]:
-        print(f"--only: unknown reference bag {unknown[0]}; valid: {', '.join(makers)}", file=sys.stderr)
-        return 2
+        return usage_error(f"--only: unknown reference bag {unknown[0]}; valid: {', '.join(makers)}")
     out = Path(args.out) if args.out else REFERENCE_DIR
     out.mkdir(parents=True, exist_ok=True)
     for name in names:
@@ -124,7 +115,7 @@ def _collect(args: argparse.Namespace) -> int:
         stats = collect(config, args.out, args.episodes, args.behaviour, args.noise, args.seed, args.bz2,
                         world=args.world, agent=agent)
     except (ValueError, ConfigError, PolicyFileError, FileNotFoundError) as exc:
-        return _usage_error(f"sinav bag collect: {exc}")
+        return usage_error(f"sinav bag collect: {exc}")
     except KeyboardInterrupt:
         return 130
     result = {"out": str(args.out), "behaviour": args.behaviour, "noise": args.noise, "seed": args.seed,

@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import argparse
 import logging
-import sys
 from pathlib import Path
 
-from sinav_core.cli.types import count
+from sinav_core.cli.types import count, usage_error
 
 __all__ = ["add_bag_arguments", "bag_options", "register"]
 
@@ -36,11 +35,6 @@ def _print_params() -> int:
             print(f"  {f.name}: {f.default!r:<10}  # {docs[f.name]}")
     return 0
 
-
-def _usage_error(message: str) -> int:
-    """A user error: one line on stderr, exit code 2, nothing written."""
-    print(message, file=sys.stderr)
-    return 2
 
 
 def _floats(text: str, flag: str) -> list[float]:
@@ -106,7 +100,7 @@ def _handle_si(args: argparse.Namespace) -> int:
         accuracies = accuracies or [params["user"].accuracy]
         bags = bag_options(args, systems, args.runs, args.seed, accuracies)
     except (ValueError, ParamsError) as exc:
-        return _usage_error(f"sinav experiment si: {exc}")
+        return usage_error(f"sinav experiment si: {exc}")
     out = Path(args.out)
     written = run_campaign(systems, args.runs, args.seed, accuracies, params["si"], params["user"],
                            params["experiment"], out, workers=args.workers, snapshot_times=times, bags=bags)
@@ -125,7 +119,7 @@ def _render(args: argparse.Namespace) -> int:
     try:
         recorded = read_decision(args.bag, args.time)
     except RecordingError as exc:
-        return _usage_error(f"sinav si render: {exc}")
+        return usage_error(f"sinav si render: {exc}")
     out = render_decision(args.out, recorded.grids, recorded.extent, recorded.pose, recorded.subgoal,
                           recorded.intent, recorded.occupancy,
                           f"{Path(args.bag).name}: decision at t = {recorded.time:.1f} s")

@@ -5,20 +5,14 @@ from __future__ import annotations
 import argparse
 import functools
 import logging
-import sys
 from pathlib import Path
 
-from sinav_core.cli.types import count
+from sinav_core.cli.types import count, usage_error
 
 __all__ = ["register"]
 
 log = logging.getLogger("sinav.train")
 
-
-def _usage_error(message: str) -> int:
-    """A user error: one line on stderr, exit code 2."""
-    print(message.replace("\n", "; "), file=sys.stderr)
-    return 2
 
 
 def _bag_dir_check(args: argparse.Namespace, names) -> None:
@@ -52,7 +46,7 @@ def _train_offline(args: argparse.Namespace, config) -> int:
             resume=args.resume, checkpoint_every=args.checkpoint_every_updates, eval_every=args.eval_every or 0,
             eval_episodes=args.eval_episodes, tensorboard=not args.no_tensorboard))
     except (ValueError, OfflineDataError, FileNotFoundError) as exc:
-        return _usage_error(f"sinav train: {exc}")
+        return usage_error(f"sinav train: {exc}")
     except KeyboardInterrupt:
         return 130
     log.info("done: %s (export with `sinav export %s --out POLICY.pt`)", checkpoint, out)
@@ -67,7 +61,7 @@ def _train(args: argparse.Namespace) -> int:
     try:
         config = load_config(args.config, world=args.world, max_actions=args.max_actions)
     except ConfigError as exc:
-        return _usage_error(f"sinav train: {exc}")
+        return usage_error(f"sinav train: {exc}")
     if args.from_bags:
         return _train_offline(args, config)
     out = Path(args.out or f"runs/{config.name}_seed{args.seed}")
@@ -85,7 +79,7 @@ def _train(args: argparse.Namespace) -> int:
                                              bag_dir=Path(args.bag_dir) if args.bag_dir else None,
                                              bag_bz2=args.bag_bz2))
     except ValueError as exc:
-        return _usage_error(f"sinav train: {exc}")
+        return usage_error(f"sinav train: {exc}")
     except KeyboardInterrupt:
         return 130
     log.info("done: %s (plot with `sinav plot training %s`)", checkpoint, out)
@@ -123,7 +117,7 @@ def _eval_policy(args: argparse.Namespace) -> int:
         _bag_dir_check(args, [episode_bag_name(e) for e in range(args.episodes)])
         agent = load_agent(args.policy)
     except (ValueError, FileNotFoundError, PolicyFileError) as exc:
-        return _usage_error(f"sinav eval-policy: {exc}")
+        return usage_error(f"sinav eval-policy: {exc}")
     env = evaluation_env(agent.config, world=args.world, seed=args.seed)
     bags = EpisodeBags(Path(args.bag_dir), args.bag_bz2) if args.bag_dir else None
     with tqdm(total=args.episodes, desc="episodes", unit="ep") as bar:

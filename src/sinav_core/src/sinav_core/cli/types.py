@@ -1,12 +1,19 @@
 """argparse value types that refuse what makes no sense before anything runs (argparse then prints
-one usage line naming the flag and exits 2)."""
+one usage line naming the flag and exits 2), and the one way a handler reports a user error."""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 
-__all__ = ["count", "positive_float"]
+__all__ = ["count", "positive_float", "usage_error"]
+
+
+def usage_error(message: str) -> int:
+    """A user error found by a handler: one line on stderr, exit code 2 (nothing written yet)."""
+    print(message.replace("\n", "; "), file=sys.stderr)
+    return 2
 
 
 def count(text: str) -> int:
