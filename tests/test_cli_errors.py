@@ -79,3 +79,10 @@ def test_debug_shows_the_traceback(tmp_path):
     world = _worlds(tmp_path)["field"]
     result = _run("--debug", "demo", "--goal-driven", "--planner", "--world", str(world), cwd=tmp_path)
     assert result.returncode != 0 and "Traceback" in result.stderr
+
+
+def test_soak_out_of_range_is_one_line_and_writes_nothing(tmp_path):
+    result = _run("soak", "--hours", "-1", "--out", "soak", cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == ["sinav soak: command line: hours must be > 0, got -1.0"]
+    assert list(tmp_path.iterdir()) == []

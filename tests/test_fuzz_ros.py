@@ -83,9 +83,12 @@ def corpus() -> list[tuple[str, object]]:
             setattr(msg, name, v)
         return msg
 
-    def odometry(x: float = 0.0, q: tuple[float, ...] = (0, 0, 0, 1), twist: float = 0.0) -> Odometry:
+    def odometry(x: float = 0.0, q: tuple[float, ...] = (0, 0, 0, 1), twist: float = 0.0,
+                 stamp: genpy.Time | None = None) -> Odometry:
         msg = Odometry()
         msg.header.frame_id = "odom"
+        if stamp is not None:
+            msg.header.stamp = stamp
         msg.pose.pose.position.x = x
         o = msg.pose.pose.orientation
         o.x, o.y, o.z, o.w = q
@@ -93,9 +96,11 @@ def corpus() -> list[tuple[str, object]]:
         return msg
 
     def grid(width: int, height: int, length: int | None = None, resolution: float = 0.025,
-             origin: float = 0.0, value: int = 0) -> OccupancyGrid:
+             origin: float = 0.0, value: int = 0, stamp: genpy.Time | None = None) -> OccupancyGrid:
         msg = OccupancyGrid()
         msg.header.frame_id = "odom"
+        if stamp is not None:
+            msg.header.stamp = stamp
         msg.info.width, msg.info.height, msg.info.resolution = width, height, resolution
         msg.info.origin.position.x = msg.info.origin.position.y = origin
         msg.info.origin.orientation.w = 1.0
@@ -116,10 +121,12 @@ def corpus() -> list[tuple[str, object]]:
         return msg
 
     odom_corpus = [odometry(x=nan), odometry(q=(0, 0, 0, 0)), odometry(q=(0, 0, 1, 1)), odometry(twist=inf),
-                   odometry(x=1e9), odometry(q=(nan, 0, 0, 1))]
+                   odometry(x=1e9), odometry(q=(nan, 0, 0, 1)), odometry(stamp=genpy.Time(2_000_000_000)),
+                   odometry(stamp=genpy.Time(0, 1))]
     grids = [grid(0, 0), grid(10, 10), grid(10, 10, length=50), grid(11, 11), grid(10, 20), grid(160, 160, length=0),
              grid(160, 160, resolution=nan), grid(160, 160, resolution=0.0), grid(160, 160, origin=inf),
-             grid(160, 160, origin=1e9), grid(160, 160, value=127), grid(160, 160, value=-100)]
+             grid(160, 160, origin=1e9), grid(160, 160, value=127), grid(160, 160, value=-100),
+             grid(160, 160, stamp=genpy.Time(2_000_000_000)), grid(160, 160, stamp=genpy.Time(0, 1))]
     goals = [pose(x=nan), pose(q=(0, 0, 0, 0)), pose(q=(0, 0, 2, 0)), pose(frame=""), pose(frame="nowhere"),
              pose(x=1e9)]
     return [
@@ -174,6 +181,8 @@ def test_malformed_messages_on_every_input_leave_every_node_alive_and_its_output
     assert "dropped /scan content" in dropped["/local_costmap"], dropped      # no transform: wrong frame, old stamp
     assert "dropped /move_base/local_costmap/costmap len(data)" in dropped["/move_base"], dropped
     assert "dropped /mobile_base_controller/odom pose.pose.position.x" in dropped["/move_base"], dropped
+    assert "dropped /mobile_base_controller/odom header.stamp" in dropped["/move_base"], dropped   # old, future
+    assert "dropped /move_base/local_costmap/costmap header.stamp" in dropped["/preprocessing"], dropped
     assert "dropped /sinav/goal header.frame_id" in dropped["/preprocessing"], dropped
     assert "dropped /sinav/user_command content" in dropped["/shared_intelligence"], dropped
     assert "dropped /sinav/ground_truth pose.pose.orientation" in dropped["/simulated_user"], dropped

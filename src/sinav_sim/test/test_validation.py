@@ -10,8 +10,8 @@ from nav_msgs.msg import OccupancyGrid, Odometry
 from sensor_msgs.msg import LaserScan, Range
 
 from sinav_sim.robot import LaserParams
-from sinav_sim.validation import (InvalidMessage, check_grid, check_odometry, check_range, check_scan, check_twist,
-                                  goal_pose, normalised_quaternion, scan_beams)
+from sinav_sim.validation import (InvalidMessage, check_grid, check_odometry, check_range, check_scan, check_stamp,
+                                  check_twist, goal_pose, normalised_quaternion, scan_beams)
 
 
 def scan(beams: int | None = None, **fields) -> LaserScan:
@@ -141,3 +141,17 @@ def test_an_invalid_goal_names_the_field_and_echoes_the_goal_as_received(msg, fi
         goal_pose(msg)
     assert error.value.field == field
     assert f"goal as received: frame '{msg.header.frame_id}', position ({msg.pose.position.x:g}, 2, 0)" in str(error.value)
+
+
+@pytest.mark.parametrize("stamp_s, now_s, field_text", [(20.0, 10.0, "ahead"), (1.0, 10.0, "older"),
+                                                        (1e9, 30.0, "ahead")])
+def test_a_stamp_too_far_from_the_clock_is_invalid(stamp_s, now_s, field_text):
+    with pytest.raises(InvalidMessage, match=field_text) as error:
+        check_stamp(int(stamp_s * 1e9), int(now_s * 1e9))
+    assert error.value.field == "header.stamp"
+
+
+@pytest.mark.parametrize("stamp_ns, now_ns", [(0, 10**10), (5 * 10**9, 0), (9_500_000_000, 10**10),
+                                              (10_900_000_000, 10**10), (10**10 - 4_900_000_000, 10**10)])
+def test_zero_stamps_unknown_clocks_and_stamps_within_the_limits_pass(stamp_ns, now_ns):
+    check_stamp(stamp_ns, now_ns)

@@ -14,8 +14,13 @@ inventing another formula.
 
 from __future__ import annotations
 
+import numpy as np
+
 __all__ = ["SELECTION_SEED_BASE", "episode_seed", "held_out_seed", "nav_benchmark_seed", "pilot_map_seed",
-           "selection_seed", "trial_seed"]
+           "selection_seed", "soak_seed", "trial_seed"]
+
+#: SeedSequence stream numbers of the streams derived that way (one per stream).
+_SOAK_STREAM = 1
 
 #: First reset seed of the selection episodes: training episode seeds stay below it for any
 #: ``--seed`` under ~1000, so training never sees an evaluation episode.
@@ -55,3 +60,8 @@ def pilot_map_seed(seed: int, world_index: int, index: int) -> int:
     """Reset seed of the ``index``-th costmap in the ``world_index``-th world of the clustering
     pilot dataset (``sinav bench clusters --make-dataset``)."""
     return seed * 1000 + world_index * 10 + index
+
+
+def soak_seed(seed: int, episode: int) -> int:
+    """Reset seed of episode ``episode`` of ``sinav soak --seed``."""
+    return int(np.random.SeedSequence([seed, _SOAK_STREAM, episode]).generate_state(1)[0])

@@ -12,13 +12,20 @@ from __future__ import annotations
 import math
 from typing import Any
 
-__all__ = ["QUATERNION_TOLERANCE", "InvalidMessage", "check_grid", "check_odometry", "check_pose", "check_range",
-           "check_scan", "check_twist", "describe_goal", "goal_pose", "normalised_quaternion", "scan_beams"]
+__all__ = ["QUATERNION_TOLERANCE", "STAMP_MAX_AGE", "STAMP_MAX_AHEAD", "InvalidMessage", "check_grid", "check_odometry", "check_pose", "check_range",
+           "check_scan", "check_stamp", "check_twist", "describe_goal", "goal_pose", "normalised_quaternion", "scan_beams"]
 
 #: How far a quaternion's norm may be from 1 and still be taken (then normalised): float32
 #: round-trips and hand-typed yaws ("z: 0.7071, w: 0.7071") are within it, a zero or an unscaled
 #: quaternion is not.
 QUATERNION_TOLERANCE = 0.01
+
+#: How far behind the receiver's clock a message's stamp may be [s]: older data describes a world
+#: that has moved on (tf2's default buffer keeps 10 s; odometry is stale after move_base's 1 s).
+STAMP_MAX_AGE = 5.0
+#: How far ahead of the receiver's clock a stamp may be [s]: more is another clock (wall time
+#: into a simulation, a bag played without --clock) or data from before a backward time jump.
+STAMP_MAX_AHEAD = 1.0
 
 
 class InvalidMessage(ValueError):
@@ -52,6 +59,22 @@ def normalised_quaternion(q: Any, field: str = "orientation",
     if abs(norm - 1.0) > tolerance:
         raise InvalidMessage(field, values, f"quaternion norm {norm:.4g} is not 1 (within {tolerance})")
     return tuple(v / norm for v in values)
+
+
+def check_stamp(stamp_ns: int, now_ns: int, max_age: float = STAMP_MAX_AGE,
+                max_ahead: float = STAMP_MAX_AHEAD) -> None:
+    """A header stamp against the receiver's clock (integer nanoseconds). A zero stamp means "the
+    latest" (ROS convention, e.g. hand-sent goals) and a zero clock means none has been received
+    yet (sim time before the first /clock): neither can be judged, both pass."""
+    if stamp_ns == 0 or now_ns == 0:
+        return
+    offset = (stamp_ns - now_ns) / 1e9
+    if offset > max_ahead:
+        raise InvalidMessage("header.stamp", stamp_ns / 1e9,
+                             f"{offset:.3f} s ahead of now ({now_ns / 1e9:.3f} s); at most {max_ahead} s")
+    if -offset > max_age:
+        raise InvalidMessage("header.stamp", stamp_ns / 1e9,
+                             f"{-offset:.3f} s older than now ({now_ns / 1e9:.3f} s); at most {max_age} s")
 
 
 def check_pose(pose: Any, field: str = "pose") -> None:

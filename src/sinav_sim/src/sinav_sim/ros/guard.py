@@ -2,8 +2,8 @@
 
 One :class:`Guard` per node:
 
-* :meth:`Guard.subscribe` checks each message (``sinav_sim.validation``) before the callback sees
-  it; an invalid message is dropped with a throttled warning naming topic, field and value, and
+* :meth:`Guard.subscribe` checks each message (``sinav_sim.validation``: its header stamp against
+  the node's clock, then its content) before the callback sees it; an invalid message is dropped with a throttled warning naming topic, field and value, and
   counted. A ValueError the callback itself raises is a drop too (the library's typed errors say
   what was wrong with the input).
 * No exception ends a callback, a timer thread or an action callback: :meth:`Guard.call` logs it
@@ -30,7 +30,7 @@ from typing import Any
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from sinav_sim.validation import InvalidMessage
+from sinav_sim.validation import STAMP_MAX_AGE, STAMP_MAX_AHEAD, InvalidMessage, check_stamp
 
 __all__ = ["Guard"]
 
@@ -59,13 +59,18 @@ class Guard:
     # --- messages --------------------------------------------------------------------------------------
 
     def subscribe(self, topic: str, msg_type: type, callback: Callable[[Any], None],
-                  check: Callable[[Any], None] | None = None, queue_size: int = 1) -> rospy.Subscriber:
-        """rospy.Subscriber whose callback only sees messages that pass ``check``; nothing it
-        raises ends the subscription."""
+                  check: Callable[[Any], None] | None = None, queue_size: int = 1,
+                  max_age: float = STAMP_MAX_AGE, max_ahead: float = STAMP_MAX_AHEAD) -> rospy.Subscriber:
+        """rospy.Subscriber whose callback only sees messages stamped within ``max_age`` behind and
+        ``max_ahead`` ahead of the node's clock (if they have a header) that pass ``check``; nothing
+        it raises ends the subscription."""
         def guarded(msg: Any) -> None:
             self.call(topic, _checked, msg)
 
         def _checked(msg: Any) -> None:
+            header = getattr(msg, "header", None)
+            if header is not None:
+                check_stamp(header.stamp.to_nsec(), rospy.Time.now().to_nsec(), max_age, max_ahead)
             if check is not None:
                 check(msg)
             callback(msg)
