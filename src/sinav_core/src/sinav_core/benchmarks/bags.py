@@ -53,7 +53,7 @@ def bench_bags(bags: list[str] | None = None, episodes: int = 20, config_name: s
     agent = DDPG(config, seed=seed)
     agent.set_state_normalization(transitions.states.mean(0), transitions.states.std(0) + 1e-3)
     buffer = buffer_of(transitions, seed)
-    updates_per_s = updates_per_second(agent, buffer, config.batch_size, updates)
+    updates_per_s = updates_per_second({"td3bc": agent}, buffer, config.batch_size, updates)["td3bc"]
     return {"bags": len(files), "bags_used": len(report.used), "mb": round(size / 1e6, 1),
             "transitions": len(transitions), "read_mb_per_s": round(size / best / 1e6, 1),
             "read_mb_per_s_median": round(size / float(np.median(times)) / 1e6, 1),

@@ -61,18 +61,33 @@ class Cluster:
     distance: float           # robot -> closest point [m]
 
 
+def _pairwise(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.hypot(a[:, None, 0] - b[None, :, 0], a[:, None, 1] - b[None, :, 1])
+
+
+def _single_linkage(points: np.ndarray, distance: float) -> np.ndarray:
+    """Single-linkage clusters cut at ``distance``: the connected components of the graph joining
+    points closer than it (AgglomerativeClustering(linkage="single", distance_threshold=distance)'s
+    partition, without building the tree)."""
+    from scipy.sparse.csgraph import connected_components
+
+    return connected_components(_pairwise(points, points) < distance, directed=False)[1]
+
+
 def _labels(points: np.ndarray, params: ClusterParams) -> np.ndarray:
-    from sklearn.cluster import DBSCAN, AgglomerativeClustering, Birch, MeanShift
+    from sklearn.cluster import DBSCAN, Birch, MeanShift
 
     if len(points) == 1:
         return np.zeros(1, dtype=int)
     if params.algorithm == "birch":
-        birch = Birch(threshold=params.birch_threshold, n_clusters=None).fit(points)
-        centres = birch.subcluster_centers_
+        # Birch's own labels are each point's nearest subcluster centre; its pairwise-argmin
+        # machinery costs more than the clustering itself on these few points (threads and
+        # checks), so they are taken here, with the same nearest-centre rule.
+        centres = Birch(threshold=params.birch_threshold, n_clusters=None, compute_labels=False).fit(points) \
+            .subcluster_centers_
         if len(centres) == 1:
             return np.zeros(len(points), dtype=int)
-        merge = AgglomerativeClustering(n_clusters=None, distance_threshold=params.merge_distance, linkage="single")
-        return merge.fit_predict(centres)[birch.labels_]
+        return _single_linkage(centres, params.merge_distance)[np.argmin(_pairwise(points, centres), axis=1)]
     if params.algorithm == "dbscan":
         labels = DBSCAN(eps=params.dbscan_eps, min_samples=params.dbscan_min_samples).fit_predict(points)
         # Noise points (-1) are still obstacles: each becomes its own cluster.
