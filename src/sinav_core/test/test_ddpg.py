@@ -247,6 +247,31 @@ def test_same_seed_same_training_and_resume_matches(tmp_path):
     assert len(_rows(straight / "evaluations.csv")) == 4
 
 
+def test_background_evaluations_equal_inline_ones_and_pending_ones_survive_a_resume(tmp_path):
+    from sinav_core.ddpg.train import load_checkpoint, save_checkpoint
+
+    def run(out, episodes, background, resume=False):
+        train(TINY, TrainArgs(out=out, seed=3, episodes=episodes, resume=resume, eval_every=1, eval_episodes=2,
+                              tensorboard=False, progress=False, background_eval=background))
+
+    inline, background, resumed = tmp_path / "inline", tmp_path / "background", tmp_path / "resumed"
+    run(inline, 3, background=False)
+    run(background, 3, background=True)
+    assert _rows(background / "evaluations.csv") == _rows(inline / "evaluations.csv")
+    assert _rows(background / "episodes.csv") == _rows(inline / "episodes.csv")
+    # A checkpoint taken while the evaluation after episode 2 was still out: the resumed run does it.
+    run(resumed, 2, background=True)
+    agent, buffer = DDPG(TINY), ReplayBuffer(TINY.buffer_size, TINY.state_size, 2)
+    episode, best, _ = load_checkpoint(resumed / "checkpoint.pt", agent, buffer)
+    actor = torch.load(resumed / "actors" / "episode_00002.pt", weights_only=False)["actor"]
+    rows = (resumed / "evaluations.csv").read_text().splitlines()
+    (resumed / "evaluations.csv").write_text("\n".join(rows[:-1]) + "\n")
+    save_checkpoint(resumed / "checkpoint.pt", agent, buffer, episode, best, pending=[(2, actor)])
+    run(resumed, 3, background=True, resume=True)
+    assert _rows(resumed / "evaluations.csv") == _rows(inline / "evaluations.csv")
+    assert load_checkpoint(resumed / "checkpoint.pt", agent, buffer)[2] == []
+
+
 @pytest.mark.slow
 def test_bench_ddpg_and_training_cli(tmp_path, capsys):
     import json

@@ -1,13 +1,18 @@
 """Training entry point (CleanRL style: read it top to bottom).
 
 Per episode: reset the environment with a seed derived from (seed, episode) — so a resumed run sees
-the same episodes — act with exploration noise, store transitions, update once per step after the
-warm-up. Logs one CSV row and TensorBoard scalars per episode; checkpoints (networks, optimizers,
+the same episodes — act with exploration noise, store transitions, and after the warm-up make
+``updates_per_step`` gradient updates per step. The updates of a step run in a learner thread
+while the environment executes the step's action (:class:`_Learner`): they sample the transitions
+stored before that step, so the result does not depend on which of the two finishes first (it is
+the same for the same seed), and a step costs the longer of the two instead of their sum (torch
+releases the GIL in its kernels; the learner gets one core, the environment the other). Logs one CSV row and TensorBoard scalars per episode; checkpoints (networks, optimizers,
 noise, replay buffer, counters, RNG) are written atomically every ``checkpoint_every`` episodes, at
 the end, and on Ctrl-C; ``resume`` continues from the checkpoint in ``out``.
 
 Every ``eval_every`` episodes the policy runs ``eval_episodes`` noise-free episodes (always the same
-ones, in a separate environment so training is unaffected); the best actor so far is kept in
+ones, in a separate environment so training is unaffected; by default in a worker process while
+training goes on, sinav_core.ddpg.evaluator); the best actor so far is kept in
 ``best_actor.pt`` — DDPG's returns oscillate, and the last actor is rarely the best one — and
 every evaluated actor in ``actors/episode_NNNNN.pt`` (policy files, like best_actor.pt), so a larger
 held-out evaluation can pick among them afterwards (`sinav eval-policy`).
@@ -38,8 +43,9 @@ from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.buffer import ReplayBuffer
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
+from sinav_core.ddpg.evaluator import BackgroundEvaluator, Evaluator, InlineEvaluator
 from sinav_core.ddpg.policy import atomic_save, save_policy
-from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, run_episodes
+from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env
 from sinav_sim.seeding import episode_seed
 
 __all__ = ["TrainArgs", "CSV_FIELDS", "EVAL_FIELDS", "train", "save_checkpoint", "load_checkpoint"]
@@ -64,20 +70,54 @@ class TrainArgs:
     progress: bool = True
     bag_dir: Path | None = None    # record every episode as DIR/episode_NNNNN.bag (never overwritten)
     bag_bz2: bool = False          # BZ2-compress those bags
+    background_eval: bool = True   # evaluations in a worker process (fast mode) while training goes on
 
 
 def save_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer, episode: int,
-                    best: dict | None = None) -> None:
-    atomic_save({"agent": agent.state_dict(), "buffer": buffer.state_dict(), "episode": episode, "best": best},
-                 path)
+                    best: dict | None = None, pending: list[tuple[int, dict]] | None = None) -> None:
+    """``pending``: (episode, actor) snapshots whose evaluation has not come back yet."""
+    atomic_save({"agent": agent.state_dict(), "buffer": buffer.state_dict(), "episode": episode, "best": best,
+                 "pending_evaluations": pending or []}, path)
 
 
-def load_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer) -> tuple[int, dict | None]:
-    """(episode, best evaluation so far) and the agent and buffer restored."""
+def load_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer) -> tuple[int, dict | None, list[tuple[int, dict]]]:
+    """(episode, best evaluation so far, snapshots still to evaluate) and the agent and buffer restored."""
     state = torch.load(path, weights_only=False)
     agent.load_state_dict(state["agent"])
     buffer.load_state_dict(state["buffer"])
-    return int(state["episode"]), state.get("best")
+    return int(state["episode"]), state.get("best"), state.get("pending_evaluations", [])
+
+
+class _Learner:
+    """A step's gradient updates in a thread, on the transitions stored before the step."""
+
+    def __init__(self, agent: DDPG, buffer: ReplayBuffer, config: AgentConfig) -> None:
+        self.agent, self.buffer, self.config = agent, buffer, config
+        self.losses: list = []
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+
+    def start(self) -> None:
+        config = self.config
+        if len(self.buffer) >= max(config.warmup_steps, config.batch_size):
+            self._thread = threading.Thread(target=self._run, name="learner", daemon=True)
+            self._thread.start()
+
+    def _run(self) -> None:
+        try:
+            for _ in range(self.config.updates_per_step):
+                self.losses.append(self.agent.update(self.buffer.sample(self.config.batch_size)))
+        except BaseException as exc:   # noqa: BLE001 - re-raised in the training thread by join()
+            self._error = exc
+
+    def join(self) -> None:
+        """Wait for the updates; an error in them is raised here."""
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
 
 
 @contextlib.contextmanager
@@ -126,18 +166,24 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
     (out / "config.yaml").write_text(yaml.safe_dump({k: list(v) if isinstance(v, tuple) else v
                                                      for k, v in asdict(config).items()}))
     env = env or SubgoalEnv(config, seed=args.seed)
+    torch.set_num_threads(1)     # the learner's core; the environment and the evaluations have the other
     agent = DDPG(config, seed=args.seed)
     buffer = ReplayBuffer(config.buffer_size, config.state_size, 2, seed=args.seed)
-    if args.eval_every > 0 and eval_env is None:
-        eval_env = evaluation_env(config, seed=args.seed + 1)
-    elif args.eval_every <= 0:
-        eval_env = None
     checkpoint = out / "checkpoint.pt"
     csv_path, eval_path = out / "episodes.csv", out / "evaluations.csv"
-    start, best = 0, None
+    start, best, pending = 0, None, []
     if args.resume and checkpoint.is_file():
-        start, best = load_checkpoint(checkpoint, agent, buffer)
+        start, best, pending = load_checkpoint(checkpoint, agent, buffer)
         log.info("resumed %s at episode %d", checkpoint, start)
+    evaluator: Evaluator | None = None
+    if args.eval_every > 0:
+        if eval_env is None and args.background_eval:
+            evaluator = BackgroundEvaluator(config, args.eval_episodes, seed=args.seed + 1)
+        else:
+            evaluator = InlineEvaluator(config, eval_env or evaluation_env(config, seed=args.seed + 1),
+                                        args.eval_episodes, seed=args.seed + 1)
+        for snapshot in pending:
+            evaluator.submit(*snapshot)
     bags = None
     if args.bag_dir is not None:
         # Before any episode runs: none of this run's bags may exist yet.
@@ -145,13 +191,31 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
         bags = EpisodeBags(Path(args.bag_dir), args.bag_bz2)
     # Rows logged after the checkpoint are dropped: the resumed run logs them again.
     _truncate_csv(csv_path, CSV_FIELDS, start)
-    _truncate_csv(eval_path, EVAL_FIELDS, start + 1)
+    _truncate_csv(eval_path, EVAL_FIELDS, min([start + 1, *(episode for episode, _ in pending)]))
     writer_tb = None
     if args.tensorboard:
         from torch.utils.tensorboard import SummaryWriter
 
         writer_tb = SummaryWriter(str(out / "tensorboard"))
 
+    def record_evaluations(wait: bool = False) -> None:
+        """Log the evaluations that came back, keep each actor and the best one."""
+        nonlocal best
+        for evaluated, actor, stats in evaluator.results(wait) if evaluator is not None else []:
+            _append_csv(eval_path, EVAL_FIELDS, {"episode": evaluated, **stats.as_dict()})
+            if writer_tb is not None:
+                writer_tb.add_scalar("eval/goal_rate", stats.goal_rate, evaluated)
+                writer_tb.add_scalar("eval/collision_free_rate", stats.collision_free_rate, evaluated)
+            save_policy(out / "actors" / f"episode_{evaluated:05d}.pt", actor, config, evaluated, stats.as_dict())
+            if best is None or stats.score > tuple(best["score"]):
+                best = {"episode": evaluated, "score": list(stats.score), "stats": stats.as_dict()}
+                save_policy(out / "best_actor.pt", actor, config, evaluated, stats.as_dict())
+                log.info("episode %d: new best policy %s", evaluated, stats.as_dict())
+
+    def checkpoint_at(episode: int) -> None:
+        save_checkpoint(checkpoint, agent, buffer, episode, best, evaluator.pending() if evaluator else None)
+
+    learner = _Learner(agent, buffer, config)
     episode = start
     bar = tqdm(range(start, episodes), desc=config.name, unit="ep", disable=not args.progress, initial=start,
                total=episodes)
@@ -163,15 +227,15 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
                 with maybe_recording(bags, env, episode):
                     state, _ = env.reset(seed=episode_seed(args.seed, episode), options={"episode": episode})
                     agent.noise.reset()
-                    total, qs, losses, done = 0.0, [], [], False
+                    total, qs, done = 0.0, [], False
+                    learner.losses = losses = []
                     while not done:
                         action = agent.act(state, explore=True)
                         qs.append(agent.q_value(state, action))
+                        learner.start()
                         next_state, reward, terminated, truncated, info = env.step(action)
+                        learner.join()
                         buffer.add(state, action, reward, next_state, terminated)
-                        if len(buffer) >= max(config.warmup_steps, config.batch_size):
-                            for _ in range(config.updates_per_step):
-                                losses.append(agent.update(buffer.sample(config.batch_size)))
                         state, total, done = next_state, total + reward, terminated or truncated
                     agent.noise.end_episode()
                 row = {"episode": episode, "reward": round(total, 4), "mean_q": round(float(np.mean(qs)), 4),
@@ -191,28 +255,23 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
                 collisions.append(row["collision"])
                 bar.set_postfix(reward=f"{total:.1f}", goal=f"{np.mean(goals[-40:]):.2f}",
                                 collision=f"{np.mean(collisions[-40:]):.2f}")
-                if eval_env is not None and (episode + 1) % args.eval_every == 0:
-                    stats = run_episodes(agent, eval_env, args.eval_episodes)
-                    _append_csv(eval_path, EVAL_FIELDS, {"episode": episode + 1, **stats.as_dict()})
-                    if writer_tb is not None:
-                        writer_tb.add_scalar("eval/goal_rate", stats.goal_rate, episode + 1)
-                        writer_tb.add_scalar("eval/collision_free_rate", stats.collision_free_rate, episode + 1)
-                    actor = agent.actor.state_dict()
-                    save_policy(out / "actors" / f"episode_{episode + 1:05d}.pt", actor, config, episode + 1,
-                                stats.as_dict())
-                    if best is None or stats.score > tuple(best["score"]):
-                        best = {"episode": episode + 1, "score": list(stats.score), "stats": stats.as_dict()}
-                        save_policy(out / "best_actor.pt", actor, config, episode + 1, stats.as_dict())
-                        log.info("episode %d: new best policy %s", episode + 1, stats.as_dict())
+                if evaluator is not None and (episode + 1) % args.eval_every == 0:
+                    evaluator.submit(episode + 1, agent.actor.state_dict())
+                record_evaluations()
                 if (episode + 1) % args.checkpoint_every == 0:
-                    save_checkpoint(checkpoint, agent, buffer, episode + 1, best)
-            save_checkpoint(checkpoint, agent, buffer, episodes, best)
+                    checkpoint_at(episode + 1)
+            record_evaluations(wait=True)
+            checkpoint_at(episodes)
         except KeyboardInterrupt:
             # The episode in progress is dropped; everything before it is kept.
-            save_checkpoint(checkpoint, agent, buffer, episode, best)
+            learner.join()
+            record_evaluations()
+            checkpoint_at(episode)
             log.warning("interrupted: checkpoint at episode %d saved to %s (resume with --resume)", episode, checkpoint)
             raise
         finally:
+            if evaluator is not None:
+                evaluator.close()
             if writer_tb is not None:
                 writer_tb.close()
     return checkpoint
