@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sinav_core.costmap import INSCRIBED, LETHAL
+from sinav_core.costgrid import INSCRIBED, LETHAL
 from sinav_core.planner import GridGraph, Plan
 
 RESOLUTION = 0.1

@@ -8,45 +8,41 @@ import math
 import numpy as np
 import pytest
 
-from sinav_core.costmap import FREE, INSCRIBED, LETHAL, UNKNOWN, Costmap, CostmapParams
+from sinav_core.costgrid import FREE, INSCRIBED, LETHAL, UNKNOWN, CostGrid
 from sinav_core.planner import GridGraph, NavParams, Plan
 from sinav_core.planner.local_controller import (
     DwaController, admissible, arc_ends, dynamic_window, generate_arcs, go_to_point, goal_distance_cost,
-    lookahead_cost, lookup_costs, obstacle_cost, plan_heading_error, potential_cost, rotate_in_place,
-    segment_free, select_best)
+    lookahead_cost, obstacle_cost, plan_heading_error, potential_cost, rotate_in_place, segment_free,
+    select_best)
 
 PARAMS = NavParams()
 RESOLUTION = 0.05
 
 
-def free_costmap(width_m: float = 2.0) -> Costmap:
-    """A window over [0, width_m]^2 (origin cell (0, 0)) with every cell free."""
-    costmap = Costmap(CostmapParams(width_m=width_m, resolution=RESOLUTION))
-    costmap.costs[:] = FREE
-    return costmap
+def costmap(*boxes: tuple[float, float, float, float, int], width_m: float = 2.0) -> CostGrid:
+    """A window over [0, width_m]^2, free but for the cells whose centres lie in a box
+    (x0, x1, y0, y1, cost) [m] (world), which get its cost (later boxes over earlier ones)."""
+    n = int(round(width_m / RESOLUTION))
+    costs = np.full((n, n), FREE, dtype=np.uint8)
+    centres = (np.arange(n) + 0.5) * RESOLUTION
+    for x0, x1, y0, y1, cost in boxes:
+        costs[np.ix_((centres >= y0) & (centres < y1), (centres >= x0) & (centres < x1))] = cost
+    return CostGrid(costs, RESOLUTION, (0.0, 0.0))
 
 
-def set_cost(costmap: Costmap, x0: float, x1: float, y0: float, y1: float, cost: int) -> None:
-    """Give the cells whose centres lie in [x0, x1) x [y0, y1) (world) ``cost``."""
-    centres = (np.arange(costmap.size) + 0.5) * RESOLUTION
-    cols = (centres >= x0) & (centres < x1)
-    rows = (centres >= y0) & (centres < y1)
-    costmap.costs[np.ix_(rows, cols)] = cost
-
-
-def free_plan(costmap: Costmap, goal: tuple[float, float], start: tuple[float, float] = (0.3, 1.0)) -> Plan:
-    graph = GridGraph(costmap.size, RESOLUTION)
-    start_cell = tuple(int(v) for v in costmap.world_to_cell(*start))
-    goal_cell = tuple(int(v) for v in costmap.world_to_cell(*goal))
-    plan = graph.plan(costmap.costs.astype(np.int32), start_cell, goal_cell, costmap.origin)
+def free_plan(grid: CostGrid, goal: tuple[float, float], start: tuple[float, float] = (0.3, 1.0)) -> Plan:
+    graph = GridGraph(grid.shape[0], RESOLUTION)
+    start_cell = tuple(int(v) for v in grid.world_to_cell(*start))
+    goal_cell = tuple(int(v) for v in grid.world_to_cell(*goal))
+    plan = graph.plan(grid.costs.astype(np.int32), start_cell, goal_cell, grid.origin)
     assert plan is not None
     return plan
 
 
-def arcs_and_costs(costmap: Costmap, robot, v, w, limit: int = INSCRIBED - 1):
+def arcs_and_costs(grid: CostGrid, robot, v, w, limit: int = INSCRIBED - 1):
     arcs = generate_arcs(robot, np.asarray(v, dtype=float), np.asarray(w, dtype=float), PARAMS.sim_time,
                          PARAMS.sim_step)
-    costs = lookup_costs(costmap, arcs.x, arcs.y)
+    costs = grid.costs_at(arcs.x, arcs.y)
     costs[costs == UNKNOWN] = 0
     safe_steps, valid = admissible(costs, arcs.v, limit, PARAMS)
     return arcs, costs, safe_steps, valid
@@ -83,10 +79,9 @@ def test_generate_arcs_straight_and_circular():
 # --- admissibility ---------------------------------------------------------------------------------
 
 
-def test_lookup_costs_outside_the_window_is_unknown():
-    costmap = free_costmap()
-    set_cost(costmap, 1.0, 1.05, 1.0, 1.05, 77)
-    np.testing.assert_array_equal(lookup_costs(costmap, np.array([1.02, -0.1, 5.0]), np.array([1.02, 1.0, 1.0])),
+def test_costs_at_outside_the_window_are_unknown():
+    grid = costmap((1.0, 1.05, 1.0, 1.05, 77))
+    np.testing.assert_array_equal(grid.costs_at(np.array([1.02, -0.1, 5.0]), np.array([1.02, 1.0, 1.0])),
                                   [77, UNKNOWN, UNKNOWN])
 
 
@@ -114,23 +109,20 @@ def test_arc_ends_is_the_last_counted_step():
 
 
 def test_obstacle_critic_rejects_an_arc_into_lethal_cost():
-    costmap = free_costmap()
-    set_cost(costmap, 0.6, 0.7, 0.0, 2.0, LETHAL)        # a wall across x = 0.6 .. 0.7
+    grid = costmap((0.6, 0.7, 0.0, 2.0, LETHAL))         # a wall across x = 0.6 .. 0.7
     robot = (0.25, 1.0, 0.0)
-    arcs, costs, safe_steps, valid = arcs_and_costs(costmap, robot, [0.5, 0.5], [0.0, 1.5])
+    arcs, costs, safe_steps, valid = arcs_and_costs(grid, robot, [0.5, 0.5], [0.0, 1.5])
     cost = obstacle_cost(costs, safe_steps, valid, PARAMS.occdist_scale)
     assert cost[0] == np.inf                             # straight into the wall, too fast to stop
     assert np.isfinite(cost[1])                          # turning away from it
 
 
 def test_obstacle_critic_scores_an_arc_nearer_an_obstacle_higher():
-    costmap = free_costmap()
-    set_cost(costmap, 0.0, 2.0, 1.8, 2.0, LETHAL)        # a wall along the top, its inflation below it
-    set_cost(costmap, 0.0, 2.0, 1.5, 1.8, 200)
-    set_cost(costmap, 0.0, 2.0, 1.1, 1.5, 20)
+    grid = costmap((0.0, 2.0, 1.8, 2.0, LETHAL),          # a wall along the top, its inflation below it
+                   (0.0, 2.0, 1.5, 1.8, 200), (0.0, 2.0, 1.1, 1.5, 20))
     costs_by_lane = []
     for y in (1.6, 1.2):                                 # two parallel lanes, 0.2 and 0.6 m from the wall
-        _, costs, safe_steps, valid = arcs_and_costs(costmap, (0.2, y, 0.0), [0.3], [0.0])
+        _, costs, safe_steps, valid = arcs_and_costs(grid, (0.2, y, 0.0), [0.3], [0.0])
         costs_by_lane.append(obstacle_cost(costs, safe_steps, valid, PARAMS.occdist_scale)[0])
     near, far = costs_by_lane
     assert near > far
@@ -145,10 +137,10 @@ def test_obstacle_critic_ignores_cost_beyond_the_counted_steps():
 
 
 def test_potential_critic_prefers_the_arc_ending_nearer_the_goal():
-    costmap = free_costmap()
-    plan = free_plan(costmap, goal=(1.7, 1.0))
+    grid = costmap()
+    plan = free_plan(grid, goal=(1.7, 1.0))
     robot = (0.3, 1.0, 0.0)
-    arcs, _, safe_steps, _ = arcs_and_costs(costmap, robot, [0.4, 0.4, 0.1], [0.0, 1.0, 0.0])
+    arcs, _, safe_steps, _ = arcs_and_costs(grid, robot, [0.4, 0.4, 0.1], [0.0, 1.0, 0.0])
     end_x, end_y, _ = arc_ends(arcs, safe_steps)
     cost = potential_cost(plan, end_x, end_y)
     assert cost[0] < cost[1] and cost[0] < cost[2]       # straight and fast gets closest
@@ -161,8 +153,7 @@ def test_goal_distance_critic_is_half_the_distance_to_the_goal():
 
 
 def test_lookahead_critic_prefers_facing_down_the_gradient():
-    costmap = free_costmap()
-    plan = free_plan(costmap, goal=(1.7, 1.0))
+    plan = free_plan(costmap(), goal=(1.7, 1.0))
     end = np.array([1.0, 1.0])
     cost = lookahead_cost(plan, end, np.array([1.0, 1.0]), np.array([0.0, math.pi]), 0.3)
     assert cost[0] < cost[1]
@@ -194,11 +185,9 @@ def test_go_to_point_turns_first_then_drives():
 
 
 def test_segment_free_sees_lethal_but_not_unknown_cost():
-    costmap = free_costmap()
-    set_cost(costmap, 0.9, 1.1, 0.0, 2.0, LETHAL)
-    set_cost(costmap, 0.0, 2.0, 1.6, 2.0, UNKNOWN)
-    assert not segment_free(costmap, (0.3, 1.0), (1.7, 1.0))
-    assert segment_free(costmap, (0.3, 1.7), (0.8, 1.9))
+    grid = costmap((0.9, 1.1, 0.0, 2.0, LETHAL), (0.0, 2.0, 1.6, 2.0, UNKNOWN))
+    assert not segment_free(grid, (0.3, 1.0), (1.7, 1.0))
+    assert segment_free(grid, (0.3, 1.7), (0.8, 1.9))
 
 
 def test_plan_heading_error_looks_ahead_along_the_path():
@@ -212,25 +201,23 @@ def test_plan_heading_error_looks_ahead_along_the_path():
 
 
 def test_dwa_controller_drives_along_the_plan():
-    costmap = free_costmap()
-    plan = free_plan(costmap, goal=(1.7, 1.0))
-    controller = DwaController(costmap, PARAMS)
-    v, w = controller.command(0.0, (0.3, 1.0, 0.0), (0.3, 0.0), plan, (1.7, 1.0), 1.4)
+    grid = costmap()
+    plan = free_plan(grid, goal=(1.7, 1.0))
+    controller = DwaController(PARAMS)
+    v, w = controller.command(grid, 0.0, (0.3, 1.0, 0.0), (0.3, 0.0), plan, (1.7, 1.0), 1.4)
     assert v == pytest.approx(0.3 + PARAMS.acc_lim_x / PARAMS.controller_frequency)
     assert abs(w) < 0.1
     assert controller.stuck_since is None
 
 
 def test_dwa_controller_boxed_in_brakes_and_notes_when():
-    costmap = free_costmap()
-    set_cost(costmap, 0.0, 2.0, 0.0, 2.0, LETHAL)
-    set_cost(costmap, 0.95, 1.05, 0.95, 1.05, FREE)      # only the robot's own cell is free
-    plan = free_plan(free_costmap(), goal=(1.7, 1.0), start=(1.0, 1.0))
-    controller = DwaController(costmap, PARAMS)
-    v, w = controller.command(5.0, (1.0, 1.0, 0.0), (0.3, 0.2), plan, (1.7, 1.0), 0.7)
+    grid = costmap((0.0, 2.0, 0.0, 2.0, LETHAL), (0.95, 1.05, 0.95, 1.05, FREE))   # only the robot's cell is free
+    plan = free_plan(costmap(), goal=(1.7, 1.0), start=(1.0, 1.0))
+    controller = DwaController(PARAMS)
+    v, w = controller.command(grid, 5.0, (1.0, 1.0, 0.0), (0.3, 0.2), plan, (1.7, 1.0), 0.7)
     assert (v, w) == pytest.approx(rotate_in_place(PARAMS, 0.0, (0.3, 0.2)))
     assert controller.stuck_since == 5.0
-    controller.command(6.0, (1.0, 1.0, 0.0), (0.3, 0.2), plan, (1.7, 1.0), 0.7)
+    controller.command(grid, 6.0, (1.0, 1.0, 0.0), (0.3, 0.2), plan, (1.7, 1.0), 0.7)
     assert controller.stuck_since == 5.0                 # still since then
     controller.reset()
     assert controller.stuck_since is None

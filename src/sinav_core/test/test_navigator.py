@@ -8,116 +8,135 @@ import math
 import numpy as np
 import pytest
 
-from sinav_core.costmap import FREE, LETHAL, Costmap, CostmapParams
+from sinav_core.costgrid import FREE, LETHAL, CostGrid
 from sinav_core.planner import NavParams, NavStatus, Navigator
 
 ROBOT = (0.5, 1.0, 0.0)
 GOAL = (1.5, 1.0, 0.0)
 
 
-def navigator(params: NavParams | None = None, lethal: tuple[slice, slice] | None = None) -> Navigator:
-    """A navigator on a free 2 m window over [0, 2]^2 (5 cm cells), ``lethal`` (rows, cols) blocked."""
-    costmap = Costmap(CostmapParams(width_m=2.0, resolution=0.05))
-    costmap.costs[:] = FREE
-    if lethal is not None:
-        costmap.costs[lethal] = LETHAL
-    return Navigator(costmap, params)
+def window(lethal: tuple[slice, slice] | None = None, free: tuple[slice, slice] | None = None) -> CostGrid:
+    """A free 2 m window over [0, 2]^2 (5 cm cells), the (rows, cols) of ``lethal`` blocked, then
+    those of ``free`` free again."""
+    costs = np.full((40, 40), FREE, dtype=np.uint8)
+    for cells, cost in ((lethal, LETHAL), (free, FREE)):
+        if cells is not None:
+            costs[cells] = cost
+    return CostGrid(costs, 0.05, (0.0, 0.0))
+
+
+GRID = window()
 
 
 def test_a_goal_is_planned_and_driven_towards():
-    nav = navigator()
+    nav = Navigator()
     nav.set_goal(*GOAL, now=0.0)
     assert nav.status is NavStatus.ACTIVE
-    nav.replan(0.0, ROBOT)
+    nav.replan(0.0, ROBOT, GRID)
     assert nav.plan is not None
     np.testing.assert_allclose(nav.path_xy[-1], GOAL[:2])
     assert nav.plan.cost_to_go(*ROBOT[:2]) == pytest.approx(1.0, abs=0.1)
-    v, w = nav.control(0.1, ROBOT, (0.3, 0.0))
+    v, w = nav.control(0.1, ROBOT, (0.3, 0.0), GRID)
     assert v > 0.3 and abs(w) < 0.1
 
 
 def test_reaching_the_goal_succeeds_and_stops():
-    nav = navigator()
+    nav = Navigator()
     nav.set_goal(*GOAL, now=0.0)
-    nav.replan(0.0, ROBOT)
-    assert nav.control(5.0, (1.45, 1.0, 0.1), (0.1, 0.0)) == (0.0, 0.0)
+    nav.replan(0.0, ROBOT, GRID)
+    assert nav.control(5.0, (1.45, 1.0, 0.1), (0.1, 0.0), GRID) == (0.0, 0.0)
     assert (nav.status, nav.reason) == (NavStatus.SUCCEEDED, "goal reached")
     assert nav.plan is None
-    assert nav.control(5.1, (1.45, 1.0, 0.1), (0.0, 0.0)) == (0.0, 0.0)
+    assert nav.control(5.1, (1.45, 1.0, 0.1), (0.0, 0.0), GRID) == (0.0, 0.0)
 
 
 def test_at_the_goal_position_it_turns_to_the_goal_yaw():
-    nav = navigator()
+    nav = Navigator()
     nav.set_goal(1.5, 1.0, math.pi / 2, now=0.0)
-    _, w = nav.control(0.0, (1.5, 1.0, 0.0), (0.0, 0.0))
+    _, w = nav.control(0.0, (1.5, 1.0, 0.0), (0.0, 0.0), GRID)
     assert w > 0.0 and nav.status is NavStatus.ACTIVE
 
 
 def test_goal_in_an_obstacle_aborts_after_the_patience():
-    nav = navigator(lethal=(slice(18, 22), slice(28, 32)))        # around (1.5, 1.0)
+    grid = window(lethal=(slice(18, 22), slice(28, 32)))          # around (1.5, 1.0)
+    nav = Navigator()
     nav.set_goal(*GOAL, now=0.0)
-    nav.replan(2.9, ROBOT)
+    nav.replan(2.9, ROBOT, grid)
     assert nav.status is NavStatus.ACTIVE and nav.plan is None
-    nav.replan(3.0, ROBOT)
+    nav.replan(3.0, ROBOT, grid)
     assert nav.status is NavStatus.ABORTED
     assert nav.reason.startswith("goal in an obstacle (cost 254)") and "not reachable" in nav.reason
 
 
 def test_an_enclosed_goal_aborts_for_want_of_a_path():
-    rows, cols = slice(16, 24), slice(26, 34)                     # a ring round (1.5, 1.0)
-    nav = navigator(lethal=(rows, cols))
-    nav.costmap.costs[18:22, 28:32] = FREE
+    grid = window(lethal=(slice(16, 24), slice(26, 34)), free=(slice(18, 22), slice(28, 32)))  # a ring round (1.5, 1.0)
+    nav = Navigator()
     nav.set_goal(*GOAL, now=0.0)
-    nav.replan(1.0, ROBOT)
+    nav.replan(1.0, ROBOT, grid)
     assert nav.status is NavStatus.ACTIVE and nav.plan is None
-    nav.replan(2.5, ROBOT)
+    nav.replan(2.5, ROBOT, grid)
     assert (nav.status, nav.reason) == (NavStatus.ABORTED, "no path to the goal for 2.0 s")
 
 
 def test_standing_still_aborts_for_want_of_progress():
-    nav = navigator()
+    nav = Navigator()
     nav.set_goal(*GOAL, now=0.0)
-    nav.replan(0.0, ROBOT)
-    nav.control(0.0, ROBOT, (0.0, 0.0))
-    nav.control(8.0, ROBOT, (0.0, 0.0))
+    nav.replan(0.0, ROBOT, GRID)
+    nav.control(0.0, ROBOT, (0.0, 0.0), GRID)
+    nav.control(8.0, ROBOT, (0.0, 0.0), GRID)
     assert nav.status is NavStatus.ACTIVE
-    assert nav.control(8.1, ROBOT, (0.0, 0.0)) == (0.0, 0.0)
+    assert nav.control(8.1, ROBOT, (0.0, 0.0), GRID) == (0.0, 0.0)
     assert (nav.status, nav.reason) == (NavStatus.ABORTED, "no progress for 8.0 s (blocked)")
 
 
 def test_goal_timeout_aborts():
-    nav = navigator(NavParams(goal_timeout=5.0))
+    nav = Navigator(NavParams(goal_timeout=5.0))
     nav.set_goal(*GOAL, now=0.0)
-    nav.replan(0.0, ROBOT)
-    nav.control(5.1, ROBOT, (0.0, 0.0))
+    nav.replan(0.0, ROBOT, GRID)
+    nav.control(5.1, ROBOT, (0.0, 0.0), GRID)
     assert (nav.status, nav.reason) == (NavStatus.ABORTED, "timeout: goal not reached in 5.0 s")
 
 
 def test_a_close_goal_with_a_free_line_needs_no_plan():
-    nav = navigator(NavParams(direct_range=0.45))
+    nav = Navigator(NavParams(direct_range=0.45))
     nav.set_goal(0.8, 1.0, 0.0, now=0.0)
-    nav.replan(0.0, ROBOT)
+    nav.replan(0.0, ROBOT, GRID)
     assert nav.plan is None
-    v, _ = nav.control(0.1, ROBOT, (0.2, 0.0))
+    v, _ = nav.control(0.1, ROBOT, (0.2, 0.0), GRID)
     assert v > 0.2                                                # go-to-point, not the turn-in-place fallback
 
 
 def test_facing_away_from_the_plan_turns_in_place_first():
-    nav = navigator()
+    nav = Navigator()
     nav.set_goal(*GOAL, now=0.0)
-    nav.replan(0.0, (0.5, 1.0, math.pi))
-    v, w = nav.control(0.1, (0.5, 1.0, math.pi), (0.0, 0.0))
+    nav.replan(0.0, (0.5, 1.0, math.pi), GRID)
+    v, w = nav.control(0.1, (0.5, 1.0, math.pi), (0.0, 0.0), GRID)
     assert v == 0.0 and abs(w) > 0.0
 
 
 def test_cancel_and_a_new_goal():
-    nav = navigator()
+    nav = Navigator()
     nav.set_goal(*GOAL, now=0.0)
-    nav.replan(0.0, ROBOT)
+    nav.replan(0.0, ROBOT, GRID)
     nav.set_goal(1.5, 1.5, 0.0, now=1.0)                          # replaces the goal, plan pending
     assert nav.goal == (1.5, 1.5, 0.0) and nav.plan is None and nav.status is NavStatus.ACTIVE
     nav.cancel()
     assert (nav.status, nav.goal, nav.plan, len(nav.path_xy)) == (NavStatus.IDLE, None, None, 0)
-    assert nav.control(2.0, ROBOT, (0.3, 0.0)) == (0.0, 0.0)
+    assert nav.control(2.0, ROBOT, (0.3, 0.0), GRID) == (0.0, 0.0)
     with pytest.raises(ValueError, match="not finite"):
         nav.set_goal(math.nan, 0.0, 0.0, now=3.0)
+
+
+def test_the_geometry_comes_from_each_grid():
+    nav = Navigator()
+    nav.set_goal(*GOAL, now=0.0)
+    nav.replan(0.0, ROBOT, GRID)
+    assert (nav.graph.size, nav.graph.resolution) == (20, 0.1)
+    wide = CostGrid(np.zeros((60, 60), dtype=np.uint8), 0.1, (-2.0, -2.0))     # 6 m at 0.1 m, elsewhere
+    nav.replan(0.1, ROBOT, wide)
+    assert (nav.graph.size, nav.graph.resolution) == (30, 0.2)
+    np.testing.assert_allclose(nav.plan.origin, (-2.0, -2.0))
+    np.testing.assert_allclose(nav.path_xy[-1], GOAL[:2])
+    for bad in (np.zeros((40, 20)), np.zeros((41, 41))):
+        with pytest.raises(ValueError, match="square window whose size planner_downsample 2 divides"):
+            nav.prepare(CostGrid(bad.astype(np.uint8), 0.05, (0.0, 0.0)))

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from sinav_core.preprocessing import (L_MAX, ClusterParams, PreprocessingError, ProbabilityGrid, build_state,
-                                      find_clusters)
+from sinav_core.costgrid import CostGrid
+from sinav_core.preprocessing import L_MAX, ClusterParams, PreprocessingError, build_state, find_clusters
 
 RES = 0.025
 
 
-def grid_with(*rects, size=160, value=100) -> ProbabilityGrid:
+def grid_with(*rects, size=160, value=100) -> CostGrid:
     """A 4 x 4 m grid centred on the origin with rectangles (x0, y0, x1, y1) [m] set to ``value``."""
     data = np.zeros((size, size), dtype=int)
     origin = (-size * RES / 2, -size * RES / 2)
@@ -22,7 +22,7 @@ def grid_with(*rects, size=160, value=100) -> ProbabilityGrid:
         c0, c1 = int((x0 - origin[0]) / RES), int((x1 - origin[0]) / RES)
         r0, r1 = int((y0 - origin[1]) / RES), int((y1 - origin[1]) / RES)
         data[r0:r1, c0:c1] = value
-    return ProbabilityGrid.from_occupancy(data.ravel(), size, size, RES, origin)
+    return CostGrid.from_occupancy(data.ravel(), size, size, RES, origin)
 
 
 TWO_BOXES = [(1.0, -0.2, 1.4, 0.2), (-1.6, 1.0, -1.0, 1.4)]
@@ -84,18 +84,24 @@ def test_far_clusters_are_clipped_to_l_max():
 
 
 @pytest.mark.parametrize("call, message", [
-    (lambda: ProbabilityGrid.from_occupancy([0] * 10, 4, 4, RES, (0, 0)), "data length 10 != width x height"),
-    (lambda: ProbabilityGrid.from_occupancy([0] * 16, 4, 4, 0.0, (0, 0)), "resolution must be > 0, got 0.0"),
-    (lambda: ProbabilityGrid.from_occupancy([0] * 16, 4, 4, RES, (math.nan, 0)), "origin must be finite"),
     (lambda: build_state((0, 0), (math.nan, 0), [], 14), "must be finite"),
     (lambda: build_state((0, 0), (0, 0), [], 9), "state size must be 8 or 14"),
     (lambda: ClusterParams(algorithm="kmeans"), "algorithm must be one of"),
     (lambda: ClusterParams(boundary="hull"), "boundary must be one of"),
     (lambda: find_clusters(grid_with(), (0, 0), ClusterParams(threshold=0.0)), "threshold must be in"),
+    (lambda: ClusterParams(unknown_probability=1.5), "unknown_probability must be in \\[0, 1\\], got 1.5"),
 ])
 def test_bad_input_errors_name_the_problem(call, message):
     with pytest.raises(PreprocessingError, match=message):
         call()
+
+
+def test_unknown_cells_count_as_unknown_probability():
+    unknown = grid_with((1.0, -0.2, 1.4, 0.2), value=-1)
+    assert find_clusters(unknown, (0.0, 0.0)) == []
+    clusters = find_clusters(unknown, (0.0, 0.0), ClusterParams(unknown_probability=0.5))
+    assert len(clusters) == 1 and clusters[0].size == 16 * 16
+    assert find_clusters(unknown, (0.0, 0.0), ClusterParams(unknown_probability=0.5, threshold=0.6)) == []
 
 
 @settings(max_examples=25, deadline=None)
@@ -114,11 +120,12 @@ def test_state_invariants(boxes, goal):
 def test_sector_state_hand_made_grid():
     from sinav_core.preprocessing import build_sector_state, rl_state, sector_ranges
 
-    p = np.zeros((80, 80))            # 4 x 4 m at 0.05 m, origin (-2, -2): the robot at the centre
-    p[40, 60] = 1.0                   # lethal cell centred at (1.025, 0.025)
-    p[10:12, 40] = 0.99               # inscribed cells below the robot, centres at y = -1.475, -1.425
-    p[40, 10] = 0.98                  # inflated but not inscribed: not blocked
-    grid = ProbabilityGrid(p, 0.05, (-2.0, -2.0))
+    values = np.zeros((80, 80), dtype=int)     # 4 x 4 m at 0.05 m, origin (-2, -2): the robot at the centre
+    values[40, 60] = 100              # lethal cell centred at (1.025, 0.025)
+    values[10:12, 40] = 99            # inscribed cells below the robot, centres at y = -1.475, -1.425
+    values[40, 10] = 98               # inflated but not inscribed: not blocked
+    values[45, 45] = -1               # unknown (0.39 m away in sector 2): not blocked
+    grid = CostGrid.from_occupancy(values.ravel(), 80, 80, 0.05, (-2.0, -2.0))
     ranges = sector_ranges(grid, (0.0, 0.0), 4)     # sectors [-pi, -pi/2), [-pi/2, 0), [0, pi/2), [pi/2, pi)
     assert ranges[2] == pytest.approx(np.hypot(1.025, 0.025) - 0.025)
     assert ranges[1] == pytest.approx(np.hypot(0.025, 1.425) - 0.025)

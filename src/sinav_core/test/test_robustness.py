@@ -10,9 +10,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from sinav_core.costgrid import CostGrid, GridError
 from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
 from sinav_core.planner import Navigator, NavParams
-from sinav_core.preprocessing import ClusterParams, PreprocessingError, ProbabilityGrid, find_clusters, rl_state
+from sinav_core.preprocessing import ClusterParams, PreprocessingError, find_clusters, rl_state
 
 SETTINGS = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -47,7 +48,7 @@ def test_costmap_update_raises_only_value_errors(robot, data):
     costmap = Costmap(small_costmap)
     batch = [typed_errors_only(data.draw, observations()) for _ in range(data.draw(st.integers(0, 3)))]
     typed_errors_only(costmap.update, robot, [o for o in batch if o is not None])
-    assert costmap.costs.shape == (costmap.size, costmap.size)
+    assert costmap.grid.shape == (costmap.size, costmap.size)
 
 
 @SETTINGS
@@ -62,21 +63,19 @@ grid_values = st.one_of(st.integers(-1, 100), st.integers(-300, 300), st.floats(
 
 @SETTINGS
 @given(data=st.lists(grid_values, max_size=150), width=st.integers(-3, 14), height=st.integers(-3, 14),
-       resolution=st.one_of(st.just(0.05), anything), origin=st.tuples(coordinate, coordinate),
-       unknown=st.floats(0.0, 1.0))
-def test_probability_grid_raises_only_preprocessing_errors(data, width, height, resolution, origin, unknown):
-    grid = typed_errors_only(ProbabilityGrid.from_occupancy, data, width, height, resolution, origin, unknown,
-                             errors=(PreprocessingError,))
+       resolution=st.one_of(st.just(0.05), anything), origin=st.tuples(coordinate, coordinate))
+def test_cost_grid_from_published_values_raises_only_grid_errors(data, width, height, resolution, origin):
+    grid = typed_errors_only(CostGrid.from_occupancy, data, width, height, resolution, origin, errors=(GridError,))
     if grid is not None:
-        assert grid.p.shape == (height, width)
+        assert grid.shape == (height, width)
+        assert grid.occupancy().ravel().tolist() == [int(v) for v in data]
 
 
 @st.composite
-def grids(draw) -> ProbabilityGrid:
+def grids(draw) -> CostGrid:
     n = draw(st.integers(1, 24))
     values = draw(st.lists(st.sampled_from([-1, 0, 0, 0, 50, 99, 100]), min_size=n * n, max_size=n * n))
-    return ProbabilityGrid.from_occupancy(values, n, n, draw(st.sampled_from([0.025, 0.05, 0.1])),
-                                          (draw(near), draw(near)))
+    return CostGrid.from_occupancy(values, n, n, draw(st.sampled_from([0.025, 0.05, 0.1])), (draw(near), draw(near)))
 
 
 @SETTINGS
@@ -96,14 +95,13 @@ def test_clusters_and_rl_state_raise_only_preprocessing_errors(grid, robot, goal
            st.tuples(st.floats(0.0, 30.0), st.tuples(coordinate, coordinate, coordinate), st.tuples(anything, anything)),
            min_size=1, max_size=6))
 def test_navigator_step_raises_only_value_errors(costs, goal, steps):
-    costmap = Costmap(small_costmap)
-    costmap.costs = np.asarray(costs, dtype=np.uint8).reshape(20, 20)
-    navigator = Navigator(costmap, NavParams(planner_downsample=2))
+    grid = CostGrid(np.asarray(costs, dtype=np.uint8).reshape(20, 20), 0.05, (0.0, 0.0))
+    navigator = Navigator(NavParams(planner_downsample=2))
     if typed_errors_only(navigator.set_goal, *goal, 0.0) is None and navigator.goal is None:
         return
     for now, robot, velocity in steps:
-        typed_errors_only(navigator.replan, now, robot)
-        command = typed_errors_only(navigator.control, now, robot, velocity)
+        typed_errors_only(navigator.replan, now, robot, grid)
+        command = typed_errors_only(navigator.control, now, robot, velocity, grid)
         if command is not None:
             assert all(np.isfinite(command)), (robot, velocity, command)
 

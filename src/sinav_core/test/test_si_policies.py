@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from sinav_core.preprocessing import ProbabilityGrid
+from sinav_core.costgrid import CostGrid
 from sinav_core.si.policies import (Window, attractor_policy, direction_policy, distance_policy, fuse,
                                     obstacle_policy, uniform_policy)
 
@@ -23,16 +23,17 @@ ORIGIN = (-1.0, -1.0)
 ROBOT = (0.025, 0.025)
 
 
-def grid(*lethal: tuple[int, int], p: np.ndarray | None = None, res: float = RES, n: int = N,
-         origin: tuple[float, float] = ORIGIN) -> ProbabilityGrid:
-    """An n x n grid with the (row, col) cells in ``lethal`` at probability 1.0."""
-    cells = np.zeros((n, n)) if p is None else p.astype(float)
+def grid(*lethal: tuple[int, int], values: np.ndarray | None = None, res: float = RES, n: int = N,
+         origin: tuple[float, float] = ORIGIN) -> CostGrid:
+    """An n x n grid of free cells (or of the published ``values``) with the (row, col) cells in
+    ``lethal`` lethal (published value 100)."""
+    cells = np.zeros((n, n), dtype=int) if values is None else values.copy()
     for row, col in lethal:
-        cells[row, col] = 1.0
-    return ProbabilityGrid(cells, res, origin)
+        cells[row, col] = 100
+    return CostGrid.from_occupancy(cells.ravel(), n, n, res, origin)
 
 
-def window(g: ProbabilityGrid, robot=ROBOT) -> Window:
+def window(g: CostGrid, robot=ROBOT) -> Window:
     return Window.around(g, robot)
 
 
@@ -55,10 +56,10 @@ def test_obstacle_policy_is_zero_within_the_safety_radius():
     assert policy[20, 15] == pytest.approx(1.0 - math.exp(-3.0 * 0.25), rel=1e-5)
 
 
-def test_obstacle_policy_counts_only_probability_one_as_an_obstacle():
-    p = np.zeros((N, N))
-    p[20, 10] = 0.99
-    assert np.all(obstacle_policy(window(grid(p=p)), 3.0, 0.2) == 1.0)
+def test_obstacle_policy_counts_only_lethal_cells_as_obstacles():
+    values = np.zeros((N, N), dtype=int)
+    values[20, 10] = 99                                      # inscribed, not an obstacle itself
+    assert np.all(obstacle_policy(window(grid(values=values)), 3.0, 0.2) == 1.0)
 
 
 def test_obstacle_policy_without_obstacles_is_uniform_one():

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from sinav_core.params import ParamsError, from_mapping
-from sinav_core.preprocessing import ProbabilityGrid
+from sinav_core.costgrid import CostGrid
 from sinav_core.si.params import SIParams, UserParams
 from sinav_core.si.system import Command, SharedIntelligence, SubgoalHandover, UserIntent
 from sinav_core.si.user import SimulatedUser
@@ -107,8 +107,13 @@ ORIGIN = (-2.0, -2.0)
 CENTRE = (0.025, 0.025, 0.0)             # a cell centre, so the row straight ahead holds cell centres
 
 
-def empty_grid() -> ProbabilityGrid:
-    return ProbabilityGrid(np.zeros((N, N)), RES, ORIGIN)
+def costmap(values: np.ndarray) -> CostGrid:
+    """The window with these published values (100: lethal)."""
+    return CostGrid.from_occupancy(values.ravel(), N, N, RES, ORIGIN)
+
+
+def empty_grid() -> CostGrid:
+    return costmap(np.zeros((N, N), dtype=int))
 
 
 def bearing(robot, point) -> float:
@@ -161,11 +166,11 @@ def test_an_aged_command_no_longer_shapes_the_decision():
 
 
 def test_every_grid_is_in_zero_one_and_the_fused_grid_sums_to_one():
-    p = np.zeros((N, N))
-    p[40:50, 60:62] = 1.0                                    # a box 1.5 m ahead
+    values = np.zeros((N, N), dtype=int)
+    values[40:50, 60:62] = 100                               # a box 1.5 m ahead
     si = SharedIntelligence(P)
     si.command(Command.RIGHT, 0.0, CENTRE)
-    decision = si.decide(ProbabilityGrid(p, RES, ORIGIN), CENTRE, 0.5)
+    decision = si.decide(costmap(values), CENTRE, 0.5)
     assert set(decision.grids) == {"obstacle", "distance", "direction", "user", "rl", "fused"}
     for name, g in decision.grids.items():
         assert g.shape == (N, N), name
@@ -175,15 +180,15 @@ def test_every_grid_is_in_zero_one_and_the_fused_grid_sums_to_one():
 
 
 def test_the_subgoal_is_not_placed_behind_a_closed_wall():
-    p = np.zeros((N, N))
-    p[:, 58] = 1.0                                           # a wall across the window, 1.0 m ahead
-    decision = SharedIntelligence(P).decide(ProbabilityGrid(p, RES, ORIGIN), CENTRE, 0.0)
+    values = np.zeros((N, N), dtype=int)
+    values[:, 58] = 100                                      # a wall across the window, 1.0 m ahead
+    decision = SharedIntelligence(P).decide(costmap(values), CENTRE, 0.0)
     assert decision.subgoal[0] < 0.925 - P.safety_radius
 
 
 def test_no_free_cell_gives_no_subgoal():
-    p = np.ones((N, N))                                      # everything lethal
-    decision = SharedIntelligence(P).decide(ProbabilityGrid(p, RES, ORIGIN), CENTRE, 0.0)
+    values = np.full((N, N), 100)                            # everything lethal
+    decision = SharedIntelligence(P).decide(costmap(values), CENTRE, 0.0)
     assert decision.subgoal is None
     assert np.all(decision.grids["fused"] == 0.0)
 

@@ -11,9 +11,10 @@ Per update:
 3. mark: beam end points closer than the obstacle range become lethal;
 4. inflate: costs decay exponentially with the distance to the nearest lethal cell.
 
-Costs inside use costmap_2d's 0..255 scale (254 lethal, 253 inscribed, 255 unknown);
-:meth:`Costmap.occupancy` translates them to the published OccupancyGrid values
-(0 free, 1..98, 99 inscribed, 100 lethal, -1 unknown). Sensor readings of +inf (no return) clear
+The :class:`Costmap` is the engine; what it hands over after each update is a
+:class:`~sinav_core.costgrid.CostGrid` (costmap_2d's 0..255 costs: 254 lethal, 253 inscribed, 255
+unknown, with the window's geometry), which the navigator, the pre-processing and the ROS
+conversions read. Sensor readings of +inf (no return) clear
 up to the ray-trace range (or the sensor's range_max if shorter), like costmap_2d's ``inf_is_valid: true``, so obstacles that moved away
 disappear even when nothing is behind them.
 """
@@ -26,16 +27,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from sinav_core.costgrid import FREE, INSCRIBED, LETHAL, UNKNOWN, CostGrid
 from sinav_sim.se2 import wrap_angle
 
-__all__ = ["CostmapParams", "Observation", "Costmap", "LETHAL", "INSCRIBED", "UNKNOWN", "FREE",
-           "SONAR_MARK_RANGE", "occupancy_from_costs", "sonar_reading"]
+__all__ = ["CostmapParams", "Observation", "Costmap", "SONAR_MARK_RANGE", "sonar_reading"]
 
-FREE = 0
-INSCRIBED = 253
 CLEARING_NEIGHBOURS = 2   # beams on each side whose reach also bounds a cell's clearing
-LETHAL = 254
-UNKNOWN = 255
 
 
 @dataclass(frozen=True)
@@ -97,17 +94,9 @@ def sonar_reading(origin: tuple[float, float], heading: float, value: float, fov
             Observation(origin, heading, 1.0, ranges[:1], range_min, min(range_max, SONAR_MARK_RANGE), clear=False)]
 
 
-def occupancy_from_costs(costs: np.ndarray) -> np.ndarray:
-    """costmap_2d's published translation of 0..255 costs to OccupancyGrid values (int8)."""
-    table = np.empty(256, dtype=np.int8)
-    table[0] = 0
-    table[1:253] = 1 + (97 * (np.arange(1, 253) - 1)) // 251
-    table[INSCRIBED], table[LETHAL], table[UNKNOWN] = 99, 100, -1
-    return table[costs]
-
-
 class Costmap:
-    """The rolling window. ``costs[row, col]``: row = y index, col = x index (OccupancyGrid order)."""
+    """The rolling window's engine: marks and clears obstacles, inflates them, and hands over a
+    :class:`CostGrid` snapshot after each update (``grid``: the latest)."""
 
     def __init__(self, params: CostmapParams | None = None) -> None:
         self.params = params or CostmapParams()
@@ -115,50 +104,35 @@ class Costmap:
         self.size = n
         self.resolution = self.params.resolution
         self.obstacles = np.full((n, n), UNKNOWN, dtype=np.uint8)   # UNKNOWN / FREE / LETHAL only
-        self.costs = np.full((n, n), UNKNOWN, dtype=np.uint8)
-        self.origin_cell = (0, 0)   # world cell index of costs[0, 0] (x, y)
+        self.origin_cell = (0, 0)   # world cell index of cell (0, 0) (x, y)
+        self.grid = CostGrid.unknown(n, self.resolution, self.origin)
         centres = (np.arange(n) + 0.5) * self.resolution
         self._cx, self._cy = (grid.astype(np.float32) for grid in np.meshgrid(centres, centres))  # relative to the origin
         self._kernel = self._inflation_table()
-
-    # --- geometry --------------------------------------------------------------------------------------
 
     @property
     def origin(self) -> tuple[float, float]:
         """World coordinates of the lower-left corner of cell (0, 0)."""
         return self.origin_cell[0] * self.resolution, self.origin_cell[1] * self.resolution
 
-    def world_to_cell(self, x: np.ndarray | float, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-        """(col, row) indices; may fall outside the window."""
-        ox, oy = self.origin
-        return (np.floor((np.asarray(x) - ox) / self.resolution).astype(int),
-                np.floor((np.asarray(y) - oy) / self.resolution).astype(int))
-
-    def cell_to_world(self, col, row) -> tuple[np.ndarray, np.ndarray]:
-        ox, oy = self.origin
-        return ox + (np.asarray(col) + 0.5) * self.resolution, oy + (np.asarray(row) + 0.5) * self.resolution
-
-    def in_window(self, col, row) -> np.ndarray:
-        return (np.asarray(col) >= 0) & (np.asarray(col) < self.size) & (np.asarray(row) >= 0) & (np.asarray(row) < self.size)
-
-    def cost_at(self, x: float, y: float) -> int:
-        col, row = self.world_to_cell(x, y)
-        return int(self.costs[row, col]) if self.in_window(col, row) else UNKNOWN
-
     # --- updates ---------------------------------------------------------------------------------------
 
     def reset(self) -> None:
-        self.obstacles.fill(UNKNOWN)
-        self.costs.fill(UNKNOWN)
+        """Forget every obstacle: the grid becomes unknown (the window stays where it is)."""
+        self.obstacles = np.full_like(self.obstacles, UNKNOWN)
+        self.grid = CostGrid.unknown(self.size, self.resolution, self.origin)
 
-    def restore(self, occupancy: np.ndarray, origin: tuple[float, float]) -> None:
+    def restore(self, grid: CostGrid) -> CostGrid:
         """Continue from a published costmap (e.g. the first of a recording that began mid-run):
-        lethal (100) and unknown (-1) cells as published, every other cell free. The cell under an
-        inscribed value (99) is not published; it is read as free."""
-        occupancy = np.asarray(occupancy).reshape(self.size, self.size)
-        self.obstacles = np.where(occupancy == 100, LETHAL, np.where(occupancy == -1, UNKNOWN, FREE)).astype(np.uint8)
-        self.origin_cell = (int(round(origin[0] / self.resolution)), int(round(origin[1] / self.resolution)))
-        self._inflate()
+        its lethal and unknown cells as they are, every other cell free (the cell under an
+        inscribed cost is not published; it is read as free). Returns the inflated grid."""
+        if grid.shape != (self.size, self.size) or not math.isclose(grid.resolution, self.resolution, rel_tol=1e-6):
+            raise ValueError(f"costmap {grid.shape[1]}x{grid.shape[0]} at {grid.resolution} m does not match this "
+                             f"costmap's {self.size}x{self.size} at {self.resolution} m")
+        costs = grid.costs
+        self.obstacles = np.where(costs == LETHAL, LETHAL, np.where(costs == UNKNOWN, UNKNOWN, FREE)).astype(np.uint8)
+        self.origin_cell = (int(round(grid.origin[0] / self.resolution)), int(round(grid.origin[1] / self.resolution)))
+        return self._inflate()
 
     def roll_to(self, x: float, y: float) -> None:
         """Centre the window on (x, y): the robot's cell becomes (size/2, size/2)."""
@@ -178,8 +152,8 @@ class Costmap:
         self.obstacles = shifted
         self.origin_cell = new
 
-    def update(self, robot_xy: tuple[float, float], observations: list[Observation]) -> None:
-        """Roll, clear and mark with every observation, then inflate."""
+    def update(self, robot_xy: tuple[float, float], observations: list[Observation]) -> CostGrid:
+        """Roll, clear and mark with every observation, then inflate; returns the new grid."""
         self.roll_to(*robot_xy)
         for observation in observations:
             if observation.clear:
@@ -187,7 +161,7 @@ class Costmap:
         for observation in observations:
             if observation.mark:
                 self._mark(observation)
-        self._inflate()
+        return self._inflate()
 
     def _clear(self, obs: Observation) -> None:
         p = self.params
@@ -223,9 +197,10 @@ class Costmap:
         ranges = np.asarray(obs.ranges, dtype=float)
         angles = obs.angle_min + obs.angle_increment * np.arange(len(ranges))
         hit = np.isfinite(ranges) & (ranges >= obs.range_min) & (ranges <= min(obs.range_max, self.params.obstacle_range))
-        col, row = self.world_to_cell(obs.origin[0] + ranges[hit] * np.cos(angles[hit]),
-                                      obs.origin[1] + ranges[hit] * np.sin(angles[hit]))
-        inside = self.in_window(col, row)
+        ox, oy = self.origin
+        col = np.floor((obs.origin[0] + ranges[hit] * np.cos(angles[hit]) - ox) / self.resolution).astype(int)
+        row = np.floor((obs.origin[1] + ranges[hit] * np.sin(angles[hit]) - oy) / self.resolution).astype(int)
+        inside = (col >= 0) & (col < self.size) & (row >= 0) & (row < self.size)
         self.obstacles[row[inside], col[inside]] = LETHAL
 
     def _inflation_table(self) -> np.ndarray:
@@ -238,20 +213,17 @@ class Costmap:
         cost[steps > p.inflation_radius] = FREE
         return cost.astype(np.uint8)
 
-    def _inflate(self) -> None:
+    def _inflate(self) -> CostGrid:
+        """The costs from the obstacles: the new ``grid``."""
         lethal = self.obstacles == LETHAL
-        if not lethal.any():
-            self.costs = np.where(self.obstacles == UNKNOWN, UNKNOWN, FREE).astype(np.uint8)
-            return
-        distance = ndimage.distance_transform_edt(~lethal)      # in cells, to the nearest lethal cell
-        index = np.minimum(np.rint(distance * 8).astype(int), len(self._kernel) - 1)
-        inflated = self._kernel[index]
         unknown = self.obstacles == UNKNOWN
-        # costmap_2d keeps unknown cells unknown unless inflation makes them (at least) inscribed.
-        self.costs = np.where(unknown & (inflated < INSCRIBED), UNKNOWN, inflated).astype(np.uint8)
-
-    # --- output ----------------------------------------------------------------------------------------
-
-    def occupancy(self) -> np.ndarray:
-        """Published values (int8, rows = y): 0 free, 1..98, 99 inscribed, 100 lethal, -1 unknown."""
-        return occupancy_from_costs(self.costs)
+        if not lethal.any():
+            costs = np.where(unknown, UNKNOWN, FREE)
+        else:
+            distance = ndimage.distance_transform_edt(~lethal)      # in cells, to the nearest lethal cell
+            index = np.minimum(np.rint(distance * 8).astype(int), len(self._kernel) - 1)
+            inflated = self._kernel[index]
+            # costmap_2d keeps unknown cells unknown unless inflation makes them (at least) inscribed.
+            costs = np.where(unknown & (inflated < INSCRIBED), UNKNOWN, inflated)
+        self.grid = CostGrid(costs, self.resolution, self.origin)
+        return self.grid

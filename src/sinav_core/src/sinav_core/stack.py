@@ -1,6 +1,8 @@
 """Fast mode: simulator + costmap + navigator composed in one process, stepping simulated time as
 fast as the CPU allows. The same classes the ROS nodes wrap, at the same rates: physics 50 Hz,
-laser/sonar 10 Hz, costmap 5 Hz, planner 5 Hz, controller 10 Hz.
+laser/sonar 10 Hz, costmap 5 Hz, planner 5 Hz, controller 10 Hz. The costmap's grid is handed
+over in-process (``NavStack.grid``, the snapshot of its last update), as move_base holds its
+costmap, instead of through an OccupancyGrid message.
 
 Everything the navigation sees comes from the sensors and odometry (never the simulator's ground
 truth); ground truth is used only to score the outcome.
@@ -15,9 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
 from sinav_core.planner import NavParams, NavStatus, Navigator
-from sinav_core.preprocessing import ProbabilityGrid
 from sinav_sim.robot import Pose2D
 from sinav_sim.se2 import path_length, relative
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan
@@ -67,7 +69,9 @@ class NavStack:
         #: Wall seconds of each costmap update and replan, when profiling (for the benchmarks).
         self.timings: dict[str, list[float]] | None = defaultdict(list) if profile else None
         self.costmap = Costmap(costmap_params)
-        self.navigator = Navigator(self.costmap, nav_params)
+        #: The costmap's latest grid: what the navigator, the pre-processing and the recorder read.
+        self.grid: CostGrid = self.costmap.grid
+        self.navigator = Navigator(nav_params)
         dt = sim.config.dt
         self._costmap_every = max(1, round(1.0 / (self.costmap.params.update_rate * dt)))
         self._plan_every = max(1, round(1.0 / (self.navigator.params.planner_frequency * dt)))
@@ -100,27 +104,21 @@ class NavStack:
             s = config.sonar
             self._sonars = sonar_observations(sonar, odom, s.yaws, s.mount_radius, s.fov, s.range_min, s.range_max)
 
-    def _timed(self, name: str, function, *args) -> None:
+    def _timed(self, name: str, function, *args):
         if self.timings is None:
-            function(*args)
-            return
+            return function(*args)
         start = time.perf_counter()
-        function(*args)
+        result = function(*args)
         self.timings[name].append(time.perf_counter() - start)
-
-    def probability_grid(self) -> ProbabilityGrid:
-        """The costmap as published (OccupancyGrid values) read as the probability grid the
-        pre-processing and the shared-intelligence policies take."""
-        costmap = self.costmap
-        return ProbabilityGrid.from_occupancy(costmap.occupancy().ravel(), costmap.size, costmap.size,
-                                              costmap.resolution, costmap.origin)
+        return result
 
     def update_costmap(self) -> None:
-        self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2], [self._laser, *self._sonars])
+        self.grid = self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2],
+                                [self._laser, *self._sonars])
         self.costmap_updates += 1
 
     def replan(self) -> None:
-        self._timed("plan", self.navigator.replan, self.sim.time, self.sim.odom_pose)
+        self._timed("plan", self.navigator.replan, self.sim.time, self.sim.odom_pose, self.grid)
 
     def step(self):
         """One simulator tick with perception, planning and control at their rates."""
@@ -134,7 +132,7 @@ class NavStack:
         if self._ticks % self._plan_every == 0:
             self.replan()
         if self._ticks % self._control_every == 0:
-            sim.set_command(*self.navigator.control(sim.time, odom, sim.odom_velocity))
+            sim.set_command(*self.navigator.control(sim.time, odom, sim.odom_velocity, self.grid))
         return tick
 
     def navigate(self, goal_map: tuple[float, float, float], timeout: float = 60.0,

@@ -47,9 +47,8 @@ from sinav_sim.se2 import yaw_to_quaternion
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
-    from sinav_core.costmap import Costmap
+    from sinav_core.costgrid import CostGrid
     from sinav_core.preprocessing import Cluster, ClusterParams
-    from sinav_core.preprocessing import ProbabilityGrid
     from sinav_core.si.system import SIDecision
     from sinav_core.stack import NavStack
     from sinav_sim.robot import Pose2D
@@ -296,13 +295,13 @@ class BagRecorder:
 
     # --- what the costmap, shared-intelligence and user nodes publish ----------------------------------
 
-    def costmap(self, t: float, costmap: Costmap) -> None:
+    def costmap(self, t: float, grid: CostGrid) -> None:
         """The local costmap as the costmap node publishes it (costmap_2d's 0..100, -1 values)."""
-        info = self._map_info(costmap.resolution, costmap.size, costmap.size, costmap.origin)
+        height, width = grid.shape
+        info = self._map_info(grid.resolution, width, height, grid.origin)
         self._costmap_time = t
         self._write("/move_base/local_costmap/costmap", t, self._type("nav_msgs/msg/OccupancyGrid")(
-            header=self._header(t, self.odom_frame), info=info,
-            data=np.asarray(costmap.occupancy(), dtype=np.int8).ravel()))
+            header=self._header(t, self.odom_frame), info=info, data=grid.occupancy().ravel()))
 
     def stack_step(self, stack: NavStack, tick: Tick | None = None) -> None:
         """After a NavStack step: the simulator's tick (if any) and the costmap when it was updated
@@ -319,15 +318,15 @@ class BagRecorder:
             self.sonar(sim.time, sonar)
         if stack.costmap_updates != self._costmap_updates:
             self._costmap_updates = stack.costmap_updates
-            self.costmap(stack.sim.time, stack.costmap)
+            self.costmap(stack.sim.time, stack.grid)
 
-    def policy_grids(self, t: float, decision: SIDecision, grid: ProbabilityGrid) -> None:
+    def policy_grids(self, t: float, decision: SIDecision, grid: CostGrid) -> None:
         """Every policy's grid and the fused one, with the geometry of the costmap they came from
         (for every ``grids_every``-th decision; call it before :meth:`decision`)."""
         if not self.grids_every or self._decisions % self.grids_every:
             return
         names = [*POLICY_NAMES, "fused"]
-        height, width = grid.p.shape
+        height, width = grid.shape
         float_grid = self._type("sinav_msgs/msg/FloatGrid")
         self._write("/sinav/policy_grids", t, self._type("sinav_msgs/msg/PolicyGrids")(
             header=self._header(t, self.odom_frame), info=self._map_info(grid.resolution, width, height, grid.origin),

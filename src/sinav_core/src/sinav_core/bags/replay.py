@@ -39,10 +39,11 @@ import numpy as np
 import yaml
 
 from sinav_core.bags.typestore import sinav_typestore
+from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
 from sinav_core.params import ParamsError, from_mapping, param
 from sinav_core.paths import WORKSPACE_ROOT
-from sinav_core.preprocessing import ClusterParams, PreprocessingError, ProbabilityGrid, find_clusters, rl_state
+from sinav_core.preprocessing import ClusterParams, PreprocessingError, find_clusters, rl_state
 from sinav_core.preprocessing.state import L_MAX
 from sinav_core.si.params import SIParams
 from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence
@@ -155,13 +156,6 @@ def _xyyaw(position, orientation) -> tuple[float, float, float]:
 # --- comparable forms of each output -----------------------------------------------------------------
 
 @dataclass(frozen=True)
-class CostmapItem:
-    data: np.ndarray                  # (height, width) int8, OccupancyGrid values
-    origin: tuple[float, float]
-    resolution: float
-
-
-@dataclass(frozen=True)
 class ClustersItem:
     state: np.ndarray                 # float32
     distances: np.ndarray             # float32, nearest first
@@ -181,10 +175,10 @@ class DecisionItem:
     action: np.ndarray
 
 
-def _costmap_item(msg) -> CostmapItem:
+def _costmap_item(msg) -> CostGrid:
     info = msg.info
-    return CostmapItem(np.asarray(msg.data, np.int8).reshape(info.height, info.width),
-                       (info.origin.position.x, info.origin.position.y), info.resolution)
+    return CostGrid.from_occupancy(msg.data, info.width, info.height, info.resolution,
+                                   (info.origin.position.x, info.origin.position.y))
 
 
 def _clusters_item(msg) -> ClustersItem:
@@ -213,22 +207,22 @@ def _array_difference(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a.astype(float) - b.astype(float)))) if a.size else 0.0
 
 
-def _costmap_difference(recorded: CostmapItem, recomputed: CostmapItem) -> tuple[float, np.ndarray, np.ndarray | None]:
-    """Share of differing cells where the windows overlap (a window rolled by whole cells, as a ROS
-    node that rolled at another instant has, is compared on the common cells; cells outside the
-    overlap count as differing)."""
-    if recorded.data.shape != recomputed.data.shape or np.float32(recorded.resolution) != np.float32(
-            recomputed.resolution):
-        return 1.0, recorded.data, None
+def _costmap_difference(recorded: CostGrid, recomputed: CostGrid) -> tuple[float, np.ndarray, np.ndarray | None]:
+    """Share of cells whose published values differ where the windows overlap (a window rolled by
+    whole cells, as a ROS node that rolled at another instant has, is compared on the common cells;
+    cells outside the overlap count as differing)."""
+    values = recorded.occupancy()
+    if recorded.shape != recomputed.shape or np.float32(recorded.resolution) != np.float32(recomputed.resolution):
+        return 1.0, values, None
     shift = np.subtract(recomputed.origin, recorded.origin) / np.float32(recorded.resolution)
     dx, dy = (int(round(v)) for v in shift)
-    height, width = recorded.data.shape
+    height, width = recorded.shape
     if not np.allclose(shift, (dx, dy), atol=1e-3) or abs(dx) >= width or abs(dy) >= height:
-        return 1.0, recorded.data, None
-    aligned = np.full_like(recorded.data, -2)          # -2: not in the recomputed window
+        return 1.0, values, None
+    aligned = np.full_like(values, -2)          # -2: not in the recomputed window
     aligned[max(dy, 0):height + min(dy, 0), max(dx, 0):width + min(dx, 0)] = \
-        recomputed.data[max(-dy, 0):height + min(-dy, 0), max(-dx, 0):width + min(-dx, 0)]
-    return float(np.mean(recorded.data != aligned)), recorded.data, aligned
+        recomputed.occupancy()[max(-dy, 0):height + min(-dy, 0), max(-dx, 0):width + min(-dx, 0)]
+    return float(np.mean(values != aligned)), values, aligned
 
 
 def difference(topic: str, recorded, recomputed) -> tuple[float, np.ndarray | None, np.ndarray | None]:
@@ -490,8 +484,8 @@ class _Pipeline:
         self.odoms: list[tuple[float, float, float]] = []     # the last few, newest last
         self.lasers: list[Observation] = []        # the last two scans, newest last
         self.sonars: dict[str, list[Observation]] = {}
-        self.latest_costmap: ProbabilityGrid | None = None
-        self.costmaps: dict[int, ProbabilityGrid] = {}     # the last few recorded, by header stamp
+        self.latest_costmap: CostGrid | None = None
+        self.costmaps: dict[int, CostGrid] = {}     # the last few recorded, by header stamp
         self._decisions: dict[int, Any] = {}
 
     # inputs
@@ -552,18 +546,15 @@ class _Pipeline:
 
     # outputs
     def recorded_costmap(self, message: Message) -> None:
-        info = message.msg.info
-        self.latest_costmap = ProbabilityGrid.from_occupancy(message.msg.data, info.width, info.height,
-                                                             info.resolution,
-                                                             (info.origin.position.x, info.origin.position.y))
+        self.latest_costmap = _costmap_item(message.msg)
         self.costmaps[_stamp_ns(message.msg.header)] = self.latest_costmap
         while len(self.costmaps) > 10:
             del self.costmaps[next(iter(self.costmaps))]
 
     def seed(self, msg) -> None:
-        self.costmap.restore(np.asarray(msg.data, np.int8), (msg.info.origin.position.x, msg.info.origin.position.y))
+        self.costmap.restore(_costmap_item(msg))
 
-    def costmap_update(self, recorded: CostmapItem) -> CostmapItem | str:
+    def costmap_update(self, recorded: CostGrid) -> CostGrid | str:
         """The costmap node's update. In a ROS recording (``ambiguous``: the node's timer takes the
         latest scan it has *received*, which may be the one before the latest in the bag) both are
         tried and the one that explains the recorded costmap better is kept."""
@@ -571,14 +562,13 @@ class _Pipeline:
             return "no odometry before it"
         sonars = [o for pair in self.sonars.values() for o in pair]
         candidates = self.lasers[-2:] if self.ambiguous and len(self.lasers) > 1 else self.lasers[-1:] or [None]
-        best: tuple[float, Costmap, CostmapItem] | None = None
+        best: tuple[float, Costmap, CostGrid] | None = None
         for laser in reversed(candidates):
             costmap = copy.deepcopy(self.costmap) if len(candidates) > 1 else self.costmap
-            costmap.update(self.odom[:2], ([laser] if laser else []) + sonars)
-            item = CostmapItem(costmap.occupancy(), costmap.origin, costmap.resolution)
-            value = _costmap_difference(recorded, item)[0]
+            grid = costmap.update(self.odom[:2], ([laser] if laser else []) + sonars)
+            value = _costmap_difference(recorded, grid)[0]
             if best is None or value < best[0]:
-                best = (value, costmap, item)
+                best = (value, costmap, grid)
         self.costmap = best[1]
         return best[2]
 

@@ -29,7 +29,8 @@ import numpy as np
 from tqdm import tqdm
 
 from sinav_core.paths import WORKSPACE_ROOT
-from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, build_state, find_clusters
+from sinav_core.costgrid import CostGrid
+from sinav_core.preprocessing import ClusterParams, build_state, find_clusters
 from sinav_core.preprocessing.clusters import ALGORITHMS, BOUNDARIES, describe_clusters, label_cells
 from sinav_sim.geometry import Scene
 from sinav_sim.seeding import pilot_map_seed
@@ -67,8 +68,8 @@ def make_dataset(path: Path = DATASET, seed: int = 0, per_world: int = 3) -> Pat
                 stack.step()
             sim.set_command(0.0, 0.0)
             stack.update_costmap()
-            grids.append(stack.costmap.occupancy())
-            origins.append(stack.costmap.origin)
+            grids.append(stack.grid.occupancy())
+            origins.append(stack.grid.origin)
             robots.append(tuple(sim.odom_pose))
             odom_origins.append(tuple(sim.odom_origin))
             times.append(sim.time)
@@ -87,8 +88,8 @@ def load_dataset(path: Path = DATASET) -> list[dict]:
     maps = []
     for i in range(len(data["world"])):
         occupancy = data["occupancy"][i]
-        grid = ProbabilityGrid.from_occupancy(occupancy.ravel(), occupancy.shape[1], occupancy.shape[0],
-                                              float(data["resolution"]), tuple(data["origin"][i]))
+        grid = CostGrid.from_occupancy(occupancy.ravel(), occupancy.shape[1], occupancy.shape[0],
+                                       float(data["resolution"]), tuple(data["origin"][i]))
         maps.append({"grid": grid, "robot": tuple(data["robot"][i][:2]), "odom_origin": tuple(data["odom_origin"][i]),
                      "time": float(data["time"][i]), "world": str(data["world"][i])})
     return maps
@@ -184,7 +185,7 @@ def _plot_clusters(entry: dict, params: ClusterParams, out: Path, name: str) -> 
     to_cell = lambda xy: ((np.asarray(xy)[..., 0] - grid.origin[0]) / grid.resolution - 0.5,
                           (np.asarray(xy)[..., 1] - grid.origin[1]) / grid.resolution - 0.5)
     fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
-    ax.imshow(grid.p, origin="lower", cmap="viridis", alpha=0.35)
+    ax.imshow(grid.probabilities(), origin="lower", cmap="viridis", alpha=0.35)
     cx, cy = to_cell(cells)
     ax.scatter(cx, cy, c=label, cmap="tab20", s=2)
     for c in clusters:

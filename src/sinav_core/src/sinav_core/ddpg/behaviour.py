@@ -47,7 +47,7 @@ class PlannerBehaviour:
     def __init__(self, env: SubgoalEnv, noise: float = 0.0, seed: int = 0) -> None:
         self.env, self.noise = env, float(noise)
         self.rng = np.random.default_rng(seed)
-        self.navigator = Navigator(env.stack.costmap, NavParams(direct_range=0.0))
+        self.navigator = Navigator(NavParams(direct_range=0.0))
 
     def clean_action(self) -> np.ndarray:
         """The noise-free offset along the planned path."""
@@ -57,7 +57,7 @@ class PlannerBehaviour:
         gx, gy = env.goal_odom
         navigator = self.navigator
         navigator.set_goal(gx, gy, 0.0, now=env.sim.time)
-        navigator.replan(env.sim.time, env.sim.odom_pose)
+        navigator.replan(env.sim.time, env.sim.odom_pose, env.stack.grid)
         path = navigator.path_xy
         navigator.cancel()
         target = np.array([gx, gy])

@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING
 import gymnasium as gym
 import numpy as np
 
-from sinav_core.costmap import INSCRIBED, UNKNOWN
+from sinav_core.costgrid import INSCRIBED, UNKNOWN
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.episode import outcome, state_shaping
 from sinav_core.planner import SUBGOAL_NAV, NavStatus
@@ -80,7 +80,7 @@ class SubgoalEnv(gym.Env):
 
     def _observe(self) -> tuple[np.ndarray, float]:
         """(state, shaping) from the costmap as the robot perceives it (odom frame)."""
-        grid = self.stack.probability_grid()
+        grid = self.stack.grid
         robot = self.sim.odom_pose[:2]
         clusters = find_clusters(grid, robot, self.clusters)   # the reward's repulsion needs them either way
         state = rl_state(grid, robot, self.goal_odom, clusters, self.config.state_size, self.config.sectors)
@@ -162,7 +162,7 @@ class SubgoalEnv(gym.Env):
         if recorder is not None:
             recorder.rl_decision(self.sim.time, self.episode, self.steps, self._state, action, subgoal)
         collided, reason = False, ""
-        cost = self.stack.costmap.cost_at(*subgoal)
+        cost = self.stack.grid.cost_at(*subgoal)
         if INSCRIBED <= cost < UNKNOWN:
             collided, reason = True, f"subgoal in cost {cost}"
             if recorder is not None:

@@ -19,7 +19,7 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from sinav_core.costmap import INSCRIBED, LETHAL, UNKNOWN
+from sinav_core.costgrid import INSCRIBED, LETHAL, UNKNOWN
 
 __all__ = ["GridGraph", "Plan"]
 

@@ -19,13 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sinav_core.costmap import INSCRIBED, UNKNOWN, Costmap
+from sinav_core.costgrid import INSCRIBED, UNKNOWN, CostGrid
 from sinav_core.planner.global_planner import Plan
 from sinav_core.planner.params import NavParams
 from sinav_sim.se2 import wrap_angle
 
 __all__ = ["Arcs", "DwaController", "admissible", "arc_ends", "dynamic_window", "generate_arcs",
-           "go_to_point", "goal_distance_cost", "lookahead_cost", "lookup_costs", "obstacle_cost",
+           "go_to_point", "goal_distance_cost", "lookahead_cost", "obstacle_cost",
            "plan_heading_error", "potential_cost", "rotate_in_place", "segment_free", "select_best"]
 
 #: The highest cost below inscribed (costmap_2d's scale): the obstacle critic's unit.
@@ -85,15 +85,6 @@ def generate_arcs(robot: tuple[float, float, float], v: np.ndarray, w: np.ndarra
 
 
 # --- admissibility ---------------------------------------------------------------------------------
-
-
-def lookup_costs(costmap: Costmap, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Costmap costs at world points (int32), UNKNOWN outside the window."""
-    col, row = costmap.world_to_cell(x, y)
-    inside = costmap.in_window(col, row)
-    values = np.full(np.shape(x), UNKNOWN, dtype=np.int32)
-    values[inside] = costmap.costs[row[inside], col[inside]]
-    return values
 
 
 def admissible(costs: np.ndarray, v: np.ndarray, limit: int, params: NavParams) -> tuple[np.ndarray, np.ndarray]:
@@ -178,10 +169,10 @@ def go_to_point(params: NavParams, robot: tuple[float, float, float], goal: tupl
     return max(v, 0.0), w
 
 
-def segment_free(costmap: Costmap, start: tuple[float, ...], end: tuple[float, ...]) -> bool:
+def segment_free(grid: CostGrid, start: tuple[float, ...], end: tuple[float, ...]) -> bool:
     """Whether the straight line between two points stays below inscribed cost (unknown counts as free)."""
     t = np.linspace(0.0, 1.0, 12)
-    costs = lookup_costs(costmap, start[0] + t * (end[0] - start[0]), start[1] + t * (end[1] - start[1]))
+    costs = grid.costs_at(start[0] + t * (end[0] - start[0]), start[1] + t * (end[1] - start[1]))
     return bool(np.all((costs < INSCRIBED) | (costs == UNKNOWN)))
 
 
@@ -202,19 +193,19 @@ def plan_heading_error(path_xy: np.ndarray, robot: tuple[float, float, float], l
 class DwaController:
     """The dynamic window controller for one goal at a time (:meth:`reset` on a new goal)."""
 
-    def __init__(self, costmap: Costmap, params: NavParams) -> None:
-        self.costmap, self.params = costmap, params
+    def __init__(self, params: NavParams) -> None:
+        self.params = params
         self.stuck_since: float | None = None   # when the best arc last became standing still (or none)
 
     def reset(self) -> None:
         self.stuck_since = None
 
-    def command(self, now: float, robot: tuple[float, float, float], velocity: tuple[float, float], plan: Plan,
-                goal: tuple[float, float], distance: float) -> tuple[float, float]:
-        """The best admissible (v, w) towards ``goal`` (``distance`` away) along ``plan``."""
+    def command(self, grid: CostGrid, now: float, robot: tuple[float, float, float], velocity: tuple[float, float],
+                plan: Plan, goal: tuple[float, float], distance: float) -> tuple[float, float]:
+        """The best admissible (v, w) on ``grid`` towards ``goal`` (``distance`` away) along ``plan``."""
         p = self.params
         v_cap = min(p.max_vel_x, max(0.1, p.approach_gain * distance))
-        start_cost = self.costmap.cost_at(robot[0], robot[1])
+        start_cost = grid.cost_at(robot[0], robot[1])
         # Inside the inscribed radius already (an obstacle came into view), or boxed in for a while
         # (sensor noise can close a narrow passage's free corridor): creep, accepting inscribed cost.
         escaping = INSCRIBED <= start_cost < UNKNOWN or self.stuck_since is not None and \
@@ -222,7 +213,7 @@ class DwaController:
         if escaping:
             v_cap = min(v_cap, p.escape_vel_x)
         arcs = generate_arcs(robot, *dynamic_window(p, velocity, v_cap), p.sim_time, p.sim_step)
-        costs = lookup_costs(self.costmap, arcs.x, arcs.y)
+        costs = grid.costs_at(arcs.x, arcs.y)
         costs[costs == UNKNOWN] = 0
         safe_steps, valid = admissible(costs, arcs.v, INSCRIBED if escaping else INSCRIBED - 1, p)
         end_x, end_y, end_yaw = arc_ends(arcs, safe_steps)

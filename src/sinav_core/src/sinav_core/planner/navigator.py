@@ -2,7 +2,8 @@
 
 One :class:`Navigator` holds one goal at a time (in the costmap's odom frame). ``replan`` runs the
 global planner (at the planner rate, after costmap updates); ``control`` runs at the controller rate
-and returns the velocity command. The outcome is SUCCEEDED or ABORTED with a reason (goal in an
+and returns the velocity command. Both read the latest :class:`~sinav_core.costgrid.CostGrid` they
+are given, and take the window's geometry from it. The outcome is SUCCEEDED or ABORTED with a reason (goal in an
 obstacle, no path, no progress, timeout); a new goal simply replaces the old one, and the robot
 keeps its velocity across the change (no stop-and-go on preemption).
 
@@ -19,7 +20,7 @@ import math
 import numpy as np
 from scipy import ndimage
 
-from sinav_core.costmap import INSCRIBED, UNKNOWN, Costmap
+from sinav_core.costgrid import INSCRIBED, UNKNOWN, CostGrid
 from sinav_core.planner.global_planner import GridGraph, Plan
 from sinav_core.planner.local_controller import (DwaController, go_to_point, plan_heading_error, rotate_in_place,
                                                  segment_free)
@@ -45,14 +46,10 @@ class Navigator:
     """move_base's state machine for one goal: set_goal, then ``replan`` and ``control`` at their
     rates until the status leaves ACTIVE (``reason`` says why)."""
 
-    def __init__(self, costmap: Costmap, params: NavParams | None = None) -> None:
-        self.costmap = costmap
+    def __init__(self, params: NavParams | None = None) -> None:
         self.params = params or NavParams()
-        factor = self.params.planner_downsample
-        if costmap.size % factor:
-            raise ValueError(f"planner_downsample {factor} does not divide the costmap size {costmap.size}")
-        self.graph = GridGraph(costmap.size // factor, costmap.resolution * factor, self.params.cost_factor)
-        self.controller = DwaController(costmap, self.params)
+        self.graph: GridGraph | None = None     # for the geometry of the last grid planned on
+        self.controller = DwaController(self.params)
         self.status = NavStatus.IDLE
         self.reason = ""
         self.goal: tuple[float, float, float] | None = None
@@ -79,10 +76,24 @@ class Navigator:
         self.goal, self.plan, self.path_xy = None, None, np.zeros((0, 2))
         self.status, self.reason = NavStatus.IDLE, ""
 
-    def _beyond(self, distance: float) -> str:
+    def prepare(self, grid: CostGrid) -> GridGraph:
+        """The planning graph for ``grid``'s window (built again when its size or resolution
+        changed); a ValueError names a window the planner cannot use."""
+        rows, cols = grid.shape
+        factor = self.params.planner_downsample
+        if rows != cols or rows % factor:
+            raise ValueError(f"costmap {cols}x{rows} at {grid.resolution} m: the planner needs a square window "
+                             f"whose size planner_downsample {factor} divides")
+        size, resolution = rows // factor, grid.resolution * factor
+        if self.graph is None or (self.graph.size, self.graph.resolution) != (size, resolution):
+            self.graph = GridGraph(size, resolution, self.params.cost_factor)
+        return self.graph
+
+    @staticmethod
+    def _beyond(grid: CostGrid, distance: float) -> str:
         """For an abort: that the goal lies beyond the costmap window, where nothing is known (the
         window is the navigator's whole map, so "outside the map" is all it can say)."""
-        half = self.costmap.size * self.costmap.resolution / 2
+        half = grid.shape[0] * grid.resolution / 2
         return f"; the goal is {distance:.1f} m away, outside the {2 * half:.0f} m costmap window" if distance > half else ""
 
     def _finish(self, status: NavStatus, reason: str) -> None:
@@ -91,13 +102,14 @@ class Navigator:
 
     # --- planning --------------------------------------------------------------------------------------
 
-    def _goal_cell(self, robot: tuple[float, float, float]) -> tuple[tuple[int, int], bool]:
+    def _goal_cell(self, grid: CostGrid, robot: tuple[float, float, float]) -> tuple[tuple[int, int], bool]:
         """The goal's cell, or for a goal beyond the window the point where the robot->goal line
         leaves the window, pulled ``window_margin`` inside; and whether the goal is beyond it."""
         gx, gy, _ = self.goal
-        ox, oy = self.costmap.origin
+        ox, oy = grid.origin
+        size = grid.shape[0]
         lo = self.params.window_margin
-        hi = self.costmap.size * self.costmap.resolution - self.params.window_margin
+        hi = size * grid.resolution - self.params.window_margin
         rx, ry = robot[0] - ox, robot[1] - oy
         dx, dy = gx - ox - rx, gy - oy - ry
         scale = 1.0
@@ -106,38 +118,39 @@ class Navigator:
                 scale = min(scale, (hi - p) / d)
             elif d < 0 and p + d < lo:
                 scale = min(scale, (lo - p) / d)
-        col, row = self.costmap.world_to_cell(ox + rx + scale * dx, oy + ry + scale * dy)
-        cell = int(np.clip(col, 0, self.costmap.size - 1)), int(np.clip(row, 0, self.costmap.size - 1))
+        col, row = grid.world_to_cell(ox + rx + scale * dx, oy + ry + scale * dy)
+        cell = int(np.clip(col, 0, size - 1)), int(np.clip(row, 0, size - 1))
         return cell, scale < 1.0
 
-    def _nearest_passable(self, cell: tuple[int, int]) -> tuple[int, int]:
-        costs = self.costmap.costs
-        blocked = (costs >= INSCRIBED) & (costs != UNKNOWN)
+    @staticmethod
+    def _nearest_passable(grid: CostGrid, cell: tuple[int, int]) -> tuple[int, int]:
+        blocked = grid.blocked()
         if not blocked[cell[1], cell[0]] or blocked.all():
             return cell
         _, (rows, cols) = ndimage.distance_transform_edt(blocked, return_indices=True)
         return int(cols[cell[1], cell[0]]), int(rows[cell[1], cell[0]])
 
-    def replan(self, now: float, robot: tuple[float, float, float]) -> None:
-        """Plan from the robot to the goal on the current costmap; abort per the rules above."""
+    def replan(self, now: float, robot: tuple[float, float, float], grid: CostGrid) -> None:
+        """Plan from the robot to the goal on ``grid``; abort per the rules above."""
         if self.status is not NavStatus.ACTIVE:
             return
         _check_finite("robot pose", robot)
+        graph = self.prepare(grid)
         if math.hypot(self.goal[0] - robot[0], self.goal[1] - robot[1]) <= self.params.direct_range \
-                and segment_free(self.costmap, robot, self.goal):
+                and segment_free(grid, robot, self.goal):
             return   # go-to-point control needs no plan (see control)
-        if not self.costmap.in_window(*self.costmap.world_to_cell(robot[0], robot[1])):
+        if not grid.contains(*grid.world_to_cell(robot[0], robot[1])):
             # A costmap from before a jump of the odometry: wait for one around the robot.
             self.plan = None
             if now - self._last_plan_time > self.params.planner_patience:
                 self._finish(NavStatus.ABORTED, f"robot outside the costmap window for "
                                                 f"{self.params.planner_patience:.1f} s; no plan")
             return
-        goal_cell, beyond_window = self._goal_cell(robot)
+        goal_cell, beyond_window = self._goal_cell(grid, robot)
         if beyond_window:
             # Only an intermediate target: steer to the passable cell nearest to it.
-            goal_cell = self._nearest_passable(goal_cell)
-        goal_cost = int(self.costmap.costs[goal_cell[1], goal_cell[0]])
+            goal_cell = self._nearest_passable(grid, goal_cell)
+        goal_cost = int(grid.costs[goal_cell[1], goal_cell[0]])
         if goal_cost >= INSCRIBED and goal_cost != UNKNOWN:
             # A moving obstacle may only pass over the goal: give it a moment before giving up.
             if now - self._goal_free_time >= self.params.goal_blocked_patience:
@@ -148,13 +161,12 @@ class Navigator:
             return
         self._goal_free_time = now
         factor = self.params.planner_downsample
-        n = self.graph.size
-        costs = self.costmap.costs.copy()
+        n = graph.size
+        costs = grid.costs.copy()
         costs[costs == UNKNOWN] = 0
         coarse = costs.reshape(n, factor, n, factor).max(axis=(1, 3))
-        start_cell = tuple(int(v) // factor for v in self.costmap.world_to_cell(robot[0], robot[1]))
-        plan = self.graph.plan(coarse, start_cell, (goal_cell[0] // factor, goal_cell[1] // factor),
-                               self.costmap.origin)
+        start_cell = tuple(int(v) // factor for v in grid.world_to_cell(robot[0], robot[1]))
+        plan = graph.plan(coarse, start_cell, (goal_cell[0] // factor, goal_cell[1] // factor), grid.origin)
         if plan is None:
             if now - self._last_plan_time > self.params.planner_patience:
                 self._finish(NavStatus.ABORTED, f"no path to the goal for {self.params.planner_patience:.1f} s")
@@ -170,8 +182,9 @@ class Navigator:
 
     # --- control ---------------------------------------------------------------------------------------
 
-    def control(self, now: float, robot: tuple[float, float, float], velocity: tuple[float, float]) -> tuple[float, float]:
-        """The velocity command for this control period (0, 0 when idle or finished)."""
+    def control(self, now: float, robot: tuple[float, float, float], velocity: tuple[float, float],
+                grid: CostGrid) -> tuple[float, float]:
+        """The velocity command for this control period on ``grid`` (0, 0 when idle or finished)."""
         p = self.params
         if self.status is not NavStatus.ACTIVE:
             return 0.0, 0.0
@@ -196,9 +209,9 @@ class Navigator:
         if remaining < self._best_remaining - 0.05:
             self._best_remaining, self._progress_time = remaining, now
         elif now - self._progress_time > p.progress_timeout:
-            self._finish(NavStatus.ABORTED, f"no progress for {p.progress_timeout:.1f} s (blocked){self._beyond(distance)}")
+            self._finish(NavStatus.ABORTED, f"no progress for {p.progress_timeout:.1f} s (blocked){self._beyond(grid, distance)}")
             return 0.0, 0.0
-        if distance <= p.direct_range and segment_free(self.costmap, robot, self.goal):
+        if distance <= p.direct_range and segment_free(grid, robot, self.goal):
             return go_to_point(p, robot, (gx, gy), velocity, distance)
         if self.plan is None:
             return rotate_in_place(p, 0.0, velocity)
@@ -207,4 +220,4 @@ class Navigator:
         heading_error = plan_heading_error(self.path_xy, robot, p.lookahead)
         if abs(heading_error) > p.rotate_to_plan_angle and velocity[0] < 0.15:
             return rotate_in_place(p, heading_error, velocity)
-        return self.controller.command(now, robot, velocity, self.plan, (gx, gy), distance)
+        return self.controller.command(grid, now, robot, velocity, self.plan, (gx, gy), distance)

@@ -1,10 +1,8 @@
-"""Pre-processing (thesis §4.2.2; docs/design.md): costmap -> occupied cells -> clusters -> closest
-point per cluster -> RL state."""
+"""Pre-processing (thesis §4.2.2; docs/design.md): costmap grid -> occupied cells -> clusters ->
+closest point per cluster -> RL state."""
 
-from sinav_core.preprocessing.clusters import Cluster, ClusterParams, find_clusters
-from sinav_core.preprocessing.grid import PreprocessingError, ProbabilityGrid
-from sinav_core.preprocessing.state import (BLOCKED_PROBABILITY, L_MAX, N_CLUSTERS, build_sector_state, build_state,
-                                            rl_state, sector_ranges)
+from sinav_core.preprocessing.clusters import Cluster, ClusterParams, PreprocessingError, find_clusters
+from sinav_core.preprocessing.state import L_MAX, N_CLUSTERS, build_sector_state, build_state, rl_state, sector_ranges
 
-__all__ = ["BLOCKED_PROBABILITY", "Cluster", "ClusterParams", "L_MAX", "N_CLUSTERS", "PreprocessingError",
-           "ProbabilityGrid", "build_sector_state", "build_state", "find_clusters", "rl_state", "sector_ranges"]
+__all__ = ["Cluster", "ClusterParams", "L_MAX", "N_CLUSTERS", "PreprocessingError", "build_sector_state",
+           "build_state", "find_clusters", "rl_state", "sector_ranges"]

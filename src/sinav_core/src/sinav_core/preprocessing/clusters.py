@@ -22,18 +22,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sinav_core.preprocessing.grid import PreprocessingError, ProbabilityGrid
+from sinav_core.costgrid import CostGrid
 
-__all__ = ["ALGORITHMS", "BOUNDARIES", "Cluster", "ClusterParams", "describe_clusters", "find_clusters", "label_cells"]
+__all__ = ["ALGORITHMS", "BOUNDARIES", "Cluster", "ClusterParams", "PreprocessingError", "describe_clusters",
+           "find_clusters", "label_cells"]
 
 ALGORITHMS = ("birch", "dbscan", "meanshift")
 BOUNDARIES = ("closest_point", "alpha_shape")
 
 
+class PreprocessingError(ValueError):
+    """Input the pre-processing cannot use; the message names the field and the value."""
+
+
 @dataclass(frozen=True)
 class ClusterParams:
     algorithm: str = "birch"
-    threshold: float = 0.30             # occupancy probability for "occupied"
+    threshold: float = 0.30             # occupancy probability (published value / 100) for "occupied"
+    unknown_probability: float = 0.0    # the probability unknown cells count as (0: unknown space is
+                                        # not an obstacle, as for the planner)
     boundary: str = "closest_point"     # or "alpha_shape": nearest point of the cluster's alpha-shape outline
     pool: int = 10                      # cells per block side before clustering (1 = no pooling)
     birch_threshold: float = 0.25       # [m] BIRCH subcluster radius
@@ -51,6 +58,8 @@ class ClusterParams:
             raise PreprocessingError(f"pool must be >= 1, got {self.pool}")
         if self.boundary not in BOUNDARIES:
             raise PreprocessingError(f"boundary must be one of {BOUNDARIES}, got {self.boundary!r}")
+        if not 0.0 <= self.unknown_probability <= 1.0:
+            raise PreprocessingError(f"unknown_probability must be in [0, 1], got {self.unknown_probability}")
 
 
 @dataclass(frozen=True)
@@ -117,17 +126,16 @@ def _closest_on_segments(segments: np.ndarray, robot: np.ndarray) -> tuple[np.nd
     return candidates[i], float(distance[i])
 
 
-def label_cells(grid: ProbabilityGrid, params: ClusterParams) -> tuple[np.ndarray, np.ndarray]:
+def label_cells(grid: CostGrid, params: ClusterParams) -> tuple[np.ndarray, np.ndarray]:
     """The occupied cells' centres (N, 2) and their cluster labels (0 .. K-1)."""
     if not 0.0 < params.threshold <= 1.0:
         raise PreprocessingError(f"threshold must be in (0, 1], got {params.threshold}")
-    rows, cols = np.nonzero(grid.p >= params.threshold)
-    cells = np.stack([grid.origin[0] + (cols + 0.5) * grid.resolution,
-                      grid.origin[1] + (rows + 0.5) * grid.resolution], axis=1)
+    rows, cols = np.nonzero(grid.probabilities(params.unknown_probability) >= params.threshold)
+    cells = np.stack(grid.cell_to_world(cols, rows), axis=1)
     if rows.size == 0:
         return cells, np.zeros(0, dtype=int)
     # Pool into blocks by integer block id (1-D unique is fast; unique rows are not).
-    blocks_per_row = grid.p.shape[1] // params.pool + 1
+    blocks_per_row = grid.shape[1] // params.pool + 1
     _, cell_block = np.unique((rows // params.pool) * blocks_per_row + cols // params.pool, return_inverse=True)
     counts = np.bincount(cell_block)
     block_points = np.stack([np.bincount(cell_block, cells[:, 0]), np.bincount(cell_block, cells[:, 1])], axis=1)
@@ -159,7 +167,7 @@ def describe_clusters(cells: np.ndarray, labels: np.ndarray, robot: tuple[float,
     return clusters
 
 
-def find_clusters(grid: ProbabilityGrid, robot: tuple[float, float], params: ClusterParams | None = None) -> list[Cluster]:
+def find_clusters(grid: CostGrid, robot: tuple[float, float], params: ClusterParams | None = None) -> list[Cluster]:
     """Clusters of the occupied cells, nearest first."""
     params = params or ClusterParams()
     cells, labels = label_cells(grid, params)

@@ -9,7 +9,7 @@ cluster's offset is its direction scaled to l_max (padding: straight "ahead" alo
 
 Beyond the thesis, the *sector state* (2 + K elements): the goal offset, then for each of K equal
 world-aligned angular sectors around the robot (sector 0 starts at -pi, counter-clockwise) the
-distance to the nearest blocked cell (inscribed or lethal: where a subgoal counts as a collision),
+distance to the nearest blocked cell (inscribed or lethal cost: where a subgoal counts as a collision),
 l_max where none is nearer. Six closest points cannot say where a wall is *not* (a subgoal 30 cm
 from every closest point may still be in a wall's inscribed band); the sectors can
 (docs/training.md).
@@ -22,16 +22,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sinav_core.preprocessing.clusters import Cluster
-from sinav_core.preprocessing.grid import PreprocessingError, ProbabilityGrid
+from sinav_core.costgrid import CostGrid
+from sinav_core.preprocessing.clusters import Cluster, PreprocessingError
 
-__all__ = ["BLOCKED_PROBABILITY", "L_MAX", "N_CLUSTERS", "build_sector_state", "build_state", "rl_state",
-           "sector_ranges"]
+__all__ = ["L_MAX", "N_CLUSTERS", "build_sector_state", "build_state", "rl_state", "sector_ranges"]
 
 L_MAX = 2.0
 N_CLUSTERS = 6
-#: Occupancy probability of inscribed (99) and lethal (100) cells.
-BLOCKED_PROBABILITY = 0.99
 
 
 def build_state(robot: tuple[float, float], goal: tuple[float, float], clusters: Sequence[Cluster],
@@ -53,13 +50,13 @@ def build_state(robot: tuple[float, float], goal: tuple[float, float], clusters:
     return np.array(goal_offset + list(offsets[:, 0]) + list(offsets[:, 1]), dtype=np.float32)
 
 
-def sector_ranges(grid: ProbabilityGrid, robot: tuple[float, float], sectors: int, l_max: float = L_MAX,
-                  blocked: float = BLOCKED_PROBABILITY) -> np.ndarray:
-    """Per sector, the distance from ``robot`` to the nearest edge of a cell with p >= ``blocked``
-    (cell centre distance minus half a cell), clipped to [0, l_max]."""
+def sector_ranges(grid: CostGrid, robot: tuple[float, float], sectors: int, l_max: float = L_MAX) -> np.ndarray:
+    """Per sector, the distance from ``robot`` to the nearest edge of a blocked cell (inscribed or
+    lethal; cell centre distance minus half a cell), clipped to [0, l_max]."""
     if sectors < 1:
         raise PreprocessingError(f"sectors must be >= 1, got {sectors}")
-    points = grid.occupied_points(blocked) - np.asarray(robot, dtype=float)
+    rows, cols = np.nonzero(grid.blocked())
+    points = np.stack(grid.cell_to_world(cols, rows), axis=1) - np.asarray(robot, dtype=float)
     distance = np.hypot(points[:, 0], points[:, 1]) - grid.resolution / 2
     near = distance < l_max
     points, distance = points[near], distance[near]
@@ -75,7 +72,7 @@ def build_sector_state(robot: tuple[float, float], goal: tuple[float, float], ra
     return np.array([goal[0] - robot[0], goal[1] - robot[1], *ranges], dtype=np.float32)
 
 
-def rl_state(grid: ProbabilityGrid, robot: tuple[float, float], goal: tuple[float, float],
+def rl_state(grid: CostGrid, robot: tuple[float, float], goal: tuple[float, float],
              clusters: Sequence[Cluster], state_size: int, sectors: int = 0) -> np.ndarray:
     """The state an agent config asks for: the cluster state (``sectors`` = 0) or the sector state."""
     if sectors:

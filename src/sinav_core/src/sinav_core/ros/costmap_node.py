@@ -30,7 +30,7 @@ from sinav_msgs.msg import Event
 from std_srvs.srv import Empty, EmptyResponse
 
 from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
-from sinav_core.ros.conversions import costmap_to_msg, pose_xyyaw, transform_xyyaw
+from sinav_core.ros.conversions import costgrid_to_msg, pose_xyyaw, transform_xyyaw
 from sinav_sim.ros.guard import Guard
 from sinav_sim.validation import check_odometry, check_range, check_scan
 
@@ -133,11 +133,11 @@ class CostmapNode:
             if self.robot is None or not self._current(now):
                 return
             observations = ([self.laser] if self.laser else []) + [o for pair in self.sonars.values() for o in pair]
-            self.costmap.update(self.robot, observations)
-            msg = OccupancyGrid()
-            msg.header.stamp = now
-            msg.header.frame_id = self.frame
-            costmap_to_msg(self.costmap, msg)
+            grid = self.costmap.update(self.robot, observations)
+        msg = OccupancyGrid()
+        msg.header.stamp = now
+        msg.header.frame_id = self.frame
+        costgrid_to_msg(grid, msg)
         self.publisher.publish(msg)
 
 

@@ -26,7 +26,6 @@ from before the jump. New goals work again once fresh inputs arrive.
 from __future__ import annotations
 
 import dataclasses
-import math
 import threading
 
 import actionlib
@@ -36,9 +35,9 @@ from geometry_msgs.msg import PoseStamped, Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseGoal, MoveBaseResult
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 
-from sinav_core.costmap import Costmap, CostmapParams
+from sinav_core.costgrid import CostGrid
 from sinav_core.planner import NAV_PROFILES, NavParams, NavStatus, Navigator
-from sinav_core.ros.conversions import costmap_from_msg, pose_xyyaw, quaternion_of, transform_xyyaw
+from sinav_core.ros.conversions import costgrid_from_msg, pose_xyyaw, quaternion_of, transform_xyyaw
 from sinav_sim.ros.guard import Guard
 from sinav_sim.se2 import compose, quaternion_to_yaw
 from sinav_sim.validation import InvalidMessage, check_grid, check_odometry, goal_pose
@@ -64,8 +63,8 @@ class MoveBaseNode:
         self.frame = rospy.get_param("~odom_frame", "odom")
         self.costmap_timeout = float(rospy.get_param("~costmap_timeout", 1.0))
         self.odom_timeout = float(rospy.get_param("~odom_timeout", 1.0))
-        self.costmap = Costmap()
-        self.navigator = Navigator(self.costmap, self.params)
+        self.grid: CostGrid | None = None               # the latest costmap
+        self.navigator = Navigator(self.params)
         self.lock = threading.Lock()
         self.odom: tuple[float, float, float] | None = None
         self.velocity = (0.0, 0.0)
@@ -99,27 +98,16 @@ class MoveBaseNode:
 
     # --- inputs ----------------------------------------------------------------------------------------
 
-    def _adopt_geometry(self, info) -> None:
-        """Take the window's size and resolution from the costmap message (a costmap node started
-        with another ~width or ~resolution), keeping the active goal."""
-        if info.width != info.height or info.width == 0 or not (math.isfinite(info.resolution) and info.resolution > 0):
-            raise ValueError(f"costmap {info.width}x{info.height} at {info.resolution} m: needs a square window "
-                             f"with a positive resolution")
-        if info.width == self.costmap.size and math.isclose(info.resolution, self.costmap.resolution, rel_tol=1e-6):
-            return
-        goal = self.navigator.goal if self.navigator.status is NavStatus.ACTIVE else None
-        costmap = Costmap(CostmapParams(width_m=info.width * info.resolution, resolution=info.resolution))
-        self.navigator = Navigator(costmap, self.params)    # raises (nothing replaced) for an odd size
-        self.costmap = costmap
-        if goal is not None:
-            self.navigator.set_goal(*goal, now=rospy.Time.now().to_sec())
-        rospy.loginfo("move_base: costmap geometry %dx%d at %.3f m", info.width, info.height, info.resolution)
-
     def _on_costmap(self, msg: OccupancyGrid) -> None:
+        """The latest costmap, with its geometry (a costmap node started with another ~width or
+        ~resolution); one the planner cannot use (not square, an odd size) is dropped."""
+        grid = costgrid_from_msg(msg)
         with self.lock:
-            self._adopt_geometry(msg.info)
-            costmap_from_msg(msg, self.costmap)
-            self.costmap_time = rospy.Time.now()
+            self.navigator.prepare(grid)
+            if self.grid is None or (self.grid.shape, self.grid.resolution) != (grid.shape, grid.resolution):
+                rospy.loginfo("move_base: costmap geometry %dx%d at %.3f m", grid.shape[1], grid.shape[0],
+                              grid.resolution)
+            self.grid, self.costmap_time = grid, rospy.Time.now()
 
     def _on_odom(self, msg: Odometry) -> None:
         with self.lock:
@@ -247,9 +235,9 @@ class MoveBaseNode:
         with self.lock:
             robot, velocity = self.odom, self.velocity
             if self._cycles % self._plan_every == 0 or self.navigator.plan is None:
-                self.navigator.replan(now.to_sec(), robot)
+                self.navigator.replan(now.to_sec(), robot, self.grid)
                 self._publish_plan(now)
-            command = self.navigator.control(now.to_sec(), robot, velocity)
+            command = self.navigator.control(now.to_sec(), robot, velocity, self.grid)
             status, reason = self.navigator.status, self.navigator.reason
         self.cmd_pub.publish(Twist(linear=type(Twist().linear)(x=command[0]),
                                    angular=type(Twist().angular)(z=command[1])))

@@ -1,10 +1,10 @@
 """Pre-processing node: costmap + odom + /sinav/goal -> /sinav/clusters (sinav_msgs/ObstacleClusters).
 
-Parameters (private): ~algorithm ("birch" | "dbscan" | "meanshift"), ~threshold (0.30),
-~boundary ("closest_point" | "alpha_shape"), ~agent ("": a policy / checkpoint file or an agent
-config whose state to publish; it sets the next two), ~state_size (14 or 8; 2 + sectors),
-~sectors (0: the thesis' cluster state; K > 0: the sector state of sinav_agent4),
-~unknown_probability (0.0), ~odom_frame ("odom").
+Parameters (private): the fields of ``ClusterParams`` (~algorithm "birch" | "dbscan" |
+"meanshift", ~threshold, ~boundary "closest_point" | "alpha_shape", ~unknown_probability, ~pool,
+...; defaults there), ~agent ("": a policy / checkpoint file or an agent config whose state to
+publish; it sets the next two), ~state_size (14 or 8; 2 + sectors), ~sectors (0: the thesis'
+cluster state; K > 0: the sector state of sinav_agent4), ~odom_frame ("odom").
 
 One message per costmap update, in the costmap's frame: clusters nearest first (closest point,
 centroid, size, distance) and, once a goal is known, the RL state.
@@ -24,8 +24,9 @@ from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
 from sinav_msgs.msg import ObstacleCluster, ObstacleClusters
 
-from sinav_core.preprocessing import L_MAX, ClusterParams, PreprocessingError, ProbabilityGrid, find_clusters, rl_state
-from sinav_core.ros.conversions import pose_xyyaw, transform_xyyaw
+from sinav_core.preprocessing import L_MAX, ClusterParams, PreprocessingError, find_clusters, rl_state
+from sinav_core.ros.conversions import costgrid_from_msg, pose_xyyaw, transform_xyyaw
+from sinav_core.ros.params import private_params
 from sinav_sim.ros.guard import Guard
 from sinav_sim.se2 import compose
 from sinav_sim.validation import check_grid, check_odometry, goal_pose
@@ -35,9 +36,7 @@ __all__ = ["PreprocessingNode", "main"]
 
 class PreprocessingNode:
     def __init__(self) -> None:
-        self.params = ClusterParams(algorithm=rospy.get_param("~algorithm", "birch"),
-                                    threshold=float(rospy.get_param("~threshold", 0.30)),
-                                    boundary=rospy.get_param("~boundary", "closest_point"))
+        self.params = private_params(ClusterParams)
         agent = rospy.get_param("~agent", "")
         if agent:     # the state the agent's policy file or config asks for
             from sinav_core.ddpg.policy import agent_config
@@ -47,7 +46,6 @@ class PreprocessingNode:
         else:
             self.state_size = int(rospy.get_param("~state_size", 14))
             self.sectors = int(rospy.get_param("~sectors", 0))
-        self.unknown_probability = float(rospy.get_param("~unknown_probability", 0.0))
         self.frame = rospy.get_param("~odom_frame", "odom")
         self.lock = threading.Lock()
         self.robot: tuple[float, float] | None = None
@@ -85,10 +83,7 @@ class PreprocessingNode:
             robot, goal = self.robot, self.goal
         if robot is None:
             return
-        info = msg.info
-        grid = ProbabilityGrid.from_occupancy(msg.data, info.width, info.height, info.resolution,
-                                              (info.origin.position.x, info.origin.position.y),
-                                              self.unknown_probability)
+        grid = costgrid_from_msg(msg)
         grid.require_inside(robot)
         clusters = find_clusters(grid, robot, self.params)
         state = rl_state(grid, robot, goal, clusters, self.state_size, self.sectors) if goal is not None else []

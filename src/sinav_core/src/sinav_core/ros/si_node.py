@@ -31,9 +31,9 @@ from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import MapMetaData, OccupancyGrid, Odometry
 from sinav_msgs.msg import Decision, FloatGrid, PolicyGrids, UserCommand
 
+from sinav_core.costgrid import CostGrid
 from sinav_core.params import ParamsError
-from sinav_core.preprocessing import ProbabilityGrid
-from sinav_core.ros.conversions import pose_xyyaw, quaternion_of
+from sinav_core.ros.conversions import costgrid_from_msg, pose_xyyaw, quaternion_of
 from sinav_core.ros.params import private_params
 from sinav_core.si.params import SIParams
 from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence, SIDecision, SubgoalHandover
@@ -66,7 +66,7 @@ class SharedIntelligenceNode:
         self.si = SharedIntelligence(self.params, self.rl)
         self.handover = SubgoalHandover(self.params.subgoal_min_change)
         self.lock = threading.Lock()
-        self.grid: ProbabilityGrid | None = None
+        self.grid: CostGrid | None = None
         self.grid_info: MapMetaData | None = None
         self.grid_stamp = rospy.Time(0)
         self.robot: tuple[float, float, float] | None = None
@@ -90,11 +90,9 @@ class SharedIntelligenceNode:
             self.robot = pose_xyyaw(msg.pose.pose)
 
     def _on_costmap(self, msg: OccupancyGrid) -> None:
-        info = msg.info
-        grid = ProbabilityGrid.from_occupancy(msg.data, info.width, info.height, info.resolution,
-                                              (info.origin.position.x, info.origin.position.y))
+        grid = costgrid_from_msg(msg)
         with self.lock:
-            self.grid, self.grid_info, self.grid_stamp = grid, info, msg.header.stamp
+            self.grid, self.grid_info, self.grid_stamp = grid, msg.info, msg.header.stamp
 
     def _on_command(self, msg: UserCommand) -> None:
         with self.lock:

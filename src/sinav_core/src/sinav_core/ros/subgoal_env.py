@@ -33,12 +33,12 @@ from nav_msgs.msg import OccupancyGrid, Odometry
 from sinav_msgs.msg import Decision, Event, ObstacleClusters
 from sinav_msgs.srv import Reset
 
-from sinav_core.costmap import INSCRIBED, UNKNOWN, Costmap, CostmapParams
+from sinav_core.costgrid import INSCRIBED, UNKNOWN, CostGrid
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import STEP_TIME_LIMIT
 from sinav_core.ddpg.episode import outcome, state_shaping
 from sinav_core.ros.clock import wait_for_valid_time
-from sinav_core.ros.conversions import costmap_from_msg, pose_xyyaw, quaternion_of
+from sinav_core.ros.conversions import costgrid_from_msg, pose_xyyaw, quaternion_of
 from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.world import load_world
 
@@ -60,7 +60,7 @@ class RosSubgoalEnv(gym.Env):
         self.action_space = gym.spaces.Box(-config.action_upper, config.action_upper, (2,), dtype=np.float32)
         self.episode = 0
         self.lock = threading.Lock()
-        self.costmap: Costmap | None = None
+        self.grid: CostGrid | None = None
         self.clusters: ObstacleClusters | None = None
         self.odom: tuple[float, float, float] | None = None
         self.truth: tuple[float, float, float] | None = None
@@ -104,15 +104,13 @@ class RosSubgoalEnv(gym.Env):
                 self.collision = self.collision or f"hit '{msg.detail}'"
 
     def _on_costmap(self, msg: OccupancyGrid) -> None:
-        info = msg.info
         try:
-            costmap = Costmap(CostmapParams(width_m=info.width * info.resolution, resolution=info.resolution))
-            costmap_from_msg(msg, costmap)
+            grid = costgrid_from_msg(msg)
         except ValueError as exc:
             rospy.logwarn_throttle(5.0, f"ddpg: dropped costmap: {exc}")
             return
         with self.lock:
-            self.costmap = costmap
+            self.grid = grid
 
     def _fresh_state(self, after: rospy.Time) -> tuple[np.ndarray, float]:
         """(state, shaping) of the first /sinav/clusters with a state stamped after ``after``."""
@@ -181,7 +179,7 @@ class RosSubgoalEnv(gym.Env):
         self.steps += 1
         with self.lock:
             x, y, _ = self.odom
-            cost = self.costmap.cost_at(x + action[0], y + action[1]) if self.costmap is not None else UNKNOWN
+            cost = self.grid.cost_at(x + action[0], y + action[1]) if self.grid is not None else UNKNOWN
         subgoal = (x + float(action[0]), y + float(action[1]))
         self._publish_decision(self._state, action, subgoal)
         reason = f"{_SUBGOAL_COST} {cost}" if INSCRIBED <= cost < UNKNOWN else ""

@@ -20,11 +20,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import CostmapParams
 from sinav_core.params import param
 from sinav_core.paths import WORKSPACE_ROOT
 from sinav_core.planner import NavStatus
-from sinav_core.preprocessing import ProbabilityGrid
 from sinav_core.si.params import SIParams, UserParams
 from sinav_core.si.system import Command, RLProposal, SharedIntelligence, SIDecision, SubgoalHandover
 from sinav_core.si.user import SimulatedUser
@@ -71,7 +71,7 @@ class Snapshot:
 
     time: float
     pose: tuple[float, float, float]          # odom frame, like the grids
-    grid: ProbabilityGrid
+    grid: CostGrid
     decision: SIDecision
 
 
@@ -195,7 +195,7 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
                     outcome = (False, False, "too many decisions")
                     break
                 decisions += 1
-                grid, odom = stack.probability_grid(), sim.odom_pose
+                grid, odom = stack.grid, sim.odom_pose
                 decision = si.decide(grid, odom, sim.time)
                 if recorder is not None:
                     recorder.policy_grids(sim.time, decision, grid)

@@ -26,14 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from sinav_core.preprocessing import ProbabilityGrid
+from sinav_core.costgrid import LETHAL, CostGrid
 from sinav_sim.se2 import wrap_angle
 
 __all__ = ["Fused", "Window", "attractor_policy", "direction_policy", "distance_policy", "fuse",
            "obstacle_policy", "reachable_cells", "uniform_policy"]
 
-#: Costmap value 100 (lethal) as a probability: the obstacles themselves.
-LETHAL_PROBABILITY = 1.0
 #: Relative tolerance under which two fused values count as tied.
 TIE_TOLERANCE = 1e-6
 
@@ -42,15 +40,15 @@ TIE_TOLERANCE = 1e-6
 class Window:
     """The cell centres of a grid as offsets from the robot: the geometry every policy needs."""
 
-    grid: ProbabilityGrid
+    grid: CostGrid
     robot: tuple[float, float]
     dx: np.ndarray          # (1, cols) cell centre x - robot x [m]; broadcasts against dy
     dy: np.ndarray          # (rows, 1)
     distance: np.ndarray    # (rows, cols) |cell - robot| [m]
 
     @classmethod
-    def around(cls, grid: ProbabilityGrid, robot: tuple[float, float]) -> Window:
-        rows, cols = grid.p.shape
+    def around(cls, grid: CostGrid, robot: tuple[float, float]) -> Window:
+        rows, cols = grid.shape
         xs = (grid.origin[0] + (np.arange(cols, dtype=np.float32) + 0.5) * grid.resolution) - np.float32(robot[0])
         ys = (grid.origin[1] + (np.arange(rows, dtype=np.float32) + 0.5) * grid.resolution) - np.float32(robot[1])
         dx, dy = xs[None, :], ys[:, None]
@@ -58,10 +56,8 @@ class Window:
 
     def cell_of(self, x: float, y: float) -> tuple[int, int] | None:
         """(row, col) of the cell holding world point (x, y), None outside the window."""
-        col = int(math.floor((x - self.grid.origin[0]) / self.grid.resolution))
-        row = int(math.floor((y - self.grid.origin[1]) / self.grid.resolution))
-        rows, cols = self.grid.p.shape
-        return (row, col) if 0 <= row < rows and 0 <= col < cols else None
+        col, row = self.grid.world_to_cell(x, y)
+        return (int(row), int(col)) if self.grid.contains(col, row) else None
 
     def point_of(self, row: int, col: int) -> tuple[float, float]:
         return self.robot[0] + float(self.dx[0, col]), self.robot[1] + float(self.dy[row, 0])
@@ -101,7 +97,7 @@ def _nearest_true(mask: np.ndarray, cell: tuple[int, int], reach: int = 24) -> t
 def obstacle_policy(window: Window, lam: float, safety_radius: float, reachable_only: bool = True) -> np.ndarray:
     """Eq. 4.1 on the distance from each cell to the nearest lethal cell; with ``reachable_only``
     also 0 where the robot cannot get through cells farther than ``safety_radius`` from obstacles."""
-    lethal = window.grid.p >= LETHAL_PROBABILITY
+    lethal = window.grid.costs == LETHAL
     if not lethal.any():
         return uniform_policy(window)
     d_o = ndimage.distance_transform_edt(~lethal).astype(np.float32) * np.float32(window.grid.resolution)

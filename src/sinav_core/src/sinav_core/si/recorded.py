@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from sinav_core.bags import sinav_typestore
+from sinav_core.costgrid import CostGrid, GridError
 from sinav_sim.se2 import quaternion_to_yaw
 
 __all__ = ["RecordedDecision", "RecordingError", "read_decision"]
@@ -82,5 +83,10 @@ def read_decision(path: str | Path, at: float | None = None) -> RecordedDecision
         intent = (decision.intent.x, decision.intent.y)
     occupancy = None
     if costmap is not None and (costmap.info.height, costmap.info.width) == shape:
-        occupancy = np.asarray(costmap.data, dtype=float).reshape(shape) / 100.0
+        info = costmap.info
+        try:
+            occupancy = CostGrid.from_occupancy(costmap.data, info.width, info.height, info.resolution,
+                                                (info.origin.position.x, info.origin.position.y)).probabilities()
+        except GridError as exc:
+            raise RecordingError(f"{path}: {COSTMAP_TOPIC}: {exc}") from exc
     return RecordedDecision((stamp - start) / 1e9, grids, extent, pose, subgoal, intent, occupancy)

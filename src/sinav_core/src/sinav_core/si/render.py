@@ -57,8 +57,8 @@ def render_decision(out: str | Path, grids: Mapping[str, np.ndarray], extent: tu
 
 
 def grid_extent(grid) -> tuple[float, float, float, float]:
-    """(xmin, xmax, ymin, ymax) of a ProbabilityGrid, for imshow."""
-    rows, cols = grid.p.shape
+    """(xmin, xmax, ymin, ymax) of a CostGrid, for imshow."""
+    rows, cols = grid.shape
     return (grid.origin[0], grid.origin[0] + cols * grid.resolution,
             grid.origin[1], grid.origin[1] + rows * grid.resolution)
 
@@ -67,4 +67,4 @@ def render_snapshot(out: str | Path, snapshot, title: str = "") -> Path:
     """A :class:`sinav_core.si.experiment.Snapshot` as a decision picture."""
     decision = snapshot.decision
     return render_decision(out, decision.grids, grid_extent(snapshot.grid), snapshot.pose, decision.subgoal,
-                           decision.intent, snapshot.grid.p, title or f"t = {snapshot.time:.1f} s")
+                           decision.intent, snapshot.grid.probabilities(), title or f"t = {snapshot.time:.1f} s")

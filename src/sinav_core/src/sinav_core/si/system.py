@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, find_clusters, rl_state
+from sinav_core.costgrid import CostGrid
+from sinav_core.preprocessing import ClusterParams, find_clusters, rl_state
 from sinav_core.si.params import SIParams
 from sinav_core.si.policies import (Window, attractor_policy, direction_policy, distance_policy, fuse,
                                     obstacle_policy)
@@ -94,7 +95,7 @@ class RLProposal:
         self.name = name
         self.source = source        # the policy file, when known (recorded with a run for its replay)
 
-    def propose(self, grid: ProbabilityGrid, robot: tuple[float, float], goal: tuple[float, float]
+    def propose(self, grid: CostGrid, robot: tuple[float, float], goal: tuple[float, float]
                 ) -> tuple[np.ndarray, np.ndarray]:
         """(state, action): the state the config asks for (sector or cluster state) and the actor's
         deterministic action (dx, dy) [m], world-aligned."""
@@ -130,7 +131,7 @@ class SharedIntelligence:
     def reset(self) -> None:
         self.intent.reset()
 
-    def decide(self, grid: ProbabilityGrid, robot: tuple[float, float, float], now: float) -> SIDecision:
+    def decide(self, grid: CostGrid, robot: tuple[float, float, float], now: float) -> SIDecision:
         goal = self.intent.goal(now, robot)
         user_active = self.intent.active(now)
         state = action = np.zeros(0, np.float32)
@@ -149,7 +150,7 @@ class SharedIntelligence:
                           self.intent.command if user_active else Command.NONE, state, action)
 
 
-def fuse_policies(params: SIParams, grid: ProbabilityGrid, robot: tuple[float, float, float],
+def fuse_policies(params: SIParams, grid: CostGrid, robot: tuple[float, float, float],
                   user_point: tuple[float, float] | None, rl_point: tuple[float, float] | None
                   ) -> tuple[dict[str, np.ndarray], tuple[float, float, float] | None, float]:
     """Every policy grid (user and RL uniform without their point) and "fused", the subgoal (odom
