@@ -33,7 +33,8 @@ from tqdm import tqdm
 from sinav_core.costmap import Observation
 from sinav_core.params import param
 from sinav_core.planner import NavStatus
-from sinav_core.preprocessing import ClusterParams, ProbabilityGrid, find_clusters
+from sinav_core.costgrid import CostGrid
+from sinav_core.preprocessing import ClusterParams, find_clusters
 from sinav_core.stack import NavStack, laser_observation
 from sinav_core.tracking import Detection, Tracker, scan_detections
 from sinav_sim.reachability import sample_reachable_goal
@@ -99,11 +100,11 @@ def _nan_goal(s: _Soaked) -> None:
 
 
 def _short_grid(s: _Soaked) -> None:
-    ProbabilityGrid.from_occupancy([0] * 50, 10, 10, 0.025, (0.0, 0.0))
+    CostGrid.from_occupancy([0] * 50, 10, 10, 0.025, (0.0, 0.0))
 
 
 def _robot_off_grid(s: _Soaked) -> None:
-    grid = s.stack.probability_grid()
+    grid = s.stack.grid
     grid.require_inside((grid.origin[0] - 100.0, grid.origin[1]))
 
 
@@ -189,7 +190,7 @@ def run_soak(config: SoakConfig, progress: bool = True) -> SoakResult:
                                                            laser.ranges))
             if stack.costmap_updates != s.clustered_update:
                 s.clustered_update = stack.costmap_updates
-                find_clusters(stack.probability_grid(), sim.odom_pose[:2], s.clusters)
+                find_clusters(stack.grid, sim.odom_pose[:2], s.clusters)
             step_s.append(time.perf_counter() - t0)
             contact = contact or bool(tick.collisions)
             ticks += 1
