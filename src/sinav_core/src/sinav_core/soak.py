@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -35,13 +34,14 @@ from sinav_core.params import param
 from sinav_core.planner import NavStatus
 from sinav_core.costgrid import CostGrid
 from sinav_core.preprocessing import ClusterParams, find_clusters
+from sinav_core.resources import rss_mb
 from sinav_core.stack import NavStack, laser_observation
 from sinav_core.tracking import Detection, Tracker, scan_detections
 from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.seeding import soak_seed
 from sinav_sim.simulator import Simulator
 
-__all__ = ["BAD_INPUTS", "SoakConfig", "SoakResult", "rss_mb", "run_soak", "write_soak"]
+__all__ = ["BAD_INPUTS", "SoakConfig", "SoakResult", "run_soak", "write_soak"]
 
 
 @dataclass(frozen=True)
@@ -68,13 +68,6 @@ class SoakConfig:
             raise ValueError(f"episode_timeout must be > 0, got {self.episode_timeout}")
         if not 0 <= self.warmup_fraction < 1:
             raise ValueError(f"warmup_fraction must be in [0, 1), got {self.warmup_fraction}")
-
-
-def rss_mb() -> float:
-    """This process's resident memory now, in MiB (Linux /proc)."""
-    with open("/proc/self/statm") as statm:
-        pages = int(statm.read().split()[1])
-    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
 @dataclass

@@ -77,7 +77,8 @@ def _train(args: argparse.Namespace) -> int:
                                              eval_every=50 if args.eval_every is None else args.eval_every,
                                              eval_episodes=args.eval_episodes, tensorboard=not args.no_tensorboard,
                                              bag_dir=Path(args.bag_dir) if args.bag_dir else None,
-                                             bag_bz2=args.bag_bz2, background_eval=not args.inline_eval))
+                                             bag_bz2=args.bag_bz2, background_eval=not args.inline_eval,
+                                             synchronous_updates=args.synchronous_updates))
     except ValueError as exc:
         return usage_error(f"sinav train: {exc}")
     except KeyboardInterrupt:
@@ -160,6 +161,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--inline-eval", action="store_true",
                        help="run the evaluations in the training process, pausing the training (default: in a "
                             "worker process on the other core while training goes on; the results are the same)")
+    train.add_argument("--synchronous-updates", action="store_true",
+                       help="make a step's gradient updates after the step, on its transition too (the shipped "
+                            "policy's run; slower) instead of on the earlier transitions while the step runs")
     train.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard scalars")
     train.add_argument("--bag-dir", help="also record every training episode as a ROS1 bag DIR/episode_NNNNN.bag "
                                          "(the topics a ddpg_sim.launch run publishes); bags are never overwritten")

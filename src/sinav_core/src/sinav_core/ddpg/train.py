@@ -6,7 +6,9 @@ the same episodes — act with exploration noise, store transitions, and after t
 while the environment executes the step's action (:class:`_Learner`): they sample the transitions
 stored before that step, so the result does not depend on which of the two finishes first (it is
 the same for the same seed), and a step costs the longer of the two instead of their sum (torch
-releases the GIL in its kernels; the learner gets one core, the environment the other). Logs one CSV row and TensorBoard scalars per episode; checkpoints (networks, optimizers,
+releases the GIL in its kernels; the learner gets one core, the environment the other).
+``synchronous_updates`` makes them after the step instead, on its transition too, in this thread:
+the algorithm the shipped policy was trained with (docs/training.md), slower, and reproducing it. Logs one CSV row and TensorBoard scalars per episode; checkpoints (networks, optimizers,
 noise, replay buffer, counters, RNG) are written atomically every ``checkpoint_every`` episodes, at
 the end, and on Ctrl-C; ``resume`` continues from the checkpoint in ``out``.
 
@@ -17,6 +19,10 @@ training goes on, sinav_core.ddpg.evaluator); the best actor so far is kept in
 every evaluated actor in ``actors/episode_NNNNN.pt`` (policy files, like best_actor.pt), so a larger
 held-out evaluation can pick among them afterwards (`sinav eval-policy`).
 
+At the end, ``timing.json`` says where the wall time went (environment steps, updates, time the
+environment waited for the learner, evaluations and the wait for the last ones) and gives the
+process's resident memory after the first tenth of the episodes, at the end and at its peak.
+
 With ``bag_dir`` every training episode is also recorded as ``bag_dir/episode_NNNNN.bag``
 (sinav_core.bags.episodes; the recorder only reads, so the run is the same with or without it).
 """
@@ -25,10 +31,12 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import json
 import logging
 import signal
 import threading
 import time
+from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -46,6 +54,7 @@ from sinav_core.ddpg.env import SubgoalEnv
 from sinav_core.ddpg.evaluator import BackgroundEvaluator, Evaluator, InlineEvaluator
 from sinav_core.ddpg.policy import atomic_save, save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env
+from sinav_core.resources import peak_rss_mb, rss_mb
 from sinav_sim.seeding import episode_seed
 
 __all__ = ["TrainArgs", "CSV_FIELDS", "EVAL_FIELDS", "train", "save_checkpoint", "load_checkpoint"]
@@ -71,6 +80,7 @@ class TrainArgs:
     bag_dir: Path | None = None    # record every episode as DIR/episode_NNNNN.bag (never overwritten)
     bag_bz2: bool = False          # BZ2-compress those bags
     background_eval: bool = True   # evaluations in a worker process (fast mode) while training goes on
+    synchronous_updates: bool = False  # a step's updates after it, on its transition too (no overlap)
 
 
 def save_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer, episode: int,
@@ -94,6 +104,7 @@ class _Learner:
     def __init__(self, agent: DDPG, buffer: ReplayBuffer, config: AgentConfig) -> None:
         self.agent, self.buffer, self.config = agent, buffer, config
         self.losses: list = []
+        self.seconds = 0.0        # wall time spent in updates
         self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
 
@@ -104,11 +115,13 @@ class _Learner:
             self._thread.start()
 
     def _run(self) -> None:
+        start = time.perf_counter()
         try:
             for _ in range(self.config.updates_per_step):
                 self.losses.append(self.agent.update(self.buffer.sample(self.config.batch_size)))
         except BaseException as exc:   # noqa: BLE001 - re-raised in the training thread by join()
             self._error = exc
+        self.seconds += time.perf_counter() - start
 
     def join(self) -> None:
         """Wait for the updates; an error in them is raised here."""
@@ -152,6 +165,21 @@ def _truncate_csv(path: Path, fields: list[str], start: int) -> None:
 def _append_csv(path: Path, fields: list[str], row: dict) -> None:
     with path.open("a", newline="") as handle:
         csv.DictWriter(handle, fieldnames=fields).writerow(row)
+
+
+def _write_timing(path: Path, timing: Counter, update_s: float, wall_s: float, episodes: int,
+                  rss_early: float | None) -> None:
+    """Where the run's wall time went, and its memory: timing.json (written whole, then renamed)."""
+    figures = {"episodes": episodes, "wall_s": round(wall_s, 1), "environment_s": round(timing["environment_s"], 1),
+               "updates_s": round(update_s, 1), "learner_wait_s": round(timing["learner_wait_s"], 1),
+               "evaluation_s": round(timing["evaluation_s"], 1),
+               "evaluation_wait_s": round(timing["evaluation_wait_s"], 1),
+               "rss_mb_after_first_tenth": round(rss_early, 1) if rss_early else None,
+               "rss_mb_end": round(rss_mb(), 1), "rss_mb_peak": round(max(peak_rss_mb(), rss_mb()), 1)}
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(json.dumps(figures, indent=2) + "\n")
+    partial.replace(path)
+    log.info("timing: %s", figures)
 
 
 def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
@@ -201,7 +229,8 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
     def record_evaluations(wait: bool = False) -> None:
         """Log the evaluations that came back, keep each actor and the best one."""
         nonlocal best
-        for evaluated, actor, stats in evaluator.results(wait) if evaluator is not None else []:
+        for evaluated, actor, stats, seconds in evaluator.results(wait) if evaluator is not None else []:
+            timing["evaluation_s"] += seconds
             _append_csv(eval_path, EVAL_FIELDS, {"episode": evaluated, **stats.as_dict()})
             if writer_tb is not None:
                 writer_tb.add_scalar("eval/goal_rate", stats.goal_rate, evaluated)
@@ -216,6 +245,8 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
         save_checkpoint(checkpoint, agent, buffer, episode, best, evaluator.pending() if evaluator else None)
 
     learner = _Learner(agent, buffer, config)
+    timing: Counter[str] = Counter()
+    started, rss_early = time.perf_counter(), None
     episode = start
     bar = tqdm(range(start, episodes), desc=config.name, unit="ep", disable=not args.progress, initial=start,
                total=episodes)
@@ -232,10 +263,18 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
                     while not done:
                         action = agent.act(state, explore=True)
                         qs.append(agent.q_value(state, action))
-                        learner.start()
+                        if not args.synchronous_updates:
+                            learner.start()       # on the transitions before this step, while it runs
+                        stepped = time.perf_counter()
                         next_state, reward, terminated, truncated, info = env.step(action)
+                        joined = time.perf_counter()
                         learner.join()
+                        timing["environment_s"] += joined - stepped
+                        timing["learner_wait_s"] += time.perf_counter() - joined
                         buffer.add(state, action, reward, next_state, terminated)
+                        if args.synchronous_updates:
+                            learner.start()       # on the transitions up to this one, after the step
+                            learner.join()
                         state, total, done = next_state, total + reward, terminated or truncated
                     agent.noise.end_episode()
                 row = {"episode": episode, "reward": round(total, 4), "mean_q": round(float(np.mean(qs)), 4),
@@ -260,8 +299,14 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
                 record_evaluations()
                 if (episode + 1) % args.checkpoint_every == 0:
                     checkpoint_at(episode + 1)
+                if episode + 1 - start == max(1, (episodes - start) // 10):
+                    rss_early = rss_mb()
+            waiting = time.perf_counter()
             record_evaluations(wait=True)
+            timing["evaluation_wait_s"] = time.perf_counter() - waiting
             checkpoint_at(episodes)
+            _write_timing(out / "timing.json", timing, learner.seconds, time.perf_counter() - started,
+                          episodes - start, rss_early)
         except KeyboardInterrupt:
             # The episode in progress is dropped; everything before it is kept.
             learner.join()
