@@ -150,6 +150,7 @@ class RosSubgoalEnv(gym.Env):
         self.goal_pub.publish(msg)
         self.episode += 1
         self.steps = 0
+        self._episode_start = msg.header.stamp
         self._state, self._shaping = self._fresh_state(msg.header.stamp)
         return self._state, {"goal": (goal.x, goal.y), "start": tuple(start)}
 
@@ -191,8 +192,11 @@ class RosSubgoalEnv(gym.Env):
             goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = subgoal
             goal.target_pose.pose.orientation = quaternion_of(math.atan2(action[1], action[0]))
             self.move_base.send_goal(goal)
-            self._wait_for_subgoal()
-            self.move_base.cancel_all_goals()
+            if not self._wait_for_subgoal():
+                # Wait for the preemption to come back, so that this goal's late status does not
+                # arrive after the next goal was sent (SimpleActionClient logs an error then).
+                self.move_base.cancel_goal()
+                self.move_base.wait_for_result(rospy.Duration(1.0))
             with self.lock:
                 reason = self.collision
         state, value = self._fresh_state(rospy.Time.now())
@@ -204,17 +208,18 @@ class RosSubgoalEnv(gym.Env):
         elif result.truncated:
             self._publish_event(Event.TIMEOUT, f"{self.steps} actions")
         info = {"collision": collided, "goal_reached": result.goal_reached, "reason": reason, "steps": self.steps,
-                "sim_time": rospy.Time.now().to_sec(), "subgoal": subgoal}
+                "sim_time": (rospy.Time.now() - self._episode_start).to_sec(), "subgoal": subgoal}
         return state, result.reward, result.terminated, result.truncated, info
 
-    def _wait_for_subgoal(self) -> None:
-        """Until move_base ends the subgoal, a collision, or step_time_limit of sim time (and at most
-        that plus 10 s of wall time, should sim time stall)."""
+    def _wait_for_subgoal(self) -> bool:
+        """Until move_base ends the subgoal (True), a collision, or step_time_limit of sim time (and
+        at most that plus 10 s of wall time, should sim time stall)."""
         start, wall_deadline = rospy.Time.now(), time.monotonic() + self.step_time_limit + 10.0
         limit = rospy.Duration(self.step_time_limit)
         while not rospy.is_shutdown() and rospy.Time.now() - start < limit and time.monotonic() < wall_deadline:
             if self.move_base.wait_for_result(rospy.Duration(0.05)):
-                return
+                return True
             with self.lock:
                 if self.collision:
-                    return
+                    return False
+        return False

@@ -171,4 +171,11 @@ class Guard:
             self.call("time watch", self.check_time)
             if time.monotonic() - published >= DIAGNOSTICS_PERIOD:
                 published = time.monotonic()
-                self.call("/diagnostics", lambda: self._diagnostics.publish(self.diagnostics()))
+                self.call("/diagnostics", self._publish_diagnostics)
+
+    def _publish_diagnostics(self) -> None:
+        try:
+            self._diagnostics.publish(self.diagnostics())
+        except rospy.ROSException:
+            if not rospy.is_shutdown():    # the topic closes as the node shuts down: nothing to say then
+                raise
