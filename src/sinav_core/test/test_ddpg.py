@@ -187,11 +187,38 @@ def test_bad_config_names_file_and_field(tmp_path):
     with pytest.raises(ConfigError, match=r"field 'state_size': must be 18 \(2 \+ sectors\)"):
         load_config(bad)
     bad.write_text("unchecked_goals: 1.5\n")
-    with pytest.raises(ConfigError, match=r"field 'unchecked_goals': must be a share in \[0, 1\], got 1.5"):
+    with pytest.raises(ConfigError, match=r"field 'unchecked_goals': must be in \[0, 1\], got 1.5"):
         load_config(bad)
     bad.write_text("colour: red\n")
     with pytest.raises(ConfigError, match=r"unknown field\(s\) \['colour'\]"):
         load_config(bad)
+    bad.write_text("actor_lr: 1e-3\n")                  # YAML 1.1 reads this as a string
+    with pytest.raises(ConfigError, match=r"bad.yaml, field 'actor_lr': expected a finite number, got '1e-3'"):
+        load_config(bad)
+    bad.write_text("actor_hidden: [400, 0]\n")
+    with pytest.raises(ConfigError, match=r"field 'actor_hidden'\[1\]: must be > 0, got 0"):
+        load_config(bad)
+    bad.write_text("noise: brown\n")
+    with pytest.raises(ConfigError, match=r"field 'noise': expected 'ou' or 'gaussian', got 'brown'"):
+        load_config(bad)
+
+
+def test_a_policy_file_config_is_validated_naming_the_file(tmp_path):
+    import torch
+
+    from sinav_core.ddpg.policy import SHIPPED_POLICY, PolicyFileError, load_agent
+
+    state = torch.load(SHIPPED_POLICY, weights_only=False)
+    state["config"]["colour"] = "red"
+    bad = tmp_path / "unknown.pt"
+    torch.save(state, bad)
+    with pytest.raises(PolicyFileError, match=r"unknown.pt \[config\]: unknown field\(s\) \['colour'\]"):
+        load_agent(bad)
+    del state["config"]["colour"]
+    state["config"]["policy_delay"] = 0
+    torch.save(state, bad)
+    with pytest.raises(PolicyFileError, match=r"field 'policy_delay': must be >= 1, got 0"):
+        load_agent(bad)
 
 
 def test_environment_passes_gymnasium_checker():

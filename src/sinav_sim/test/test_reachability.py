@@ -11,9 +11,9 @@ from sinav_sim.world import Box, Circle, Region, World
 
 def split_room() -> World:
     """A wall along x = 0.5 through the whole map, a drum at (-1, 1)."""
-    wall = Box("wall", (0.5, 0.0), (0.1, 6.0))
+    wall = Box(name="wall", center=(0.5, 0.0), size=(0.1, 6.0))
     region = Region((0.0, 0.0), (3.0, 3.0))
-    return World("split", (wall,), (Circle("drum", (-1.0, 1.0), 0.3),), (), region, region)
+    return World("split", (wall,), (Circle(name="drum", center=(-1.0, 1.0), radius=0.3),), (), region, region)
 
 
 @pytest.fixture(scope="module")

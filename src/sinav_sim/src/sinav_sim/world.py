@@ -17,21 +17,24 @@ A world file looks like::
     goal: {center: [2, 1], size: [2, 2]}                        # region goals are drawn from
     targets: [[1, 1], [2, 2]]                                   # ordered targets (SI experiment)
 
-Lengths are metres, angles radians, in the world (``map``) frame. Every validation error names the
-file, the entry and the field.
+Lengths are metres, angles radians, in the world (``map``) frame. The schema is the dataclasses
+below (each field's default and meaning written once, read by the typed loader
+:mod:`sinav_sim.params`); every validation error names the file, the entry and the field.
 """
 
 from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
+
+from sinav_sim.params import FieldError, ParamsError, from_mapping, param
 
 __all__ = [
     "Box", "Circle", "MovingObstacle", "Region", "World", "WorldError", "load_world", "world_path",
@@ -42,18 +45,18 @@ __all__ = [
 WORLDS_DIR = Path(__file__).resolve().parents[2] / "worlds"
 
 
-class WorldError(ValueError):
+class WorldError(ParamsError):
     """A world file is missing, unreadable or does not follow the schema."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Box:
     """An oriented rectangle: centre, full size (length along its x, width along its y), yaw."""
 
-    name: str
-    center: tuple[float, float]
-    size: tuple[float, float]
-    yaw: float = 0.0
+    name: str = param("", "unique obstacle name (default: boxes[i] is box_i)")
+    center: tuple[float, float] = param(help="centre [m]")
+    size: tuple[float, float] = param(help="length along its x, width along its y [m]", above=0)
+    yaw: float = param(0.0, "orientation [rad]")
 
     def corners(self, center: tuple[float, float] | None = None) -> np.ndarray:
         """The 4 corners (4 x 2), counter-clockwise, optionally with the box moved to ``center``."""
@@ -64,11 +67,11 @@ class Box:
         return local @ np.array([[c, s], [-s, c]]) + (cx, cy)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Circle:
-    name: str
-    center: tuple[float, float]
-    radius: float
+    name: str = param("", "unique obstacle name (default: cylinders[i] is cylinder_i)")
+    center: tuple[float, float] = param(help="centre [m]")
+    radius: float = param(help="[m]", above=0)
 
 
 @dataclass(frozen=True)
@@ -80,7 +83,7 @@ class MovingObstacle:
     shape: Box | Circle
     path: tuple[tuple[float, float], ...]
     speed: float
-    mode: str = "loop"
+    mode: str
 
     @property
     def name(self) -> str:
@@ -114,9 +117,13 @@ class MovingObstacle:
 class Region:
     """An axis-aligned rectangle (centre, size) with a yaw range for poses sampled in it."""
 
-    center: tuple[float, float]
-    size: tuple[float, float]
-    yaw: tuple[float, float] = (-math.pi, math.pi)
+    center: tuple[float, float] = param(help="centre [m]")
+    size: tuple[float, float] = param((0.0, 0.0), "extent along x and y [m] (0: the centre itself)", at_least=0)
+    yaw: tuple[float, float] = param((-math.pi, math.pi), "[min, max] yaw of sampled poses [rad]")
+
+    def __post_init__(self) -> None:
+        if self.yaw[0] > self.yaw[1]:
+            raise FieldError("yaw", f"range must be [min, max] with min <= max, got {list(self.yaw)}")
 
     def sample(self, rng: np.random.Generator) -> tuple[float, float, float]:
         x = self.center[0] + (rng.random() - 0.5) * self.size[0]
@@ -142,144 +149,94 @@ class World:
         return bool(self.moving)
 
 
-def _fail(where: str, message: str) -> WorldError:
-    return WorldError(f"{where}: {message}")
+# --- the file's schema (sinav_sim.params reads it) ---------------------------------------------------
 
 
-def _number(value: Any, where: str, *, positive: bool = False, nonnegative: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _fail(where, f"expected a finite number, got {value!r}")
-    if positive and value <= 0:
-        raise _fail(where, f"must be > 0, got {value!r}")
-    if nonnegative and value < 0:
-        raise _fail(where, f"must be >= 0, got {value!r}")
-    return float(value)
+@dataclass(frozen=True, kw_only=True)
+class _Wall:
+    name: str = param("", "unique obstacle name (default: walls[i] is wall_i)")
+    start: tuple[float, float] = param(help="one end [m]", key="from")
+    end: tuple[float, float] = param(help="the other end [m]", key="to")
+    thickness: float = param(0.1, "[m]", above=0)
+
+    def __post_init__(self) -> None:
+        if self.start == self.end:
+            raise ValueError("wall 'from' and 'to' are the same point")
+
+    def box(self, name: str) -> Box:
+        (x0, y0), (x1, y1) = self.start, self.end
+        return Box(name=name, center=((x0 + x1) / 2, (y0 + y1) / 2),
+                   size=(math.hypot(x1 - x0, y1 - y0) + self.thickness, self.thickness), yaw=math.atan2(y1 - y0, x1 - x0))
 
 
-def _pair(value: Any, where: str, **bounds: bool) -> tuple[float, float]:
-    if not isinstance(value, (list, tuple)) or len(value) != 2:
-        raise _fail(where, f"expected a pair [a, b], got {value!r}")
-    return (_number(value[0], f"{where}[0]", **bounds), _number(value[1], f"{where}[1]", **bounds))
+@dataclass(frozen=True, kw_only=True)
+class _Moving:
+    name: str = param("", "unique obstacle name (default: moving[i] is moving_i)")
+    shape: str = param(help="box (needs size, may have yaw) or cylinder (needs radius)", choices=("box", "cylinder"))
+    size: tuple[float, float] | None = param(None, "a box's length and width [m]", above=0)
+    yaw: float | None = param(None, "a box's orientation [rad] (default 0)")
+    radius: float | None = param(None, "a cylinder's radius [m]", above=0)
+    path: tuple[tuple[float, float], ...] = param(help="waypoints of the centre [m]; it starts at the first",
+                                                  min_items=2)
+    speed: float = param(help="[m/s]", at_least=0)
+    mode: str = param("loop", "loop (back to the first point) or pingpong (back and forth)",
+                      choices=("loop", "pingpong"))
+
+    def __post_init__(self) -> None:
+        box = self.shape == "box"
+        for field_name, needed in (("size", box), ("radius", not box)):
+            if needed and getattr(self, field_name) is None:
+                raise FieldError(field_name, f"required for shape '{self.shape}'")
+        for field_name, allowed in (("size", box), ("yaw", box), ("radius", not box)):
+            if not allowed and getattr(self, field_name) is not None:
+                raise FieldError(field_name, f"not for shape '{self.shape}'")
+
+    def obstacle(self, name: str) -> MovingObstacle:
+        if self.shape == "box":
+            box = Box(name=name, center=self.path[0], size=self.size)
+            shape: Box | Circle = box if self.yaw is None else replace(box, yaw=self.yaw)
+        else:
+            shape = Circle(name=name, center=self.path[0], radius=self.radius)
+        return MovingObstacle(shape, self.path, self.speed, self.mode)
 
 
-class _Entry:
-    """Reads the fields of one mapping, naming file/entry/field in every error."""
-
-    def __init__(self, data: Any, where: str, allowed: set[str]) -> None:
-        if not isinstance(data, dict):
-            raise _fail(where, f"expected a mapping, got {type(data).__name__}")
-        unknown = set(data) - allowed
-        if unknown:
-            raise _fail(where, f"unknown field(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
-        self.data, self.where = data, where
-
-    def required(self, key: str) -> Any:
-        if key not in self.data:
-            raise _fail(self.where, f"missing required field '{key}'")
-        return self.data[key]
-
-    def at(self, key: str) -> str:
-        return f"{self.where}, field '{key}'"
+@dataclass(frozen=True, kw_only=True)
+class _WorldFile:
+    name: str = param("", "the world's name (default: the file's name)")
+    description: str = param("", "free text")
+    walls: tuple[_Wall, ...] = param((), "thin boxes between two points")
+    boxes: tuple[Box, ...] = param((), "desks, shelves, tables")
+    cylinders: tuple[Circle, ...] = param((), "chairs, bins, pillars")
+    moving: tuple[_Moving, ...] = param((), "obstacles moving on a waypoint path at constant speed")
+    start: Region = param(help="the region the robot starts in")
+    goal: Region | None = param(None, "the region goals are drawn from (default: start)")
+    targets: tuple[tuple[float, float], ...] = param((), "ordered targets (the shared-intelligence experiment) [m]")
 
 
-def _name(entry: _Entry, default: str) -> str:
-    name = entry.data.get("name", default)
-    if not isinstance(name, str) or not name:
-        raise _fail(entry.at("name"), f"expected a non-empty string, got {name!r}")
-    return name
-
-
-def _box(data: Any, where: str, default_name: str, extra: set[str] = frozenset()) -> Box:
-    entry = _Entry(data, where, {"name", "center", "size", "yaw"} | extra)
-    return Box(_name(entry, default_name), _pair(entry.required("center"), entry.at("center")),
-               _pair(entry.required("size"), entry.at("size"), positive=True),
-               _number(entry.data.get("yaw", 0.0), entry.at("yaw")))
-
-
-def _circle(data: Any, where: str, default_name: str, extra: set[str] = frozenset()) -> Circle:
-    entry = _Entry(data, where, {"name", "center", "radius"} | extra)
-    return Circle(_name(entry, default_name), _pair(entry.required("center"), entry.at("center")),
-                  _number(entry.required("radius"), entry.at("radius"), positive=True))
-
-
-def _wall(data: Any, where: str, default_name: str) -> Box:
-    entry = _Entry(data, where, {"name", "from", "to", "thickness"})
-    (x0, y0) = _pair(entry.required("from"), entry.at("from"))
-    (x1, y1) = _pair(entry.required("to"), entry.at("to"))
-    thickness = _number(entry.data.get("thickness", 0.1), entry.at("thickness"), positive=True)
-    length = math.hypot(x1 - x0, y1 - y0)
-    if length == 0:
-        raise _fail(where, "wall 'from' and 'to' are the same point")
-    return Box(_name(entry, default_name), ((x0 + x1) / 2, (y0 + y1) / 2), (length + thickness, thickness),
-               math.atan2(y1 - y0, x1 - x0))
-
-
-def _moving(data: Any, where: str, default_name: str) -> MovingObstacle:
-    entry = _Entry(data, where, {"name", "shape", "center", "size", "yaw", "radius", "path", "speed", "mode"})
-    path_data = entry.required("path")
-    if not isinstance(path_data, list) or len(path_data) < 2:
-        raise _fail(entry.at("path"), f"expected a list of at least 2 points, got {path_data!r}")
-    path = tuple(_pair(p, f"{entry.at('path')}[{i}]") for i, p in enumerate(path_data))
-    shape_kind = entry.required("shape")
-    shape_data = {k: v for k, v in data.items() if k in {"name", "size", "yaw", "radius"}}
-    shape_data["center"] = list(path[0])
-    if shape_kind == "box":
-        shape: Box | Circle = _box(shape_data, where, default_name)
-    elif shape_kind == "cylinder":
-        shape = _circle(shape_data, where, default_name)
-    else:
-        raise _fail(entry.at("shape"), f"expected 'box' or 'cylinder', got {shape_kind!r}")
-    mode = entry.data.get("mode", "loop")
-    if mode not in ("loop", "pingpong"):
-        raise _fail(entry.at("mode"), f"expected 'loop' or 'pingpong', got {mode!r}")
-    speed = _number(entry.required("speed"), entry.at("speed"), nonnegative=True)
-    return MovingObstacle(shape, path, speed, mode)
-
-
-def _region(data: Any, where: str) -> Region:
-    entry = _Entry(data, where, {"center", "size", "yaw"})
-    yaw = entry.data.get("yaw", [-math.pi, math.pi])
-    yaw_range = _pair(yaw, entry.at("yaw"))
-    if yaw_range[0] > yaw_range[1]:
-        raise _fail(entry.at("yaw"), f"range must be [min, max] with min <= max, got {yaw!r}")
-    return Region(_pair(entry.required("center"), entry.at("center")),
-                  _pair(entry.data.get("size", [0.0, 0.0]), entry.at("size"), nonnegative=True), yaw_range)
-
-
-def _list(document: dict, key: str, where: str) -> list:
-    value = document.get(key, [])
-    if not isinstance(value, list):
-        raise _fail(f"{where}, '{key}'", f"expected a list, got {type(value).__name__}")
-    return value
+def _named(default: str, i: int, name: str) -> str:
+    return name or f"{default}_{i}"
 
 
 def parse_world(document: Any, source: str) -> World:
     """Validate a parsed YAML document; ``source`` names it in errors."""
-    top = _Entry(document, source, {"name", "description", "walls", "boxes", "cylinders", "moving", "start",
-                                    "goal", "targets"})
-    boxes = [_wall(d, f"{source}, walls[{i}]", f"wall_{i}") for i, d in enumerate(_list(document, "walls", source))]
-    boxes += [_box(d, f"{source}, boxes[{i}]", f"box_{i}") for i, d in enumerate(_list(document, "boxes", source))]
-    circles = [_circle(d, f"{source}, cylinders[{i}]", f"cylinder_{i}")
-               for i, d in enumerate(_list(document, "cylinders", source))]
-    moving = [_moving(d, f"{source}, moving[{i}]", f"moving_{i}") for i, d in enumerate(_list(document, "moving", source))]
+    spec = from_mapping(_WorldFile, document, source, error=WorldError)
+    boxes = [w.box(_named("wall", i, w.name)) for i, w in enumerate(spec.walls)]
+    boxes += [replace(b, name=_named("box", i, b.name)) for i, b in enumerate(spec.boxes)]
+    circles = [replace(c, name=_named("cylinder", i, c.name)) for i, c in enumerate(spec.cylinders)]
+    moving = [m.obstacle(_named("moving", i, m.name)) for i, m in enumerate(spec.moving)]
     names = [b.name for b in boxes] + [c.name for c in circles] + [m.name for m in moving]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
-        raise _fail(source, f"obstacle names must be unique, repeated: {duplicates}")
-    start = _region(top.required("start"), f"{source}, start")
-    goal = _region(document.get("goal", top.required("start")), f"{source}, goal")
-    targets = tuple(_pair(t, f"{source}, targets[{i}]") for i, t in enumerate(_list(document, "targets", source)))
-    name = document.get("name", Path(source).stem)
-    if not isinstance(name, str):
-        raise _fail(top.at("name"), f"expected a string, got {name!r}")
+        raise WorldError(f"{source}: obstacle names must be unique, repeated: {duplicates}")
+    goal = spec.goal or spec.start
     points = [c for b in boxes for c in b.corners()] + [p for m in moving for p in m.path]
     points += [(c.center[0] + dx * c.radius, c.center[1] + dy * c.radius) for c in circles
                for dx, dy in ((-1, -1), (1, 1))]
-    points += [start.center, goal.center, *targets]
+    points += [spec.start.center, goal.center, *spec.targets]
     xs, ys = zip(*points)
-    return World(name=name, boxes=tuple(boxes), circles=tuple(circles), moving=tuple(moving), start=start,
-                 goal=goal, targets=targets, description=str(document.get("description", "")), source=source,
-                 extent=(min(xs), min(ys), max(xs), max(ys)))
+    return World(name=spec.name or Path(source).stem, boxes=tuple(boxes), circles=tuple(circles),
+                 moving=tuple(moving), start=spec.start, goal=goal, targets=spec.targets,
+                 description=spec.description, source=source, extent=(min(xs), min(ys), max(xs), max(ys)))
 
 
 def world_path(name_or_path: str | Path) -> Path:

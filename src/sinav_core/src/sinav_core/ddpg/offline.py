@@ -30,18 +30,17 @@ import dataclasses
 import json
 import logging
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
-import yaml
 from tqdm import tqdm
 
 from sinav_core.bags.transitions import DatasetReport, Transitions, load_transitions
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.buffer import ReplayBuffer
-from sinav_core.ddpg.config import AgentConfig
+from sinav_core.ddpg.config import AgentConfig, save_config
 from sinav_core.ddpg.policy import atomic_save, save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, run_episodes
 from sinav_core.ddpg.train import _signals_interrupt
@@ -181,8 +180,7 @@ def train_offline(config: AgentConfig, args: OfflineArgs) -> Path:
             agent.set_state_normalization(transitions.states.mean(0), transitions.states.std(0) + 1e-3)
         buffer = buffer_of(transitions, seed=args.seed)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "config.yaml").write_text(yaml.safe_dump({k: list(v) if isinstance(v, tuple) else v
-                                                     for k, v in asdict(config).items()}))
+    save_config(config, out / "config.yaml")
     probe = torch.from_numpy(buffer.states[np.random.default_rng(args.seed).integers(0, len(buffer), _PROBE_STATES)])
     csv_path, eval_path = out / "updates.csv", out / "evaluations.csv"
     _write_csv_header(csv_path, UPDATE_FIELDS, start + 1, "update")

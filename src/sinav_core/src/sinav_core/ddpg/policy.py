@@ -3,16 +3,15 @@ optimizers or replay buffer of a training checkpoint (what ships in models/)."""
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import pickle
 from pathlib import Path
 
 import torch
-import yaml
 
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.config import AgentConfig, ConfigError, load_config
+from sinav_core.params import from_mapping, to_mapping
 
 __all__ = ["SHIPPED_POLICY", "PolicyFileError", "agent_config", "export_policy", "atomic_save", "load_agent",
            "save_policy"]
@@ -35,8 +34,8 @@ def save_policy(path: str | Path, actor: dict, config: AgentConfig, episodes: in
                 stats: dict | None = None) -> Path:
     """Write a policy file atomically: actor weights, the config, the training episodes behind it
     and (if evaluated during training) its evaluation."""
-    config_dict = {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(config).items()}
-    return atomic_save({"actor": actor, "episodes": episodes, "training_eval": stats, "config": config_dict}, path)
+    return atomic_save({"actor": actor, "episodes": episodes, "training_eval": stats, "config": to_mapping(config)},
+                       path)
 
 
 def export_policy(run_dir: str | Path, out: str | Path, best: bool = False, episode: int | None = None) -> Path:
@@ -89,10 +88,7 @@ def _load_agent(path: Path, overrides: dict) -> DDPG:
     if not isinstance(state, dict):
         raise TypeError(f"expected a dict of tensors and config, got {type(state).__name__}")
     if "actor" in state:
-        values = {**state["config"], **{k: v for k, v in overrides.items() if v is not None}}
-        for key in ("actor_hidden", "critic_hidden"):
-            values[key] = tuple(values[key])
-        agent = DDPG(AgentConfig(**values))
+        agent = DDPG(from_mapping(AgentConfig, state["config"], f"{path} [config]", error=ConfigError, **overrides))
         _check_shapes(agent.actor.state_dict(), state["actor"], agent.config)
         agent.actor.load_state_dict(state["actor"])
         return agent

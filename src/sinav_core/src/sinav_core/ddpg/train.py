@@ -24,19 +24,18 @@ import logging
 import signal
 import threading
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import torch
-import yaml
 from tqdm import tqdm
 
 from sinav_core.bags.episodes import EpisodeBags, check_bag_dir, episode_bag_name, maybe_recording
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.buffer import ReplayBuffer
-from sinav_core.ddpg.config import AgentConfig
+from sinav_core.ddpg.config import AgentConfig, save_config
 from sinav_core.ddpg.env import SubgoalEnv
 from sinav_core.ddpg.policy import atomic_save, save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, run_episodes
@@ -123,8 +122,7 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     episodes = args.episodes or config.episodes
-    (out / "config.yaml").write_text(yaml.safe_dump({k: list(v) if isinstance(v, tuple) else v
-                                                     for k, v in asdict(config).items()}))
+    save_config(config, out / "config.yaml")
     env = env or SubgoalEnv(config, seed=args.seed)
     agent = DDPG(config, seed=args.seed)
     buffer = ReplayBuffer(config.buffer_size, config.state_size, 2, seed=args.seed)
