@@ -1,28 +1,29 @@
 <launch>
   <!-- sinav navigation: local costmap + pre-processing (/sinav/clusters) + move_base-compatible planner (use with a simulator or robot
        that publishes /scan, /sonar_base, /mobile_base_controller/odom and tf). -->
-  <!-- Empty: move_base's own default (of its ~profile; sinav_core.planner.NAV_PROFILES). -->
+  <!-- Empty: the node's own default (move_base: of its ~profile, sinav_core.planner.NAV_PROFILES;
+       pre-processing: sinav_core.preprocessing.ClusterParams and StateParams). -->
   <arg name="max_vel_x" default="" doc="[m/s]"/>
   <arg name="xy_goal_tolerance" default="" doc="[m]"/>
   <arg name="yaw_goal_tolerance" default="" doc="[rad]"/>
-  <arg name="clustering" default="birch" doc="birch | dbscan | meanshift"/>
-  <arg name="threshold" default="0.30" doc="occupancy probability threshold of the pre-processing"/>
+  <arg name="clustering" default="" doc="birch | dbscan | meanshift"/>
+  <arg name="threshold" default="" doc="occupancy probability threshold of the pre-processing"/>
   <arg name="agent" default="" doc="a policy / checkpoint file or agent config: the pre-processing publishes its state (sets the next two)"/>
-  <arg name="state_size" default="14" doc="RL state on /sinav/clusters: 14 or 8 (clusters), 2 + sectors"/>
-  <arg name="sectors" default="0" doc="0: the thesis' cluster state; 16 for sinav_agent4's sector state"/>
-  <arg name="nav_profile" default="default" doc="move_base's settings: default, or subgoal (the DDPG agent's short subgoals)"/>
+  <arg name="state_size" default="" doc="RL state on /sinav/clusters: 14 or 8 (clusters), 2 + sectors"/>
+  <arg name="sectors" default="" doc="0: the thesis' cluster state; 16 for sinav_agent4's sector state"/>
+  <arg name="nav_profile" default="" doc="move_base's settings: default, or subgoal (the DDPG agent's short subgoals)"/>
   <arg name="tracking" default="true" doc="run the obstacle tracker (/sinav/tracks, /sinav/tracks/markers)"/>
   <node pkg="sinav_core" type="costmap_node" name="local_costmap" output="screen"/>
   <node if="$(arg tracking)" pkg="sinav_core" type="tracker_node" name="obstacle_tracker" output="screen"/>
   <node pkg="sinav_core" type="preprocessing_node" name="preprocessing" output="screen">
-    <param name="algorithm" value="$(arg clustering)"/>
-    <param name="threshold" value="$(arg threshold)"/>
+    <param if="$(eval arg('clustering') != '')" name="algorithm" value="$(arg clustering)"/>
+    <param if="$(eval arg('threshold') != '')" name="threshold" value="$(arg threshold)"/>
     <param name="agent" value="$(arg agent)"/>
-    <param name="state_size" value="$(arg state_size)"/>
-    <param name="sectors" value="$(arg sectors)"/>
+    <param if="$(eval arg('state_size') != '')" name="state_size" value="$(arg state_size)"/>
+    <param if="$(eval arg('sectors') != '')" name="sectors" value="$(arg sectors)"/>
   </node>
   <node pkg="sinav_core" type="move_base_node" name="move_base" output="screen">
-    <param name="profile" value="$(arg nav_profile)"/>
+    <param if="$(eval arg('nav_profile') != '')" name="profile" value="$(arg nav_profile)"/>
     <param if="$(eval arg('max_vel_x') != '')" name="max_vel_x" value="$(arg max_vel_x)"/>
     <param if="$(eval arg('xy_goal_tolerance') != '')" name="xy_goal_tolerance" value="$(arg xy_goal_tolerance)"/>
     <param if="$(eval arg('yaw_goal_tolerance') != '')" name="yaw_goal_tolerance" value="$(arg yaw_goal_tolerance)"/>

@@ -4,9 +4,9 @@
   <arg name="world" default="static_1"/>
   <arg name="rate" default="1.0"/>
   <arg name="seed" default="0"/>
-  <arg name="state_size" default="14" doc="RL state size (see navigation.launch)"/>
-  <arg name="sectors" default="0" doc="sector state (see navigation.launch)"/>
-  <arg name="nav_profile" default="default" doc="move_base's settings (see navigation.launch)"/>
+  <arg name="state_size" default="" doc="RL state size (see navigation.launch)"/>
+  <arg name="sectors" default="" doc="sector state (see navigation.launch)"/>
+  <arg name="nav_profile" default="" doc="move_base's settings (see navigation.launch)"/>
   <arg name="agent" default="" doc="the agent whose state the pre-processing publishes (see navigation.launch)"/>
   <arg name="record" default="false" doc="true: rosbag record the run's topics (sinav_core.bags.topics) into the bag file (arg bag)"/>
   <arg name="bag" default="$(env PWD)/sinav_run.bag" doc="bag file for record:=true"/>

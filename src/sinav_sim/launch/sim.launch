@@ -5,15 +5,15 @@
   <arg name="world" default="office" doc="shipped world name or path to a world YAML file"/>
   <arg name="rate" default="1.0" doc="real-time factor: 1 real time, 5 five times faster, 0 as fast as possible"/>
   <arg name="seed" default="0" doc="seed of every random source"/>
-  <arg name="collision_ends_run" default="false" doc="halt the robot at its first collision until reset"/>
-  <arg name="laser_noise" default="0.01" doc="laser range noise std [m]"/>
+  <arg name="collision_ends_run" default="" doc="true: halt the robot at its first collision until reset"/>
+  <arg name="laser_noise" default="" doc="laser range noise std [m] (default: sinav_sim.robot.LaserParams)"/>
 
   <param name="/use_sim_time" value="true"/>
   <node pkg="sinav_sim" type="sim_node" name="sinav_sim" output="screen" required="true">
     <param name="world" value="$(arg world)"/>
     <param name="rate" value="$(arg rate)"/>
     <param name="seed" value="$(arg seed)"/>
-    <param name="collision_ends_run" value="$(arg collision_ends_run)"/>
-    <param name="laser_noise" value="$(arg laser_noise)"/>
+    <param if="$(eval arg('collision_ends_run') != '')" name="collision_ends_run" value="$(arg collision_ends_run)"/>
+    <param if="$(eval arg('laser_noise') != '')" name="laser_noise" value="$(arg laser_noise)"/>
   </node>
 </launch>

@@ -43,7 +43,7 @@ from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
 from sinav_core.params import ParamsError, from_mapping, param
 from sinav_core.paths import WORKSPACE_ROOT
-from sinav_core.preprocessing import ClusterParams, PreprocessingError, find_clusters, rl_state
+from sinav_core.preprocessing import ClusterParams, PreprocessingError, StateParams, find_clusters, rl_state
 from sinav_core.preprocessing.state import L_MAX
 from sinav_core.si.params import SIParams
 from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence
@@ -378,14 +378,6 @@ def _plot_topic(report: TopicReport, path: Path) -> Path:
 
 
 # --- parameters ----------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class StateParams:
-    """The pre-processing node's state parameters (its ~state_size and ~sectors)."""
-
-    state_size: int = param(14, "RL state size on /sinav/clusters (14 or 8 cluster states, 2 + sectors)")
-    sectors: int = param(0, "0: the cluster state; N: the N-sector state")
-
 
 _SECTIONS = {"costmap": CostmapParams, "si": SIParams, "clusters": ClusterParams, "preprocessing": StateParams,
              "tolerances": Tolerances}

@@ -61,6 +61,8 @@ def _handle(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from sinav_core.ddpg.config import AgentConfig
+
     parser = subparsers.add_parser(
         "eval", help="evaluate agents and baselines in test worlds (GA, SA, APL, MD, AT)",
         description="Run every agent (DDPG checkpoints and the baselines) for --trials trials in each world, "
@@ -78,7 +80,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="comma-separated world names or YAML paths (held-out worlds work)")
     parser.add_argument("--trials", type=count, default=25, help="trials per world and agent")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--max-actions", type=count, default=70, help="subgoal actions per trial (RL and random)")
+    parser.add_argument("--max-actions", type=count, default=AgentConfig.max_actions,
+                        help="subgoal actions per trial (RL and random; default: an agent config's)")
     parser.add_argument("--workers", type=count, default=1, help="processes running trials in parallel")
     parser.add_argument("--out", default="runs/eval", help="output directory")
     parser.add_argument("--no-pictures", action="store_true", help="skip the trajectory PNGs")

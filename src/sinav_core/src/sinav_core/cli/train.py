@@ -130,7 +130,7 @@ def _eval_policy(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from sinav_core.ddpg.config import CONFIG_DIR
+    from sinav_core.ddpg.config import CONFIG_DIR, AgentConfig
 
     train = subparsers.add_parser(
         "train", help="train a DDPG subgoal agent in fast mode",
@@ -145,12 +145,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     f"DDPG), and sinav_agent4 (the shipped policy's; docs/training.md).")
     train.add_argument("--config", required=True,
                        help="agent YAML file or a shipped name, e.g. sinav_agent4 or table5_2_agent4")
-    train.add_argument("--episodes", type=count, help="number of episodes (default: the config's, 1250)")
+    train.add_argument("--episodes", type=count,
+                       help=f"number of episodes (default: the config's, {AgentConfig.episodes})")
     train.add_argument("--seed", type=int, default=0, help="seeds the agent, noise, buffer and every episode")
     train.add_argument("--out", help="run directory (default runs/NAME_seedS)")
     train.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
-    train.add_argument("--world", help="training world (default: the config's, office)")
-    train.add_argument("--max-actions", type=count, help="actions per episode (default: the config's, 70)")
+    train.add_argument("--world", help=f"training world (default: the config's, {AgentConfig.world})")
+    train.add_argument("--max-actions", type=count,
+                       help=f"actions per episode (default: the config's, {AgentConfig.max_actions})")
     train.add_argument("--checkpoint-every", type=count, default=25, help="episodes between checkpoints")
     train.add_argument("--eval-every", type=int,
                        help="episodes (offline: updates) between noise-free evaluations that keep the best actor "

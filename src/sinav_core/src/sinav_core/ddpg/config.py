@@ -9,7 +9,8 @@ from pathlib import Path
 
 import yaml
 
-from sinav_core.params import FieldError, ParamsError, from_yaml, param, to_mapping
+from sinav_core.params import ParamsError, from_yaml, param, to_mapping
+from sinav_core.preprocessing.state import StateParams, check_state_size
 
 __all__ = ["AgentConfig", "ConfigError", "config_path", "load_config", "save_config", "CONFIG_DIR"]
 
@@ -23,9 +24,10 @@ class ConfigError(ParamsError):
 @dataclass(frozen=True)
 class AgentConfig:
     name: str = param("agent", "the config's name (run directories and policy files carry it)")
-    state_size: int = param(14, "8: goal offset + 6 distances; 14: goal offset + 6 (dx, dy); sector state: 2 + sectors")
-    sectors: int = param(0, "> 0: the sector state (free distance per angular sector) instead of clusters",
-                         at_least=0)
+    state_size: int = param(StateParams.state_size, "8: goal offset + 6 distances; 14: goal offset + 6 (dx, dy); "
+                                                    "sector state: 2 + sectors")
+    sectors: int = param(StateParams.sectors, "> 0: the sector state (free distance per angular sector) instead of "
+                                              "clusters", at_least=0)
     batch_norm: bool = param(False, "BatchNorm1d after each hidden Linear")
     actor_hidden: tuple[int, ...] = param((400, 400, 400), "the actor's hidden layer sizes", above=0, min_items=1)
     critic_hidden: tuple[int, ...] = param((400, 400, 400), "the critic's hidden layer sizes", above=0, min_items=1)
@@ -76,10 +78,7 @@ class AgentConfig:
                                           "networks (so every user of the policy file applies them)")
 
     def __post_init__(self) -> None:
-        allowed = (2 + self.sectors,) if self.sectors else (8, 14)
-        if self.state_size not in allowed:
-            raise FieldError("state_size", f"must be {' or '.join(map(str, allowed))}"
-                                           f"{' (2 + sectors)' if self.sectors else ''}, got {self.state_size!r}")
+        check_state_size(self.state_size, self.sectors)
 
 
 def config_path(name_or_path: str | Path) -> Path:

@@ -20,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from sinav_core.bags.episodes import EpisodeBags, maybe_recording, trial_bag_name
+from sinav_core.ddpg.config import AgentConfig
 from sinav_core.evaluation.metrics import TrialRecord
 from sinav_sim.seeding import trial_seed
 
@@ -45,7 +46,7 @@ class TrialSpec:
     world: str
     trial: int
     seed: int
-    max_actions: int = 70
+    max_actions: int = AgentConfig.max_actions
     bag_dir: str = ""          # record the trial (RL and random agents) as BAG_DIR/AGENT_WORLD_trialNNN.bag
     bag_bz2: bool = False
 
@@ -78,7 +79,6 @@ def _clearance(sim, trajectory: np.ndarray) -> np.ndarray:
 
 
 def run_trial(spec: TrialSpec) -> TrialRecord:
-    from sinav_core.ddpg import AgentConfig
     from sinav_core.ddpg.env import SubgoalEnv
     from sinav_core.ddpg.policy import load_agent
     from sinav_core.ddpg.rollout import RandomPolicy

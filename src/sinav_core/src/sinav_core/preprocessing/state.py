@@ -19,20 +19,43 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from sinav_core.costgrid import CostGrid
+from sinav_core.params import FieldError, param
 from sinav_core.preprocessing.clusters import Cluster, PreprocessingError
 
-__all__ = ["L_MAX", "N_CLUSTERS", "build_sector_state", "build_state", "rl_state", "sector_ranges"]
+__all__ = ["L_MAX", "N_CLUSTERS", "StateParams", "build_sector_state", "build_state", "check_state_size", "rl_state",
+           "sector_ranges"]
 
 L_MAX = 2.0
 N_CLUSTERS = 6
 
 
+def check_state_size(state_size: int, sectors: int) -> None:
+    """FieldError unless the pre-processing makes states of ``state_size`` with ``sectors``: 2 + sectors,
+    else 8 (cluster distances) or 14 (cluster offsets)."""
+    allowed = (2 + sectors,) if sectors else (2 + N_CLUSTERS, 2 + 2 * N_CLUSTERS)
+    if state_size not in allowed:
+        raise FieldError("state_size", f"must be {' or '.join(map(str, allowed))}{' (2 + sectors)' if sectors else ''}, "
+                                       f"got {state_size!r}")
+
+
+@dataclass(frozen=True)
+class StateParams:
+    """The RL state the pre-processing makes (the node's ~state_size and ~sectors)."""
+
+    state_size: int = param(2 + 2 * N_CLUSTERS, "RL state size on /sinav/clusters (14 or 8 cluster states, 2 + sectors)")
+    sectors: int = param(0, "0: the cluster state; N: the N-sector state", at_least=0)
+
+    def __post_init__(self) -> None:
+        check_state_size(self.state_size, self.sectors)
+
+
 def build_state(robot: tuple[float, float], goal: tuple[float, float], clusters: Sequence[Cluster],
-                size: int = 14, l_max: float = L_MAX, n_clusters: int = N_CLUSTERS) -> np.ndarray:
+                size: int = 2 + 2 * N_CLUSTERS, l_max: float = L_MAX, n_clusters: int = N_CLUSTERS) -> np.ndarray:
     if size not in (2 + n_clusters, 2 + 2 * n_clusters):
         raise PreprocessingError(f"state size must be {2 + n_clusters} or {2 + 2 * n_clusters}, got {size}")
     if not all(math.isfinite(v) for v in (*robot, *goal)):

@@ -20,6 +20,7 @@ from pathlib import Path
 import rospy
 
 from sinav_core.ddpg.env import STEP_TIME_LIMIT
+from sinav_core.ddpg.train import TrainArgs
 from sinav_core.params import ParamsError, param
 from sinav_core.ros.params import private_params
 
@@ -36,7 +37,7 @@ class LiveParams:
     max_actions: int = param(0, "actions per episode (0: the config's)")
     out: str = param("", "run directory (train: required; infer: episodes.csv there, if given)")
     resume: bool = param(False, "train: continue the run in ~out from its checkpoint")
-    checkpoint_every: int = param(25, "train: episodes between checkpoints")
+    checkpoint_every: int = param(TrainArgs.checkpoint_every, "train: episodes between checkpoints")
     eval_every: int = param(0, "train: episodes between noise-free evaluations through the graph (0: none)")
     eval_episodes: int = param(10, "train: episodes per evaluation")
     step_time_limit: float = param(STEP_TIME_LIMIT, "simulated seconds a subgoal may take (fast mode's limit)")
@@ -58,7 +59,7 @@ def run(params: LiveParams) -> None:
     from sinav_core.ddpg.config import load_config
     from sinav_core.ddpg.policy import load_agent
     from sinav_core.ddpg.rollout import run_episodes
-    from sinav_core.ddpg.train import CSV_FIELDS, TrainArgs, train
+    from sinav_core.ddpg.train import CSV_FIELDS, train
     from sinav_core.ros.subgoal_env import RosSubgoalEnv
     from sinav_sim.seeding import episode_seed
 

@@ -3,8 +3,9 @@
 Parameters (private): the fields of ``ClusterParams`` (~algorithm "birch" | "dbscan" |
 "meanshift", ~threshold, ~boundary "closest_point" | "alpha_shape", ~unknown_probability, ~pool,
 ...; defaults there), ~agent ("": a policy / checkpoint file or an agent config whose state to
-publish; it sets the next two), ~state_size (14 or 8; 2 + sectors), ~sectors (0: the thesis'
-cluster state; K > 0: the sector state of sinav_agent4), ~odom_frame ("odom").
+publish; it sets the next two), the fields of ``StateParams`` (~state_size 14 or 8, 2 + sectors;
+~sectors 0: the thesis' cluster state, K > 0: the sector state of sinav_agent4), ~odom_frame
+("odom").
 
 One message per costmap update, in the costmap's frame: clusters nearest first (closest point,
 centroid, size, distance) and, once a goal is known, the RL state.
@@ -24,7 +25,7 @@ from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
 from sinav_msgs.msg import ObstacleCluster, ObstacleClusters
 
-from sinav_core.preprocessing import L_MAX, ClusterParams, PreprocessingError, find_clusters, rl_state
+from sinav_core.preprocessing import L_MAX, ClusterParams, PreprocessingError, StateParams, find_clusters, rl_state
 from sinav_core.ros.conversions import costgrid_from_msg, pose_xyyaw, transform_xyyaw
 from sinav_core.ros.params import private_params
 from sinav_sim.ros.guard import Guard
@@ -42,10 +43,9 @@ class PreprocessingNode:
             from sinav_core.ddpg.policy import agent_config
 
             config = agent_config(agent)
-            self.state_size, self.sectors = config.state_size, config.sectors
+            self.state = StateParams(config.state_size, config.sectors)
         else:
-            self.state_size = int(rospy.get_param("~state_size", 14))
-            self.sectors = int(rospy.get_param("~sectors", 0))
+            self.state = private_params(StateParams)
         self.frame = rospy.get_param("~odom_frame", "odom")
         self.lock = threading.Lock()
         self.robot: tuple[float, float] | None = None
@@ -86,7 +86,7 @@ class PreprocessingNode:
         grid = costgrid_from_msg(msg)
         grid.require_inside(robot)
         clusters = find_clusters(grid, robot, self.params)
-        state = rl_state(grid, robot, goal, clusters, self.state_size, self.sectors) if goal is not None else []
+        state = [] if goal is None else rl_state(grid, robot, goal, clusters, self.state.state_size, self.state.sectors)
         out = ObstacleClusters(algorithm=self.params.algorithm, boundary=self.params.boundary,
                                threshold=self.params.threshold, robot=Point(x=robot[0], y=robot[1]),
                                state=list(state))

@@ -4,10 +4,12 @@ Parameters (private, read once at start):
   ~world (str, "office")        shipped world name or YAML path
   ~seed (int, 0)                seed of every random source
   ~rate (float, 1.0)            real-time factor: 1 = real time, 5 = five times faster, 0 = as fast as possible
-  ~collision_ends_run (bool, false)  halt the robot at its first collision until ~reset
-  ~laser_noise (float, 0.01)    laser range noise std [m]
-  ~odom_linear_noise, ~odom_angular_noise (float, 0.0)  relative odometry noise per tick
-  ~odom_yaw_drift (float, 0.0)  odometry yaw drift [rad/s]
+  ~collision_ends_run (bool)    halt the robot at its first collision until ~reset
+  ~laser_noise (float)          laser range noise std [m]
+  ~odom_linear_noise, ~odom_angular_noise (float)  relative odometry noise per tick
+  ~odom_yaw_drift (float)       odometry yaw drift [rad/s]
+  (the last four default to sinav_sim.robot.SimConfig's values: no collision halt, 1 cm laser
+  noise, exact odometry)
   ~start_pose ([x, y, yaw], none)  start here instead of sampling the world's start region
 
 Simulated time is published on /clock and never runs backwards: a reset restarts the world's own
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 import threading
 import time
+from dataclasses import replace
 
 import rospy
 from geometry_msgs.msg import Quaternion, TransformStamped, Twist
@@ -34,7 +37,7 @@ from sinav_msgs.msg import Event
 from sinav_msgs.srv import Reset, ResetResponse, Teleport, TeleportResponse
 from tf2_msgs.msg import TFMessage
 
-from sinav_sim.robot import LaserParams, OdometryNoise, Pose2D, SimConfig
+from sinav_sim.robot import OdometryNoise, Pose2D, SimConfig
 from sinav_sim.ros.guard import Guard
 from sinav_sim.se2 import yaw_to_quaternion
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SimulatorError, SonarScan
@@ -62,12 +65,15 @@ def _transform(stamp: rospy.Time, parent: str, child: str, x: float, y: float, y
 class SimNode:
     def __init__(self) -> None:
         world = load_world(rospy.get_param("~world", "office"))
-        config = SimConfig(
-            laser=LaserParams(noise_std=float(rospy.get_param("~laser_noise", 0.01))),
-            odometry=OdometryNoise(float(rospy.get_param("~odom_linear_noise", 0.0)),
-                                   float(rospy.get_param("~odom_angular_noise", 0.0)),
-                                   float(rospy.get_param("~odom_yaw_drift", 0.0))),
-            collision_ends_run=bool(rospy.get_param("~collision_ends_run", False)))
+        defaults = SimConfig()       # what an unset parameter keeps
+        odometry = defaults.odometry
+        config = replace(
+            defaults,
+            laser=replace(defaults.laser, noise_std=float(rospy.get_param("~laser_noise", defaults.laser.noise_std))),
+            odometry=OdometryNoise(float(rospy.get_param("~odom_linear_noise", odometry.linear_std)),
+                                   float(rospy.get_param("~odom_angular_noise", odometry.angular_std)),
+                                   float(rospy.get_param("~odom_yaw_drift", odometry.yaw_drift))),
+            collision_ends_run=bool(rospy.get_param("~collision_ends_run", defaults.collision_ends_run)))
         self.rate = float(rospy.get_param("~rate", 1.0))
         self.start_pose = rospy.get_param("~start_pose", None)
         self.sim = Simulator(world, config, seed=int(rospy.get_param("~seed", 0)))
