@@ -178,28 +178,19 @@ def test_thirteen_thesis_configs_load():
     assert agent4.actor_hidden == (400, 400, 400) and agent4.critic_hidden == (600, 600, 600)
 
 
-def test_bad_config_names_file_and_field(tmp_path):
+@pytest.mark.parametrize("text, message", [
+    ("state_size: 9\n", r"bad.yaml, field 'state_size'"),
+    ("sectors: 16\nstate_size: 14\n", r"field 'state_size': must be 18 \(2 \+ sectors\)"),
+    ("unchecked_goals: 1.5\n", r"field 'unchecked_goals': must be in \[0, 1\], got 1.5"),
+    ("colour: red\n", r"unknown field\(s\) \['colour'\]"),
+    ("actor_lr: 1e-3\n", r"bad.yaml, field 'actor_lr': expected a finite number, got '1e-3'"),   # YAML 1.1: a string
+    ("actor_hidden: [400, 0]\n", r"field 'actor_hidden'\[1\]: must be > 0, got 0"),
+    ("noise: brown\n", r"field 'noise': expected 'ou' or 'gaussian', got 'brown'"),
+])
+def test_bad_config_names_file_and_field(tmp_path, text, message):
     bad = tmp_path / "bad.yaml"
-    bad.write_text("state_size: 9\n")
-    with pytest.raises(ConfigError, match=r"bad.yaml, field 'state_size'"):
-        load_config(bad)
-    bad.write_text("sectors: 16\nstate_size: 14\n")
-    with pytest.raises(ConfigError, match=r"field 'state_size': must be 18 \(2 \+ sectors\)"):
-        load_config(bad)
-    bad.write_text("unchecked_goals: 1.5\n")
-    with pytest.raises(ConfigError, match=r"field 'unchecked_goals': must be in \[0, 1\], got 1.5"):
-        load_config(bad)
-    bad.write_text("colour: red\n")
-    with pytest.raises(ConfigError, match=r"unknown field\(s\) \['colour'\]"):
-        load_config(bad)
-    bad.write_text("actor_lr: 1e-3\n")                  # YAML 1.1 reads this as a string
-    with pytest.raises(ConfigError, match=r"bad.yaml, field 'actor_lr': expected a finite number, got '1e-3'"):
-        load_config(bad)
-    bad.write_text("actor_hidden: [400, 0]\n")
-    with pytest.raises(ConfigError, match=r"field 'actor_hidden'\[1\]: must be > 0, got 0"):
-        load_config(bad)
-    bad.write_text("noise: brown\n")
-    with pytest.raises(ConfigError, match=r"field 'noise': expected 'ou' or 'gaussian', got 'brown'"):
+    bad.write_text(text)
+    with pytest.raises(ConfigError, match=message):
         load_config(bad)
 
 

@@ -28,11 +28,14 @@ import numpy as np
 from scipy import ndimage
 
 from sinav_core.costgrid import FREE, INSCRIBED, LETHAL, UNKNOWN, CostGrid
+from sinav_sim.robot import RobotParams
 from sinav_sim.se2 import wrap_angle
 
 __all__ = ["CostmapParams", "Observation", "Costmap", "SONAR_MARK_RANGE", "sonar_reading"]
 
 CLEARING_NEIGHBOURS = 2   # beams on each side whose reach also bounds a cell's clearing
+#: costmap_2d's footprint_padding [m]: the inscribed radius is the robot's radius plus this.
+FOOTPRINT_PADDING = 0.005
 
 
 @dataclass(frozen=True)
@@ -41,7 +44,7 @@ class CostmapParams:
     resolution: float = 0.025
     obstacle_range: float = 3.0        # mark hits closer than this [m]
     raytrace_range: float = 4.0        # clear up to this [m]
-    inscribed_radius: float = 0.275    # robot radius [m]
+    inscribed_radius: float = RobotParams.radius + FOOTPRINT_PADDING   # [m]
     inflation_radius: float = 0.55     # [m]
     cost_scaling_factor: float = 5.0
     update_rate: float = 5.0           # [Hz] (used by the nodes and the fast-mode stack)

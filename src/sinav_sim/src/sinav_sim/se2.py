@@ -66,8 +66,9 @@ def relative(origin: Pose, pose: Pose) -> tuple[float, float, float]:
 
 
 def path_length(points) -> float:
-    """Length of a polyline given as an (N, 2) array of (x, y) [m]; 0 for fewer than two points."""
+    """Length of a polyline given as an (N, 2) array of (x, y) [m]; 0 for fewer than two points. A
+    NaN row breaks the line (a jump such as a restart, not a path): the steps to and from it count 0."""
     points = np.asarray(points, dtype=float)
     if len(points) < 2:
         return 0.0
-    return float(np.hypot(*np.diff(points[:, :2], axis=0).T).sum())
+    return float(np.nansum(np.hypot(*np.diff(points[:, :2], axis=0).T)))

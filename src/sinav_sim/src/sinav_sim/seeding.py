@@ -14,8 +14,8 @@ inventing another formula.
 
 from __future__ import annotations
 
-__all__ = ["SELECTION_SEED_BASE", "episode_seed", "held_out_seed", "nav_benchmark_seed", "pilot_map_seed",
-           "selection_seed", "trial_seed"]
+__all__ = ["SELECTION_SEED_BASE", "episode_seed", "evaluation_env_seed", "held_out_seed", "nav_benchmark_seed",
+           "noise_seed", "pilot_map_seed", "run_seed", "selection_seed", "trial_seed"]
 
 #: First reset seed of the selection episodes: training episode seeds stay below it for any
 #: ``--seed`` under ~1000, so training never sees an evaluation episode.
@@ -26,6 +26,24 @@ def episode_seed(seed: int, episode: int) -> int:
     """Reset seed of training episode ``episode`` of a run with ``seed`` (a function of both, so a
     resumed run replays exactly the episodes an uninterrupted one would have)."""
     return seed * 1_000_003 + episode
+
+
+def noise_seed(seed: int) -> int:
+    """Seed of the exploration noise of an agent seeded ``seed`` (its networks take ``seed`` itself)."""
+    return seed + 1
+
+
+def evaluation_env_seed(seed: int) -> int:
+    """Simulator seed of a training run's evaluation environment (its episodes' resets come from
+    :func:`selection_seed`): another instance than the training's, so training is unaffected."""
+    return seed + 1
+
+
+def run_seed(seed: int, run: int) -> int:
+    """Seed of run ``run`` (from 0) of every system in the shared-intelligence experiment, the
+    ``--goal-driven`` demo's restart after goal ``run`` and the ``sinav bench ddpg`` episodes: the
+    same start, sensor noise and user draws for every system compared."""
+    return seed + run
 
 
 def selection_seed(episode: int) -> int:

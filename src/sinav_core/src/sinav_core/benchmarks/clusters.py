@@ -28,11 +28,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from sinav_core.paths import WORKSPACE_ROOT
 from sinav_core.costgrid import CostGrid
+from sinav_core.paths import WORKSPACE_ROOT
 from sinav_core.preprocessing import ClusterParams, build_state, find_clusters
 from sinav_core.preprocessing.clusters import ALGORITHMS, BOUNDARIES, describe_clusters, label_cells
 from sinav_sim.geometry import Scene
+from sinav_sim.se2 import compose
 from sinav_sim.seeding import pilot_map_seed
 from sinav_sim.world import load_world
 
@@ -97,9 +98,7 @@ def load_dataset(path: Path = DATASET) -> list[dict]:
 
 def _ground_truth(entry: dict, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each cell's ground-truth owner (-1: no obstacle within 0.6 m) and distance from the robot."""
-    ox, oy, oyaw = entry["odom_origin"]
-    c, s = np.cos(oyaw), np.sin(oyaw)
-    in_map = np.stack([ox + c * cells[:, 0] - s * cells[:, 1], oy + s * cells[:, 0] + c * cells[:, 1]], axis=1)
+    in_map = np.stack(compose(entry["odom_origin"], (cells[:, 0], cells[:, 1], 0.0))[:2], axis=1)
     scene = Scene(load_world(entry["world"]))
     scene.set_time(entry["time"])
     clearance, owner = scene.clearance(in_map)

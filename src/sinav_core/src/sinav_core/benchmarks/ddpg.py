@@ -10,6 +10,7 @@ import torch
 
 from sinav_core.ddpg import DDPG, ReplayBuffer, load_config
 from sinav_core.ddpg.env import SubgoalEnv
+from sinav_sim.seeding import run_seed
 
 __all__ = ["bench_ddpg", "updates_per_second"]
 
@@ -42,7 +43,7 @@ def bench_ddpg(config_name: str = "table5_2_agent4", updates: int = 300, env_ste
         state, _, terminated, truncated, info = env.step(agent.act(state, explore=True))
         if terminated or truncated:
             sim_seconds += env.sim.time - sim_start
-            state, _ = env.reset(seed=seed + episodes)
+            state, _ = env.reset(seed=run_seed(seed, episodes))
             sim_start, episodes = env.sim.time, episodes + 1
     wall = time.perf_counter() - start
     sim_seconds += env.sim.time - sim_start

@@ -19,7 +19,7 @@ import time
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from sinav_core.stack import NavStack
+from sinav_core.stack import NavStack, laser_observation
 from sinav_core.tracking import Detection, Tracker, scan_detections
 from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.se2 import relative
@@ -43,9 +43,8 @@ def _truth(sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
         x, y, _ = relative(origin, (*obstacle.position(t), 0.0))
         ahead, behind = obstacle.position(t + h), obstacle.position(max(t - h, 0.0))
         vx, vy = (ahead[0] - behind[0]) / (t + h - max(t - h, 0.0)), (ahead[1] - behind[1]) / (t + h - max(t - h, 0.0))
-        c, s = math.cos(-origin[2]), math.sin(-origin[2])
         centres.append((x, y))
-        velocities.append((c * vx - s * vy, s * vx + c * vy))
+        velocities.append(relative((0.0, 0.0, origin[2]), (vx, vy, 0.0))[:2])      # turned into odom
     return np.array(centres), np.array(velocities)
 
 
@@ -68,9 +67,8 @@ def _world_run(world: str, seed: int, duration: float) -> dict:
             continue
         odom = sim.odom_pose
         begin = time.perf_counter()
-        origin = (odom.x + laser.mount_x * math.cos(odom.yaw), odom.y + laser.mount_x * math.sin(odom.yaw))
-        detections = scan_detections(origin, odom.yaw + tick.scan.angle_min, tick.scan.angle_increment,
-                                     tick.scan.ranges)
+        seen = laser_observation(tick.scan, odom, laser.mount_x)
+        detections = scan_detections(seen.origin, seen.angle_min, seen.angle_increment, seen.ranges)
         tracks = tracker.update(sim.time, detections)
         times.append(time.perf_counter() - begin)
         centres, velocities = _truth(sim)

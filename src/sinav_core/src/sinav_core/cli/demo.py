@@ -55,6 +55,7 @@ def _goal_driven(args: argparse.Namespace) -> int:
     from sinav_sim.reachability import sample_reachable_goal
     from sinav_sim.render import render_world
     from sinav_sim.se2 import path_length
+    from sinav_sim.seeding import run_seed
     from sinav_sim.simulator import Simulator
 
     out = Path(args.out)
@@ -89,7 +90,8 @@ def _goal_driven(args: argparse.Namespace) -> int:
                      "reason": reason, "time_s": round(duration, 2), "path_m": round(path_length(trajectory), 2),
                      "min_clearance_m": round(float(clearance.min()), 3), "collisions": collisions})
         if collisions and args.policy:
-            env.reset(seed=args.seed + index + 1, options={"sim_seed": args.seed + index + 1})
+            restart = run_seed(args.seed, index + 1)
+            env.reset(seed=restart, options={"sim_seed": restart})
     with (out / "demo.csv").open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()

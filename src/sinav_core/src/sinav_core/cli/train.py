@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import functools
 import logging
+from collections.abc import Callable
 from pathlib import Path
 
 from sinav_core.cli.types import count, usage_error
@@ -26,12 +27,27 @@ def _bag_dir_check(args: argparse.Namespace, names) -> None:
     check_bag_dir(args.bag_dir, names)
 
 
+def _supervised(start: Callable[[], Path], errors: tuple[type[Exception], ...], out: Path, done: str) -> int:
+    """Run ``start`` (the checks, then a training returning its checkpoint): ``errors`` are one-line
+    usage errors, Ctrl-C exits 130 (the training has saved), else ``done`` is logged with the
+    checkpoint and ``out``."""
+    try:
+        checkpoint = start()
+    except errors as exc:
+        return usage_error(f"sinav train: {exc}")
+    except KeyboardInterrupt:
+        return 130
+    log.info(done, checkpoint, out)
+    return 0
+
+
 def _train_offline(args: argparse.Namespace, config) -> int:
     from sinav_core.bags.transitions import bag_files
     from sinav_core.ddpg.offline import ALGORITHMS, OfflineArgs, OfflineDataError, train_offline
 
     out = Path(args.out or f"runs/{config.name}_{args.algorithm}_seed{args.seed}")
-    try:
+
+    def start() -> Path:
         for flag, value in (("--episodes", args.episodes), ("--bag-dir", args.bag_dir)):
             if value is not None:
                 raise ValueError(f"{flag} has no meaning with --from-bags (offline training runs no episodes)")
@@ -41,16 +57,13 @@ def _train_offline(args: argparse.Namespace, config) -> int:
             raise ValueError("--from-bags needs --updates N (N >= 1)")
         if not (args.resume and (out / "checkpoint.pt").is_file()) and not bag_files(args.from_bags):
             raise ValueError(f"--from-bags {' '.join(args.from_bags)}: no .bag files there")
-        checkpoint = train_offline(config, OfflineArgs(
+        return train_offline(config, OfflineArgs(
             out=out, bags=tuple(args.from_bags), updates=args.updates, algorithm=args.algorithm, seed=args.seed,
             resume=args.resume, checkpoint_every=args.checkpoint_every_updates, eval_every=args.eval_every or 0,
             eval_episodes=args.eval_episodes, tensorboard=not args.no_tensorboard))
-    except (ValueError, OfflineDataError, FileNotFoundError) as exc:
-        return usage_error(f"sinav train: {exc}")
-    except KeyboardInterrupt:
-        return 130
-    log.info("done: %s (export with `sinav export %s --out POLICY.pt`)", checkpoint, out)
-    return 0
+
+    return _supervised(start, (ValueError, OfflineDataError, FileNotFoundError), out,
+                       "done: %s (export with `sinav export %s --out POLICY.pt`)")
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -65,25 +78,21 @@ def _train(args: argparse.Namespace) -> int:
     if args.from_bags:
         return _train_offline(args, config)
     out = Path(args.out or f"runs/{config.name}_seed{args.seed}")
-    try:
+
+    def start() -> Path:
         if args.updates is not None or args.algorithm != "td3bc":
             raise ValueError("--updates and --algorithm are for offline training (--from-bags)")
         if not args.resume:
             _bag_dir_check(args, [episode_bag_name(e) for e in range(args.episodes or config.episodes)])
         elif args.bag_bz2 and args.bag_dir is None:
             raise ValueError("--bag-bz2 needs --bag-dir")
-        checkpoint = train(config, TrainArgs(out=out, seed=args.seed, episodes=args.episodes, resume=args.resume,
-                                             checkpoint_every=args.checkpoint_every,
-                                             eval_every=50 if args.eval_every is None else args.eval_every,
-                                             eval_episodes=args.eval_episodes, tensorboard=not args.no_tensorboard,
-                                             bag_dir=Path(args.bag_dir) if args.bag_dir else None,
-                                             bag_bz2=args.bag_bz2))
-    except ValueError as exc:
-        return usage_error(f"sinav train: {exc}")
-    except KeyboardInterrupt:
-        return 130
-    log.info("done: %s (plot with `sinav plot training %s`)", checkpoint, out)
-    return 0
+        return train(config, TrainArgs(out=out, seed=args.seed, episodes=args.episodes, resume=args.resume,
+                                       checkpoint_every=args.checkpoint_every,
+                                       eval_every=TrainArgs.eval_every if args.eval_every is None else args.eval_every,
+                                       eval_episodes=args.eval_episodes, tensorboard=not args.no_tensorboard,
+                                       bag_dir=Path(args.bag_dir) if args.bag_dir else None, bag_bz2=args.bag_bz2))
+
+    return _supervised(start, (ValueError,), out, "done: %s (plot with `sinav plot training %s`)")
 
 
 def _plot(args: argparse.Namespace) -> int:

@@ -33,6 +33,7 @@ from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.networks import Actor, Critic, executed_action
 from sinav_core.ddpg.noise import GaussianNoise, OrnsteinUhlenbeckNoise
 from sinav_core.preprocessing.state import L_MAX
+from sinav_sim.seeding import noise_seed
 
 __all__ = ["DDPG", "UpdateInfo", "polyak_update"]
 
@@ -86,9 +87,10 @@ class DDPG:
         self._critic_parameters = [p for critic in critics for p in critic.parameters()]
         self.critic_optimizer = torch.optim.Adam(self._critic_parameters, lr=config.critic_lr, fused=True)
         if config.noise == "ou":
-            self.noise = OrnsteinUhlenbeckNoise(2, config.noise_sigma, config.noise_theta, seed=seed + 1)
+            self.noise = OrnsteinUhlenbeckNoise(2, config.noise_sigma, config.noise_theta, seed=noise_seed(seed))
         else:
-            self.noise = GaussianNoise(2, config.noise_sigma, config.noise_decay, config.noise_min_sigma, seed=seed + 1)
+            self.noise = GaussianNoise(2, config.noise_sigma, config.noise_decay, config.noise_min_sigma,
+                                       seed=noise_seed(seed))
         self.updates = 0
         self._last_actor_loss = 0.0
 

@@ -6,6 +6,7 @@ from typing import NamedTuple
 
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.reward import shaping
+from sinav_core.preprocessing.state import N_CLUSTERS
 
 __all__ = ["Outcome", "outcome", "state_shaping"]
 
@@ -19,7 +20,8 @@ class Outcome(NamedTuple):
 
 def state_shaping(config: AgentConfig, goal_distance: float, cluster_distances) -> float:
     """sh_t of the state (eqs. 4.14-4.18) with the config's gains."""
-    return shaping(goal_distance, list(cluster_distances)[:6], config.attraction, config.repulsion, config.repulsion_k)
+    return shaping(goal_distance, list(cluster_distances)[:N_CLUSTERS], config.attraction, config.repulsion,
+                   config.repulsion_k)
 
 
 def outcome(config: AgentConfig, previous_shaping: float, shaping_now: float, goal_distance: float,

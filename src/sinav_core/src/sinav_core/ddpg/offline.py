@@ -44,6 +44,7 @@ from sinav_core.ddpg.config import AgentConfig, save_config
 from sinav_core.ddpg.policy import atomic_save, save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, run_episodes
 from sinav_core.ddpg.train import _signals_interrupt
+from sinav_sim.seeding import evaluation_env_seed
 
 __all__ = ["ALGORITHMS", "OfflineArgs", "OfflineDataError", "UPDATE_FIELDS", "buffer_of", "offline_config",
            "train_offline"]
@@ -185,7 +186,7 @@ def train_offline(config: AgentConfig, args: OfflineArgs) -> Path:
     csv_path, eval_path = out / "updates.csv", out / "evaluations.csv"
     _write_csv_header(csv_path, UPDATE_FIELDS, start + 1, "update")
     _write_csv_header(eval_path, EVAL_FIELDS, start + 1, "episode")
-    eval_env = evaluation_env(config, seed=args.seed + 1) if args.eval_every > 0 else None
+    eval_env = evaluation_env(config, seed=evaluation_env_seed(args.seed)) if args.eval_every > 0 else None
     writer_tb = None
     if args.tensorboard:
         from torch.utils.tensorboard import SummaryWriter

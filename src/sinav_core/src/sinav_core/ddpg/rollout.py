@@ -17,7 +17,7 @@ from sinav_sim.seeding import selection_seed
 if TYPE_CHECKING:
     from sinav_core.bags.episodes import EpisodeBags
 
-__all__ = ["EpisodeStats", "Policy", "RandomPolicy", "evaluation_env", "run_episodes"]
+__all__ = ["EpisodeStats", "Policy", "RandomPolicy", "evaluation_env", "run_episode", "run_episodes"]
 
 
 def evaluation_env(config: AgentConfig, world: str | None = None, seed: int = 0) -> SubgoalEnv:
@@ -57,6 +57,18 @@ class EpisodeStats(NamedTuple):
         return {k: round(v, 4) if isinstance(v, float) else v for k, v in self._asdict().items()}
 
 
+def run_episode(agent: Policy, env: SubgoalEnv, seed: int, **options) -> tuple[float, dict]:
+    """One episode with the deterministic policy from ``env.reset(seed=seed, options=options)``:
+    (total reward, the last step's info)."""
+    state, _ = env.reset(seed=seed, options=options)
+    total, done = 0.0, False
+    while not done:
+        state, reward, terminated, truncated, info = env.step(agent.act(state, explore=False))
+        total += reward
+        done = terminated or truncated
+    return total, info
+
+
 def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_of: Callable[[int], int] = selection_seed,
                  progress=None, on_episode: Callable[[int, float, dict], None] | None = None,
                  bags: EpisodeBags | None = None) -> EpisodeStats:
@@ -68,12 +80,7 @@ def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_of: Callabl
     goals, collisions, steps, rewards = [], [], [], []
     for i in range(episodes):
         with maybe_recording(bags, env, i):
-            state, _ = env.reset(seed=seed_of(i), options={"episode": i})
-            total, done = 0.0, False
-            while not done:
-                state, reward, terminated, truncated, info = env.step(agent.act(state, explore=False))
-                total += reward
-                done = terminated or truncated
+            total, info = run_episode(agent, env, seed_of(i), episode=i)
         goals.append(info["goal_reached"])
         collisions.append(info["collision"])
         steps.append(info["steps"])

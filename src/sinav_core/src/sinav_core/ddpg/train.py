@@ -39,7 +39,7 @@ from sinav_core.ddpg.config import AgentConfig, save_config
 from sinav_core.ddpg.env import SubgoalEnv
 from sinav_core.ddpg.policy import atomic_save, save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, run_episodes
-from sinav_sim.seeding import episode_seed
+from sinav_sim.seeding import episode_seed, evaluation_env_seed
 
 __all__ = ["TrainArgs", "CSV_FIELDS", "EVAL_FIELDS", "train", "save_checkpoint", "load_checkpoint"]
 
@@ -127,7 +127,7 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
     agent = DDPG(config, seed=args.seed)
     buffer = ReplayBuffer(config.buffer_size, config.state_size, 2, seed=args.seed)
     if args.eval_every > 0 and eval_env is None:
-        eval_env = evaluation_env(config, seed=args.seed + 1)
+        eval_env = evaluation_env(config, seed=evaluation_env_seed(args.seed))
     elif args.eval_every <= 0:
         eval_env = None
     checkpoint = out / "checkpoint.pt"

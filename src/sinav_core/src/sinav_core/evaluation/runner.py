@@ -81,7 +81,7 @@ def _clearance(sim, trajectory: np.ndarray) -> np.ndarray:
 def run_trial(spec: TrialSpec) -> TrialRecord:
     from sinav_core.ddpg.env import SubgoalEnv
     from sinav_core.ddpg.policy import load_agent
-    from sinav_core.ddpg.rollout import RandomPolicy
+    from sinav_core.ddpg.rollout import RandomPolicy, run_episode
     from sinav_core.stack import NavStack
     from sinav_sim.simulator import Simulator
 
@@ -109,12 +109,8 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
         goal, feasible = _goal(sim.world, start, seed)
         bags = EpisodeBags(Path(spec.bag_dir), spec.bag_bz2) if spec.bag_dir else None
         with maybe_recording(bags, env, spec.trial, trial_bag_name(spec.agent.name, spec.world, spec.trial)):
-            observation, _ = env.reset(seed=seed, options={"sim_seed": seed, "goal": goal, "episode": spec.trial})
-            collided, done = False, False
-            while not done:
-                observation, _, terminated, truncated, info = env.step(agent.act(observation, explore=False))
-                collided |= info["collision"]
-                done = terminated or truncated
+            _, info = run_episode(agent, env, seed, sim_seed=seed, goal=goal, episode=spec.trial)
+        collided = info["collision"]        # a collision ends the episode
         trajectory = np.array(env.trajectory)
     end = trajectory[-1, 1:]
     # Every agent, the planner too, is judged by the training's goal criterion.

@@ -20,6 +20,7 @@ def main() -> None:
     from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 
     from sinav_core.ros.clock import wait_for_valid_time
+    from sinav_core.ros.conversions import quaternion_of
 
     parser = argparse.ArgumentParser(prog="send_goal", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -46,8 +47,7 @@ def main() -> None:
     goal.target_pose.header.frame_id = args.frame
     goal.target_pose.header.stamp = rospy.Time.now()
     goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = args.x, args.y
-    goal.target_pose.pose.orientation.z = math.sin(args.yaw / 2)
-    goal.target_pose.pose.orientation.w = math.cos(args.yaw / 2)
+    goal.target_pose.pose.orientation = quaternion_of(args.yaw)
     client.send_goal(goal)
     finished = client.wait_for_result(rospy.Duration(args.timeout))
     state = client.get_state() if finished else GoalStatus.ACTIVE

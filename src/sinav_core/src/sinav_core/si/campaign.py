@@ -19,6 +19,7 @@ from tqdm import tqdm
 from sinav_core.si.experiment import ExperimentParams, RunResult, run_si
 from sinav_core.si.params import SIParams, UserParams
 from sinav_core.si.report import SystemMetrics, system_metrics, write_table
+from sinav_sim.seeding import run_seed
 
 __all__ = ["BagOptions", "Job", "SystemSpec", "bag_path", "check_bag_dir", "parse_systems", "run_campaign"]
 
@@ -72,7 +73,7 @@ def check_bag_dir(folder: Path, systems: list[SystemSpec], runs: int, seed: int,
         raise ValueError(f"--bag-dir {folder}: not a directory")
     several = len(accuracies) > 1
     existing = [path for accuracy in accuracies for system in systems for i in range(runs)
-                if (path := bag_path(folder, system.name, seed + i, accuracy if several else None)).exists()]
+                if (path := bag_path(folder, system.name, run_seed(seed, i), accuracy if several else None)).exists()]
     if existing:
         raise ValueError(f"--bag-dir {folder}: {existing[0].name} already exists"
                          f"{f' (and {len(existing) - 1} more)' if len(existing) > 1 else ''}; bags are never "
@@ -193,8 +194,9 @@ def run_campaign(systems: list[SystemSpec], runs: int, seed: int, accuracies: li
     if bags is not None:
         check_bag_dir(bags.folder, systems, runs, seed, accuracies)
         bags.folder.mkdir(parents=True, exist_ok=True)
-    jobs = [Job(system, seed + i, accuracy, si, user, experiment, snapshot_times if i == 0 else (),
-                None if bags is None else bag_path(bags.folder, system.name, seed + i, accuracy if several else None),
+    jobs = [Job(system, run_seed(seed, i), accuracy, si, user, experiment, snapshot_times if i == 0 else (),
+                None if bags is None else bag_path(bags.folder, system.name, run_seed(seed, i),
+                                                   accuracy if several else None),
                 bags)
             for accuracy in accuracies for system in systems for i in range(runs)]
     done = run_jobs(jobs, workers)

@@ -30,6 +30,7 @@ from sinav_core.si.system import Command, RLProposal, SharedIntelligence, SIDeci
 from sinav_core.si.user import SimulatedUser
 from sinav_core.stack import NavStack
 from sinav_sim.robot import Pose2D
+from sinav_sim.se2 import path_length
 from sinav_sim.simulator import Simulator
 
 if TYPE_CHECKING:
@@ -92,8 +93,7 @@ class RunResult:
     @property
     def path_length(self) -> float:
         """Driven length: the NaN rows that separate a restart's jump are not part of the path."""
-        steps = np.diff(self.trajectory[:, 1:], axis=0)
-        return float(np.nansum(np.hypot(steps[:, 0], steps[:, 1])))
+        return path_length(self.trajectory[:, 1:])
 
     @property
     def inputs(self) -> int:
