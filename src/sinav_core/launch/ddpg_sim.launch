@@ -28,7 +28,7 @@
     <arg name="bag" value="$(arg bag)"/>
     <arg name="record_options" value="$(arg record_options)"/>
   </include>
-  <node pkg="sinav_core" type="ddpg_node" name="sinav_ddpg" output="screen" required="true">
+  <node pkg="sinav_core" type="ddpg_node" name="sinav_ddpg" output="screen" required="true" clear_params="true">
     <param name="config" value="$(arg config)"/>
     <param name="checkpoint" value="$(arg checkpoint)"/>
     <param if="$(eval arg('mode') != '')" name="mode" value="$(arg mode)"/>

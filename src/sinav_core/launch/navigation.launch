@@ -15,14 +15,14 @@
   <arg name="tracking" default="true" doc="run the obstacle tracker (/sinav/tracks, /sinav/tracks/markers)"/>
   <node pkg="sinav_core" type="costmap_node" name="local_costmap" output="screen"/>
   <node if="$(arg tracking)" pkg="sinav_core" type="tracker_node" name="obstacle_tracker" output="screen"/>
-  <node pkg="sinav_core" type="preprocessing_node" name="preprocessing" output="screen">
+  <node pkg="sinav_core" type="preprocessing_node" name="preprocessing" output="screen" clear_params="true">
     <param if="$(eval arg('clustering') != '')" name="algorithm" value="$(arg clustering)"/>
     <param if="$(eval arg('threshold') != '')" name="threshold" value="$(arg threshold)"/>
     <param name="agent" value="$(arg agent)"/>
     <param if="$(eval arg('state_size') != '')" name="state_size" value="$(arg state_size)"/>
     <param if="$(eval arg('sectors') != '')" name="sectors" value="$(arg sectors)"/>
   </node>
-  <node pkg="sinav_core" type="move_base_node" name="move_base" output="screen">
+  <node pkg="sinav_core" type="move_base_node" name="move_base" output="screen" clear_params="true">
     <param if="$(eval arg('nav_profile') != '')" name="profile" value="$(arg nav_profile)"/>
     <param if="$(eval arg('max_vel_x') != '')" name="max_vel_x" value="$(arg max_vel_x)"/>
     <param if="$(eval arg('xy_goal_tolerance') != '')" name="xy_goal_tolerance" value="$(arg xy_goal_tolerance)"/>

@@ -9,7 +9,7 @@
   <arg name="laser_noise" default="" doc="laser range noise std [m] (default: sinav_sim.robot.LaserParams)"/>
 
   <param name="/use_sim_time" value="true"/>
-  <node pkg="sinav_sim" type="sim_node" name="sinav_sim" output="screen" required="true">
+  <node pkg="sinav_sim" type="sim_node" name="sinav_sim" output="screen" required="true" clear_params="true">
     <param name="world" value="$(arg world)"/>
     <param name="rate" value="$(arg rate)"/>
     <param name="seed" value="$(arg seed)"/>
