@@ -30,21 +30,21 @@ import dataclasses
 import json
 import logging
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
-import yaml
 from tqdm import tqdm
 
 from sinav_core.bags.transitions import DatasetReport, Transitions, load_transitions
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.buffer import ReplayBuffer
-from sinav_core.ddpg.config import AgentConfig
+from sinav_core.ddpg.config import AgentConfig, save_config
 from sinav_core.ddpg.policy import atomic_save, save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, run_episodes
 from sinav_core.ddpg.train import _signals_interrupt
+from sinav_sim.seeding import evaluation_env_seed
 
 __all__ = ["ALGORITHMS", "OfflineArgs", "OfflineDataError", "UPDATE_FIELDS", "buffer_of", "offline_config",
            "train_offline"]
@@ -181,13 +181,12 @@ def train_offline(config: AgentConfig, args: OfflineArgs) -> Path:
             agent.set_state_normalization(transitions.states.mean(0), transitions.states.std(0) + 1e-3)
         buffer = buffer_of(transitions, seed=args.seed)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "config.yaml").write_text(yaml.safe_dump({k: list(v) if isinstance(v, tuple) else v
-                                                     for k, v in asdict(config).items()}))
+    save_config(config, out / "config.yaml")
     probe = torch.from_numpy(buffer.states[np.random.default_rng(args.seed).integers(0, len(buffer), _PROBE_STATES)])
     csv_path, eval_path = out / "updates.csv", out / "evaluations.csv"
     _write_csv_header(csv_path, UPDATE_FIELDS, start + 1, "update")
     _write_csv_header(eval_path, EVAL_FIELDS, start + 1, "episode")
-    eval_env = evaluation_env(config, seed=args.seed + 1) if args.eval_every > 0 else None
+    eval_env = evaluation_env(config, seed=evaluation_env_seed(args.seed)) if args.eval_every > 0 else None
     writer_tb = None
     if args.tensorboard:
         from torch.utils.tensorboard import SummaryWriter

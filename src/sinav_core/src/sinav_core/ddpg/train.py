@@ -37,25 +37,24 @@ import signal
 import threading
 import time
 from collections import Counter
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import torch
-import yaml
 from tqdm import tqdm
 
 from sinav_core.bags.episodes import EpisodeBags, check_bag_dir, episode_bag_name, maybe_recording
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.buffer import ReplayBuffer
-from sinav_core.ddpg.config import AgentConfig
+from sinav_core.ddpg.config import AgentConfig, save_config
 from sinav_core.ddpg.env import SubgoalEnv
 from sinav_core.ddpg.evaluator import BackgroundEvaluator, Evaluator, InlineEvaluator
 from sinav_core.ddpg.policy import atomic_save, save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env
 from sinav_core.resources import peak_rss_mb, rss_mb
-from sinav_sim.seeding import episode_seed
+from sinav_sim.seeding import episode_seed, evaluation_env_seed
 
 __all__ = ["TrainArgs", "CSV_FIELDS", "EVAL_FIELDS", "train", "save_checkpoint", "load_checkpoint"]
 
@@ -191,8 +190,7 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     episodes = args.episodes or config.episodes
-    (out / "config.yaml").write_text(yaml.safe_dump({k: list(v) if isinstance(v, tuple) else v
-                                                     for k, v in asdict(config).items()}))
+    save_config(config, out / "config.yaml")
     env = env or SubgoalEnv(config, seed=args.seed)
     torch.set_num_threads(1)     # the learner's core; the environment and the evaluations have the other
     agent = DDPG(config, seed=args.seed)
@@ -206,10 +204,10 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
     evaluator: Evaluator | None = None
     if args.eval_every > 0:
         if eval_env is None and args.background_eval:
-            evaluator = BackgroundEvaluator(config, args.eval_episodes, seed=args.seed + 1)
+            evaluator = BackgroundEvaluator(config, args.eval_episodes, seed=evaluation_env_seed(args.seed))
         else:
-            evaluator = InlineEvaluator(config, eval_env or evaluation_env(config, seed=args.seed + 1),
-                                        args.eval_episodes, seed=args.seed + 1)
+            seed = evaluation_env_seed(args.seed)
+            evaluator = InlineEvaluator(config, eval_env or evaluation_env(config, seed=seed), args.eval_episodes, seed)
         for snapshot in pending:
             evaluator.submit(*snapshot)
     bags = None

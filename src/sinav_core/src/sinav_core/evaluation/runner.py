@@ -20,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from sinav_core.bags.episodes import EpisodeBags, maybe_recording, trial_bag_name
+from sinav_core.ddpg.config import AgentConfig
 from sinav_core.evaluation.metrics import TrialRecord
 from sinav_sim.seeding import trial_seed
 
@@ -45,7 +46,7 @@ class TrialSpec:
     world: str
     trial: int
     seed: int
-    max_actions: int = 70
+    max_actions: int = AgentConfig.max_actions
     bag_dir: str = ""          # record the trial (RL and random agents) as BAG_DIR/AGENT_WORLD_trialNNN.bag
     bag_bz2: bool = False
 
@@ -78,10 +79,9 @@ def _clearance(sim, trajectory: np.ndarray) -> np.ndarray:
 
 
 def run_trial(spec: TrialSpec) -> TrialRecord:
-    from sinav_core.ddpg import AgentConfig
     from sinav_core.ddpg.env import SubgoalEnv
     from sinav_core.ddpg.policy import load_agent
-    from sinav_core.ddpg.rollout import RandomPolicy
+    from sinav_core.ddpg.rollout import RandomPolicy, run_episode
     from sinav_core.stack import NavStack
     from sinav_sim.simulator import Simulator
 
@@ -109,12 +109,8 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
         goal, feasible = _goal(sim.world, start, seed)
         bags = EpisodeBags(Path(spec.bag_dir), spec.bag_bz2) if spec.bag_dir else None
         with maybe_recording(bags, env, spec.trial, trial_bag_name(spec.agent.name, spec.world, spec.trial)):
-            observation, _ = env.reset(seed=seed, options={"sim_seed": seed, "goal": goal, "episode": spec.trial})
-            collided, done = False, False
-            while not done:
-                observation, _, terminated, truncated, info = env.step(agent.act(observation, explore=False))
-                collided |= info["collision"]
-                done = terminated or truncated
+            _, info = run_episode(agent, env, seed, sim_seed=seed, goal=goal, episode=spec.trial)
+        collided = info["collision"]        # a collision ends the episode
         trajectory = np.array(env.trajectory)
     end = trajectory[-1, 1:]
     # Every agent, the planner too, is judged by the training's goal criterion.
