@@ -88,6 +88,10 @@ def test_sim_node_drives_senses_and_resets(rospy_node, sim_launch):
     assert sonar.wait().header.frame_id.startswith("base_sonar_")
     frames = {(t.header.frame_id, t.child_frame_id) for m in tf.messages for t in m.transforms}
     assert {("map", "odom"), ("odom", "base_footprint")} <= frames
+    static = rospy.wait_for_message("/tf_static", TFMessage, timeout=10)
+    assert {(t.header.frame_id, t.child_frame_id) for t in static.transforms} == {
+        ("base_footprint", "base_link"), ("base_link", "base_laser_link"),
+        *(("base_link", f"base_sonar_0{i}_link") for i in (1, 2, 3))}
 
     reset = rospy.ServiceProxy("/sinav_sim/reset", Reset)
     before = clock.messages[-1].clock.to_sec()

@@ -68,8 +68,10 @@ def test_topics_types_and_counts(recorded):
     assert len(messages["/tf"]) == len(messages["/sinav/ground_truth"]) == ticks + 1
     assert len(messages["/sinav/run_config"]) == 1
     assert len(messages["/tf_static"]) == 1
-    frames = [t.child_frame_id for t in messages["/tf_static"][0][1].transforms]
-    assert frames == ["base_laser_link", "base_sonar_01_link", "base_sonar_02_link", "base_sonar_03_link"]
+    frames = [(t.header.frame_id, t.child_frame_id) for t in messages["/tf_static"][0][1].transforms]
+    assert frames == [("base_footprint", "base_link"), ("base_link", "base_laser_link"),
+                      ("base_link", "base_sonar_01_link"), ("base_link", "base_sonar_02_link"),
+                      ("base_link", "base_sonar_03_link")]
 
 
 def test_stamps_are_the_simulator_ticks_in_whole_nanoseconds(recorded):

@@ -6,13 +6,19 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-__all__ = ["Pose2D", "RobotParams", "LaserParams", "SonarParams", "OdometryNoise", "SimConfig"]
+__all__ = ["BASE_FRAME", "BODY_FRAME", "Pose2D", "RobotParams", "LaserParams", "SonarParams", "OdometryNoise",
+           "SimConfig"]
 
 
 class Pose2D(NamedTuple):
     x: float
     y: float
     yaw: float
+
+
+#: The frame odometry moves (REP-105) and the body frame the sensors are mounted on (TIAGo's names).
+BASE_FRAME = "base_footprint"
+BODY_FRAME = "base_link"
 
 
 @dataclass(frozen=True)
@@ -38,7 +44,7 @@ class LaserParams:
     range_min: float = 0.05                 # [m]
     range_max: float = 10.0                 # [m]
     noise_std: float = 0.01                 # Gaussian range noise [m]
-    mount_x: float = 0.202                  # base_laser_link in base_footprint [m]
+    mount_x: float = 0.202                  # base_laser_link in base_link [m]
     frame_id: str = "base_laser_link"
 
     @property
@@ -85,11 +91,13 @@ class SimConfig:
     collision_ends_run: bool = False           # halt the robot at its first collision until reset
     start_clearance: float = 0.1               # free space around the footprint for sampled poses [m]
 
-    def sensor_mounts(self) -> list[tuple[str, float, float, float]]:
-        """Each sensor frame's (frame, x, y, yaw) on base_footprint: the static tf (REP-105 base frame)."""
+    def static_frames(self) -> list[tuple[str, str, float, float, float]]:
+        """The robot's static tf as (parent, child, x, y, yaw), as on TIAGo: ``base_footprint``
+        (REP-105's base frame, on the floor) -> ``base_link`` (the base's body; TIAGo's is only
+        raised above the footprint, so here, in the plane, it coincides with it) -> each sensor."""
         laser, sonar = self.laser, self.sonar
-        mounts = [(laser.frame_id, laser.mount_x, 0.0, 0.0)]
+        frames = [(BASE_FRAME, BODY_FRAME, 0.0, 0.0, 0.0), (BODY_FRAME, laser.frame_id, laser.mount_x, 0.0, 0.0)]
         for frame, yaw in zip(sonar.frame_ids, sonar.yaws):
             r = sonar.mount_radius
-            mounts.append((frame, r * math.cos(yaw), r * math.sin(yaw), yaw))
-        return mounts
+            frames.append((BODY_FRAME, frame, r * math.cos(yaw), r * math.sin(yaw), yaw))
+        return frames

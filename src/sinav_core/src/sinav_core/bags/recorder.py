@@ -9,8 +9,8 @@ nanoseconds, so rounding once to the nanosecond gives the exact tick time (scans
 apart), where ``rospy.Time.from_sec`` would carry float error into the stamps.
 
 Frames (REP-105): the simulator's ground truth and events are in ``map``; odometry, the costmap,
-the decisions and their grids in ``odom``; the robot is ``base_footprint`` and each sensor has its
-own frame on it (``/tf_static``). Axes and units follow REP-103 (x forward, y left, metres,
+the decisions and their grids in ``odom``; the robot is ``base_footprint``, its body ``base_link``
+on it and each sensor has its own frame on that (``/tf_static``). Axes and units follow REP-103 (x forward, y left, metres,
 radians).
 
 The bag is written as ``NAME.bag.partial`` and renamed to ``NAME.bag`` only when the ``with``
@@ -234,11 +234,12 @@ class BagRecorder:
         self._write("/clock", t, self._type("rosgraph_msgs/msg/Clock")(clock=self._time(self._stamp(t))))
 
     def tf_static(self, t: float) -> None:
-        """The sensor frames on base_footprint, once per bag (latched; stamp 0 as the node sends them)."""
+        """base_footprint -> base_link -> the sensor frames, once per bag (latched; stamp 0 as the node
+        sends them)."""
         if self._static_written:
             raise BagError(f"{self.path}: /tf_static is written once per bag")
-        transforms = [self._transform(0.0, "base_footprint", frame, x, y, yaw)
-                      for frame, x, y, yaw in self.config.sensor_mounts()]
+        transforms = [self._transform(0.0, parent, child, x, y, yaw)
+                      for parent, child, x, y, yaw in self.config.static_frames()]
         self._write("/tf_static", t, self._type("tf2_msgs/msg/TFMessage")(transforms=transforms))
         self._static_written = True
 

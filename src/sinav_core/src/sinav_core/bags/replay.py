@@ -46,6 +46,7 @@ from sinav_core.preprocessing import ClusterParams, PreprocessingError, Probabil
 from sinav_core.preprocessing.state import L_MAX
 from sinav_core.si.params import SIParams
 from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence
+from sinav_sim.robot import BASE_FRAME
 from sinav_sim.se2 import compose, quaternion_to_yaw, relative
 
 __all__ = ["OUTPUT_TOPICS", "PLAYED_TOPICS", "ROS_TOLERANCES", "ReplayError", "ReplayReport", "ReplaySetup", "Tolerances", "TopicReport", "compare_bags", "read_run",
@@ -485,7 +486,7 @@ class _Pipeline:
         self.costmap = Costmap(setup.costmap)
         self.si = SharedIntelligence(setup.si, setup.rl)
         self.intents = [self.si.intent]               # the user-intent hypotheses (one in fast mode)
-        self.mounts: dict[str, tuple[float, float, float]] = {}
+        self.mounts: dict[str, tuple[str, tuple[float, float, float]]] = {}   # child: (parent, pose on it)
         self.odom: tuple[float, float, float] | None = None
         self.odoms: list[tuple[float, float, float]] = []     # the last few, newest last
         self.lasers: list[Observation] = []        # the last two scans, newest last
@@ -499,7 +500,7 @@ class _Pipeline:
         topic, msg = message.topic, message.msg
         if topic == TF_STATIC:
             for t in msg.transforms:
-                self.mounts[t.child_frame_id] = _xyyaw(t.transform.translation, t.transform.rotation)
+                self.mounts[t.child_frame_id] = (t.header.frame_id, _xyyaw(t.transform.translation, t.transform.rotation))
         elif topic == ODOM:
             self.odom = _xyyaw(msg.pose.pose.position, msg.pose.pose.orientation)
             self.odoms = [*self.odoms[-(_ODOM_CANDIDATES - 1):], self.odom]
@@ -546,9 +547,20 @@ class _Pipeline:
         return round(ns / (self.setup.dt * 1e9)) * self.setup.dt
 
     def _sensor_pose(self, frame: str) -> tuple[float, float, float] | None:
-        if self.odom is None or frame not in self.mounts:
+        """The sensor frame's pose in odom: the odometry composed with the static frames from the
+        robot's base frame down to it (base_link between them in newer bags; None if unknown)."""
+        chain = []
+        while frame != BASE_FRAME:
+            if frame not in self.mounts or len(chain) > len(self.mounts):
+                return None
+            frame, mount = self.mounts[frame]
+            chain.append(mount)
+        if self.odom is None:
             return None
-        return compose(self.odom, self.mounts[frame])
+        pose = self.odom
+        for mount in reversed(chain):
+            pose = compose(pose, mount)
+        return pose
 
     # outputs
     def recorded_costmap(self, message: Message) -> None:

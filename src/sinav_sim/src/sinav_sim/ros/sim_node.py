@@ -9,11 +9,18 @@ Parameters (private, read once at start):
   ~odom_linear_noise, ~odom_angular_noise (float, 0.0)  relative odometry noise per tick
   ~odom_yaw_drift (float, 0.0)  odometry yaw drift [rad/s]
   ~start_pose ([x, y, yaw], none)  start here instead of sampling the world's start region
+  ~localization (str, "fake_localization")  the source of map -> odom (LOCALIZATION):
+      fake_localization  from the ground truth, as ROS's fake_localization does: map -> base_footprint
+                         is the true pose, also with noisy odometry (perfect localisation)
+      odometry           map -> odom stays where odometry started (dead reckoning: odometry errors
+                         are never corrected)
+      none               not published: another node (e.g. amcl) localises the robot
 
-Simulated time is published on /clock and never runs backwards: a reset restarts the world's own
-clock (moving obstacles back to their path starts) but /clock keeps counting. map -> odom comes from
-the simulator's ground truth (perfect localisation); odometry restarts at the origin on reset and
-teleport, which nodes see as a RESET event on /sinav/event.
+Frames as on TIAGo: map -> odom -> base_footprint (/tf, every tick) -> base_link -> the sensor
+frames (/tf_static). Simulated time is published on /clock and never runs backwards: a reset
+restarts the world's own clock (moving obstacles back to their path starts) but /clock keeps
+counting. Odometry restarts at the origin on reset and teleport, which nodes see as a RESET event
+on /sinav/event.
 
 cmd_vel is checked (sinav_sim.validation: every component finite; an invalid one is dropped, counted
 and reported on /diagnostics) and clamped to the base's velocity limits (RobotParams: v in
@@ -34,14 +41,17 @@ from sinav_msgs.msg import Event
 from sinav_msgs.srv import Reset, ResetResponse, Teleport, TeleportResponse
 from tf2_msgs.msg import TFMessage
 
-from sinav_sim.robot import LaserParams, OdometryNoise, Pose2D, SimConfig
+from sinav_sim.robot import BASE_FRAME, LaserParams, OdometryNoise, Pose2D, SimConfig
 from sinav_sim.ros.guard import Guard
-from sinav_sim.se2 import yaw_to_quaternion
+from sinav_sim.se2 import compose, inverse, yaw_to_quaternion
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SimulatorError, SonarScan
 from sinav_sim.validation import check_twist
-from sinav_sim.world import WorldError, load_world
+from sinav_sim.world import load_world
 
-__all__ = ["SimNode", "main"]
+__all__ = ["LOCALIZATION", "SimNode", "main"]
+
+#: The sources of map -> odom that ~localization selects (see the module docstring).
+LOCALIZATION = ("fake_localization", "odometry", "none")
 
 
 def _quaternion(yaw: float) -> Quaternion:
@@ -70,6 +80,9 @@ class SimNode:
             collision_ends_run=bool(rospy.get_param("~collision_ends_run", False)))
         self.rate = float(rospy.get_param("~rate", 1.0))
         self.start_pose = rospy.get_param("~start_pose", None)
+        self.localization = rospy.get_param("~localization", LOCALIZATION[0])
+        if self.localization not in LOCALIZATION:
+            raise ValueError(f"~localization {self.localization!r}: valid: {', '.join(LOCALIZATION)}")
         self.sim = Simulator(world, config, seed=int(rospy.get_param("~seed", 0)))
         if self.start_pose is not None:
             self.sim.reset(pose=Pose2D(*map(float, self.start_pose)))
@@ -127,8 +140,8 @@ class SimNode:
 
     def _publish_static_tf(self) -> None:
         stamp = rospy.Time(0)
-        transforms = [_transform(stamp, "base_footprint", frame, x, y, yaw)
-                      for frame, x, y, yaw in self.sim.config.sensor_mounts()]
+        transforms = [_transform(stamp, parent, child, x, y, yaw)
+                      for parent, child, x, y, yaw in self.sim.config.static_frames()]
         self.static_tf_pub.publish(TFMessage(transforms=transforms))
 
     def _publish_event(self, kind: int, pose: Pose2D, detail: str) -> None:
@@ -143,7 +156,7 @@ class SimNode:
         msg = Odometry()
         msg.header.stamp = stamp
         msg.header.frame_id = frame
-        msg.child_frame_id = "base_footprint"
+        msg.child_frame_id = BASE_FRAME
         msg.pose.pose.position.x, msg.pose.pose.position.y = pose.x, pose.y
         msg.pose.pose.orientation = _quaternion(pose.yaw)
         msg.twist.twist.linear.x, msg.twist.twist.angular.z = velocity
@@ -182,9 +195,11 @@ class SimNode:
         self.clock_pub.publish(Clock(clock=stamp))
         self.odom_pub.publish(self._odometry(stamp, "odom", odom, odom_velocity))
         self.truth_pub.publish(self._odometry(stamp, "map", truth, velocity))
-        self.tf_pub.publish(TFMessage(transforms=[
-            _transform(stamp, "map", "odom", origin.x, origin.y, origin.yaw),
-            _transform(stamp, "odom", "base_footprint", odom.x, odom.y, odom.yaw)]))
+        transforms = [_transform(stamp, "odom", BASE_FRAME, odom.x, odom.y, odom.yaw)]
+        if self.localization != "none":
+            map_to_odom = compose(truth, inverse(odom)) if self.localization == "fake_localization" else origin
+            transforms.insert(0, _transform(stamp, "map", "odom", *map_to_odom))
+        self.tf_pub.publish(TFMessage(transforms=transforms))
         if tick.scan is not None:
             self._publish_scan(stamp, tick.scan)
         if tick.sonar is not None:
@@ -210,7 +225,7 @@ def main() -> None:
     rospy.init_node("sinav_sim")
     try:
         node = SimNode()
-    except (WorldError, SimulatorError) as exc:
+    except (ValueError, SimulatorError) as exc:   # WorldError is a ValueError
         rospy.logfatal(f"sinav_sim: {exc}")
         raise SystemExit(1) from exc
     node.spin()
