@@ -6,8 +6,8 @@ Edge weight = step length x (1 + cost_factor x cost / 252) of the cell the edge 
 above the inscribed cost are impassable, unknown cells count as free (navfn's ``allow_unknown``).
 The search runs outwards from the goal and stops at a cost ``search_limit`` (relative to the
 straight-line distance), so short subgoals cost little. The
-8-neighbour graph's structure is built once; each plan only recomputes the edge weights, and
-scipy's compiled Dijkstra does the search.
+8-neighbour graph is built once; each plan only overwrites its edge weights, and scipy's compiled
+Dijkstra does the search.
 """
 
 from __future__ import annotations
@@ -80,8 +80,11 @@ class GridGraph:
             lengths.append(np.full(int(ok.sum()), np.hypot(dr, dc) * resolution))
         sources, targets, lengths = map(np.concatenate, (sources, targets, lengths))
         order = np.lexsort((targets, sources))
-        self._sources, self._targets, self._lengths = sources[order], targets[order], lengths[order]
-        self._indptr = np.searchsorted(self._sources, np.arange(count + 1))
+        self._targets, self._lengths = targets[order], lengths[order]
+        indptr = np.searchsorted(sources[order], np.arange(count + 1))
+        # One sparse matrix whose weights each plan overwrites (building it again costs more than
+        # the weights themselves on a 200 x 200 grid).
+        self._graph = csr_matrix((self._lengths.copy(), self._targets, indptr), shape=(count, count))
 
     def plan(self, costs: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
              origin: tuple[float, float] = (0.0, 0.0), escape_radius_cells: int = 4) -> Plan | None:
@@ -101,7 +104,8 @@ class GridGraph:
         blocked[near.ravel() & (flat != LETHAL)] = False
         entry = 1.0 + self.cost_factor * np.minimum(np.where(flat == UNKNOWN, 0, flat), 252) / 252.0
         entry[blocked] = np.inf
-        graph = csr_matrix((self._lengths * entry[self._targets], self._targets, self._indptr), shape=(n * n, n * n))
+        graph = self._graph
+        np.multiply(self._lengths, entry[self._targets], out=graph.data)
         goal_index = goal[1] * n + goal[0]
         straight = np.hypot(start[0] - goal[0], start[1] - goal[1]) * self.resolution
         limit = self.search_factor * straight + self.search_margin
