@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from sinav_core.planner import NavStatus
+from sinav_core.planner import NavParams, NavStatus
 from sinav_core.stack import NavStack
 from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.simulator import Simulator
@@ -46,20 +46,55 @@ def test_random_reachable_goals(world, trials):
     assert successes >= trials - 1
 
 
-def test_goal_inside_obstacle_is_aborted_quickly_with_reason(static_1):
+RECOVERIES = "; also after the recovery behaviours (conservative_reset, rotate_recovery, aggressive_reset, rotate_recovery)"
+
+
+def test_goal_inside_obstacle_is_aborted_quickly_with_reason():
     # The centre of drum_se: unknown at first (only its near surface is seen), then inside the
     # inflation of what the laser sees as the robot approaches.
+    sim = Simulator("static_1", seed=0)
+    sim.reset(pose=(0.0, 0.0, 0.0))
+    stack = NavStack(sim, nav_params=NavParams(recovery_behavior_enabled=False))
+    outcome = stack.navigate((1.5, -1.3, 0.0), timeout=60)
+    assert outcome.status is NavStatus.ABORTED
+    assert outcome.reason.startswith("goal in") and outcome.reason.endswith("not reachable")
+    assert outcome.duration <= stack.navigator.params.goal_blocked_patience + 3.0
+    assert not outcome.collisions
+
+
+def test_goal_inside_obstacle_is_aborted_after_the_recovery_behaviours(static_1):
     outcome = static_1.navigate((1.5, -1.3, 0.0), timeout=60)
     assert outcome.status is NavStatus.ABORTED
-    assert outcome.reason.startswith("goal in") and "not reachable" in outcome.reason
-    assert outcome.duration <= static_1.navigator.params.goal_blocked_patience + 3.0
+    assert outcome.reason.startswith("goal in") and outcome.reason.endswith("not reachable" + RECOVERIES)
+    # five times the patience and two turns in place
+    assert outcome.duration <= 5 * static_1.navigator.params.goal_blocked_patience + 2 * 6.0
     assert not outcome.collisions
 
 
 def test_unreachable_goal_outside_walls_is_aborted(static_1):
     outcome = static_1.navigate((0.0, 4.6, 0.0), timeout=60)         # beyond the north wall
     assert outcome.status is NavStatus.ABORTED
-    assert outcome.reason == f"no path to the goal for {static_1.navigator.params.planner_patience:.1f} s"
+    assert outcome.reason == f"no path to the goal for {static_1.navigator.params.planner_patience:.1f} s{RECOVERIES}"
+    assert not outcome.collisions
+
+
+def test_a_goal_far_outside_the_map_is_aborted_saying_so(static_1):
+    outcome = static_1.navigate((20.0, 0.0, 0.0), timeout=60)        # 16 m beyond the east wall
+    assert outcome.status is NavStatus.ABORTED
+    assert outcome.reason.startswith("no path to the goal for 2.0 s; the goal is ")
+    assert outcome.reason.endswith(" m away, outside the 10 m global costmap")   # no recovery behaviours
+    assert outcome.duration < 20.0 and not outcome.collisions
+
+
+def test_a_far_goal_behind_obstacles_is_reached():
+    """7.6 m across the room with obstacles on the straight line: beyond the local window, so only
+    the global costmap's plan leads there."""
+    sim = Simulator("static_1", seed=0)
+    sim.reset(pose=(3.08, -2.47, 1.76))
+    stack = NavStack(sim)
+    outcome = stack.navigate((-2.17, 3.08, 0.0), timeout=60)
+    assert outcome.succeeded, outcome.reason
+    assert not outcome.collisions and stack.navigator.recovery_log == []
 
 
 def test_new_goal_preempts_without_stopping(static_1):

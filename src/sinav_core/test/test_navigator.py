@@ -15,6 +15,10 @@ ROBOT = (0.5, 1.0, 0.0)
 GOAL = (1.5, 1.0, 0.0)
 
 
+#: The failures themselves, without the recovery behaviours (tested below).
+NO_RECOVERY = NavParams(recovery_behavior_enabled=False)
+
+
 def navigator(params: NavParams | None = None, lethal: tuple[slice, slice] | None = None) -> Navigator:
     """A navigator on a free 2 m window over [0, 2]^2 (5 cm cells), ``lethal`` (rows, cols) blocked."""
     costmap = Costmap(CostmapParams(width_m=2.0, resolution=0.05))
@@ -54,7 +58,7 @@ def test_at_the_goal_position_it_turns_to_the_goal_yaw():
 
 
 def test_goal_in_an_obstacle_aborts_after_the_patience():
-    nav = navigator(lethal=(slice(18, 22), slice(28, 32)))        # around (1.5, 1.0)
+    nav = navigator(NO_RECOVERY, lethal=(slice(18, 22), slice(28, 32)))        # around (1.5, 1.0)
     nav.set_goal(*GOAL, now=0.0)
     nav.replan(2.9, ROBOT)
     assert nav.status is NavStatus.ACTIVE and nav.plan is None
@@ -65,7 +69,7 @@ def test_goal_in_an_obstacle_aborts_after_the_patience():
 
 def test_an_enclosed_goal_aborts_for_want_of_a_path():
     rows, cols = slice(16, 24), slice(26, 34)                     # a ring round (1.5, 1.0)
-    nav = navigator(lethal=(rows, cols))
+    nav = navigator(NO_RECOVERY, lethal=(rows, cols))
     nav.costmap.costs[18:22, 28:32] = FREE
     nav.set_goal(*GOAL, now=0.0)
     nav.replan(1.0, ROBOT)
@@ -75,7 +79,7 @@ def test_an_enclosed_goal_aborts_for_want_of_a_path():
 
 
 def test_standing_still_aborts_for_want_of_progress():
-    nav = navigator()
+    nav = navigator(NO_RECOVERY)
     nav.set_goal(*GOAL, now=0.0)
     nav.replan(0.0, ROBOT)
     nav.control(0.0, ROBOT, (0.0, 0.0))

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from sinav_sim.seeding import (episode_seed, held_out_seed, nav_benchmark_seed, pilot_map_seed, selection_seed,
-                               trial_seed)
+from sinav_sim.seeding import (episode_seed, far_trip_seed, held_out_seed, nav_benchmark_seed, pilot_map_seed,
+                               selection_seed, trial_seed)
 
 WORLDS = ("office", "static_1", "static_2", "static_3", "dynamic_1", "dynamic_2")
 
@@ -22,7 +22,8 @@ def test_streams_are_deterministic_and_distinct():
                    lambda: [held_out_seed(s, e) for s in range(3) for e in range(2000)],
                    lambda: [trial_seed(s, w, t) for s in range(3) for w in WORLDS for t in range(100)],
                    lambda: [nav_benchmark_seed(s, w, t) for s in range(3) for w in range(6) for t in range(100)],
-                   lambda: [pilot_map_seed(s, w, k) for s in range(3) for w in range(6) for k in range(3)]):
+                   lambda: [pilot_map_seed(s, w, k) for s in range(3) for w in range(6) for k in range(3)],
+                   lambda: [far_trip_seed(s, w, t) for s in range(3) for w in range(6) for t in range(100)]):
         seeds = stream()
         assert seeds == stream()
         assert len(set(seeds)) == len(seeds)

@@ -21,14 +21,14 @@ disappear even when nothing is behind them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import ndimage
 
 from sinav_sim.se2 import wrap_angle
 
-__all__ = ["CostmapParams", "Observation", "Costmap", "LETHAL", "INSCRIBED", "UNKNOWN", "FREE",
+__all__ = ["CostmapParams", "Observation", "Costmap", "GLOBAL_WIDTH", "LETHAL", "global_costmap_params", "INSCRIBED", "UNKNOWN", "FREE",
            "SONAR_MARK_RANGE", "occupancy_from_costs", "sonar_reading"]
 
 FREE = 0
@@ -52,6 +52,18 @@ class CostmapParams:
     @property
     def cells(self) -> int:
         return int(round(self.width_m / self.resolution))
+
+
+#: The global costmap's window [m]: rolling like the local one and fed by the same sensors
+#: (docs/design.md "Global costmap").
+GLOBAL_WIDTH = 10.0
+
+
+def global_costmap_params(local: CostmapParams) -> CostmapParams:
+    """The global costmap's parameters: the local costmap's in a GLOBAL_WIDTH window that marks
+    obstacles up to 4.5 m and clears up to 5 m away (what the laser sees inside the window, so
+    that the walls of a room are known before the robot reaches them)."""
+    return replace(local, width_m=GLOBAL_WIDTH, obstacle_range=GLOBAL_WIDTH / 2 - 0.5, raytrace_range=GLOBAL_WIDTH / 2)
 
 
 @dataclass(frozen=True)
@@ -150,6 +162,16 @@ class Costmap:
     def reset(self) -> None:
         self.obstacles.fill(UNKNOWN)
         self.costs.fill(UNKNOWN)
+
+    def clear_outside(self, x: float, y: float, distance: float) -> None:
+        """Forget the obstacles outside the square of half-width ``distance`` round (x, y)
+        (clear_costmap_recovery's rule: those cells become unknown), then inflate again."""
+        col, row = self.world_to_cell(x, y)
+        reach = int(math.floor(distance / self.resolution))
+        keep = np.zeros_like(self.obstacles, dtype=bool)
+        keep[max(row - reach, 0):max(row + reach + 1, 0), max(col - reach, 0):max(col + reach + 1, 0)] = True
+        self.obstacles[~keep] = UNKNOWN
+        self._inflate()
 
     def restore(self, occupancy: np.ndarray, origin: tuple[float, float]) -> None:
         """Continue from a published costmap (e.g. the first of a recording that began mid-run):

@@ -1,6 +1,8 @@
-"""Fast mode: simulator + costmap + navigator composed in one process, stepping simulated time as
+"""Fast mode: simulator + costmaps + navigator composed in one process, stepping simulated time as
 fast as the CPU allows. The same classes the ROS nodes wrap, at the same rates: physics 50 Hz,
-laser/sonar 10 Hz, costmap 5 Hz, planner 5 Hz, controller 10 Hz.
+laser/sonar 10 Hz, local and global costmap 5 Hz, planner 5 Hz, controller 10 Hz. The global
+costmap (``global_costmap_params``) exists when the navigation parameters plan on it
+(``NavParams.global_planning``; the DDPG agent's subgoals do not).
 
 Everything the navigation sees comes from the sensors and odometry (never the simulator's ground
 truth); ground truth is used only to score the outcome.
@@ -15,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
+from sinav_core.costmap import Costmap, CostmapParams, Observation, global_costmap_params, sonar_reading
 from sinav_core.planner import NavParams, NavStatus, Navigator
 from sinav_core.preprocessing import ProbabilityGrid
 from sinav_sim.robot import Pose2D
@@ -67,7 +69,10 @@ class NavStack:
         #: Wall seconds of each costmap update and replan, when profiling (for the benchmarks).
         self.timings: dict[str, list[float]] | None = defaultdict(list) if profile else None
         self.costmap = Costmap(costmap_params)
-        self.navigator = Navigator(self.costmap, nav_params)
+        nav_params = nav_params or NavParams()
+        self.global_costmap = Costmap(global_costmap_params(self.costmap.params)) \
+            if nav_params.global_planning else None
+        self.navigator = Navigator(self.costmap, nav_params, self.global_costmap, self.clear_costmaps)
         dt = sim.config.dt
         self._costmap_every = max(1, round(1.0 / (self.costmap.params.update_rate * dt)))
         self._plan_every = max(1, round(1.0 / (self.navigator.params.planner_frequency * dt)))
@@ -79,7 +84,8 @@ class NavStack:
 
     def reset_perception(self) -> None:
         """Forget the costmap and sensor buffers (after the simulator was reset or teleported)."""
-        self.costmap.reset()
+        for costmap in self._costmaps():
+            costmap.reset()
         self.navigator.cancel()
         self._ticks = 0
         # Look once before moving, as a robot that was just placed would (kept for the bag recorder:
@@ -115,8 +121,20 @@ class NavStack:
         return ProbabilityGrid.from_occupancy(costmap.occupancy().ravel(), costmap.size, costmap.size,
                                               costmap.resolution, costmap.origin)
 
+    def _costmaps(self) -> list[Costmap]:
+        return [self.costmap] if self.global_costmap is None else [self.costmap, self.global_costmap]
+
+    def clear_costmaps(self, distance: float) -> None:
+        """The navigator's reset recoveries: forget the obstacles farther than ``distance``."""
+        x, y, _ = self.sim.odom_pose
+        for costmap in self._costmaps():
+            costmap.clear_outside(x, y, distance)
+
     def update_costmap(self) -> None:
-        self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2], [self._laser, *self._sonars])
+        observations = [self._laser, *self._sonars]
+        self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2], observations)
+        if self.global_costmap is not None:
+            self._timed("global_costmap_update", self.global_costmap.update, self.sim.odom_pose[:2], observations)
         self.costmap_updates += 1
 
     def replan(self) -> None:

@@ -11,7 +11,7 @@ from sinav_sim.geometry import Scene
 from sinav_sim.robot import Pose2D, RobotParams
 from sinav_sim.world import Region, World
 
-__all__ = ["ReachabilityMap", "sample_reachable_goal"]
+__all__ = ["ReachabilityMap", "sample_far_trip", "sample_reachable_goal"]
 
 
 class ReachabilityMap:
@@ -31,6 +31,29 @@ class ReachabilityMap:
         clearance, _ = self.scene.clearance(np.stack([gx.ravel(), gy.ravel()], axis=1))
         self.free = clearance.reshape(n, n) >= self.clearance_needed
         self.labels, _ = ndimage.label(self.free, structure=np.ones((3, 3)))
+
+    @classmethod
+    def of_world(cls, world: World, margin: float = 0.5) -> ReachabilityMap:
+        """The map over the whole world: the square round its static geometry, ``margin`` wider."""
+        points = [box.corners() for box in world.boxes] + [
+            np.array([[c.center[0] - c.radius, c.center[1] - c.radius], [c.center[0] + c.radius, c.center[1] + c.radius]])
+            for c in world.circles]
+        points = np.concatenate(points) if points else np.zeros((1, 2))
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        return cls(world, tuple((lo + hi) / 2), half_width=float((hi - lo).max()) / 2 + margin)
+
+    def cells_of(self, label: int) -> np.ndarray:
+        """Centres (K x 2) of the cells of one connected component."""
+        rows, cols = np.nonzero(self.labels == label)
+        return np.stack([self.origin[0] + (cols + 0.5) * self.resolution,
+                         self.origin[1] + (rows + 0.5) * self.resolution], axis=1)
+
+    def line_clear(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
+        """Whether the footprint (+ margin) could drive the straight line from a to b."""
+        steps = max(2, int(np.ceil(np.hypot(b[0] - a[0], b[1] - a[1]) / (self.resolution / 2))))
+        t = np.linspace(0.0, 1.0, steps)[:, None]
+        clearance, _ = self.scene.clearance(np.asarray(a) + t * (np.asarray(b) - np.asarray(a)))
+        return bool(np.all(clearance >= self.clearance_needed))
 
     def _label(self, x: float, y: float) -> int:
         col = int(np.floor((x - self.origin[0]) / self.resolution))
@@ -64,3 +87,23 @@ def sample_reachable_goal(world: World, start: tuple[float, float], rng: np.rand
     """A random goal in the world's goal region that the robot at ``start`` can drive to (within
     the default map around it) and at least ``min_distance`` away."""
     return ReachabilityMap(world, start[:2]).sample_goal(start[:2], world.goal, rng, min_distance=min_distance)
+
+
+def sample_far_trip(world: World, rng: np.random.Generator, min_distance: float = 5.0, max_distance: float = 8.0,
+                    attempts: int = 2000) -> tuple[Pose2D, Pose2D]:
+    """A start and a goal anywhere in the world's free space (the component its start region lies
+    in), ``min_distance`` to ``max_distance`` apart, with an obstacle on the straight line between
+    them (a detour is needed); random headings."""
+    reach = ReachabilityMap.of_world(world)
+    label = reach._label(*world.start.center)
+    if label == 0:
+        raise ValueError(f"world '{world.name}': its start region's centre {world.start.center} is not free")
+    cells = reach.cells_of(label)
+    for _ in range(attempts):
+        start, goal = cells[rng.integers(len(cells))], cells[rng.integers(len(cells))]
+        distance = float(np.hypot(*(goal - start)))
+        if min_distance <= distance <= max_distance and not reach.line_clear(tuple(start), tuple(goal)):
+            return (Pose2D(float(start[0]), float(start[1]), float(rng.uniform(-np.pi, np.pi))),
+                    Pose2D(float(goal[0]), float(goal[1]), float(rng.uniform(-np.pi, np.pi))))
+    raise ValueError(f"world '{world.name}': no start and goal {min_distance}-{max_distance} m apart behind an "
+                     f"obstacle after {attempts} tries")

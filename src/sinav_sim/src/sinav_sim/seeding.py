@@ -16,11 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["SELECTION_SEED_BASE", "episode_seed", "held_out_seed", "nav_benchmark_seed", "pilot_map_seed",
-           "selection_seed", "soak_seed", "trial_seed"]
+__all__ = ["SELECTION_SEED_BASE", "episode_seed", "far_trip_seed", "held_out_seed", "nav_benchmark_seed",
+           "pilot_map_seed", "selection_seed", "soak_seed", "trial_seed"]
 
 #: SeedSequence stream numbers of the streams derived that way (one per stream).
 _SOAK_STREAM = 1
+_FAR_TRIP_STREAM = 2
 
 #: First reset seed of the selection episodes: training episode seeds stay below it for any
 #: ``--seed`` under ~1000, so training never sees an evaluation episode.
@@ -65,3 +66,9 @@ def pilot_map_seed(seed: int, world_index: int, index: int) -> int:
 def soak_seed(seed: int, episode: int) -> int:
     """Reset seed of episode ``episode`` of ``sinav soak --seed``."""
     return int(np.random.SeedSequence([seed, _SOAK_STREAM, episode]).generate_state(1)[0])
+
+
+def far_trip_seed(seed: int, world_index: int, trial: int) -> int:
+    """Seed of far trip ``trial`` (start, goal, sensor noise) in the ``world_index``-th world of
+    ``sinav bench nav --far-trials``."""
+    return int(np.random.SeedSequence([seed, _FAR_TRIP_STREAM, world_index, trial]).generate_state(1)[0]) % 2**31

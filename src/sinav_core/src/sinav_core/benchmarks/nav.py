@@ -2,7 +2,9 @@
 
 Each trial resets the world with its own seed (random start pose in the start region), draws a
 goal in the goal region that is reachable by ground truth (static geometry, footprint + 10 cm) and at
-least 1 m away, and lets the navigator drive there (no RL, no fusion), with a 60 s limit.
+least 1 m away, and lets the navigator drive there (no RL, no fusion), with a 60 s limit. Each far
+trip starts anywhere in the world's free space and goes to a goal 5-8 m away with an obstacle on
+the straight line (``sample_far_trip``): beyond the local window, found by the global planner.
 """
 
 from __future__ import annotations
@@ -13,9 +15,9 @@ import numpy as np
 from tqdm import tqdm
 
 from sinav_core.stack import NavStack
-from sinav_sim.reachability import sample_reachable_goal
-from sinav_sim.seeding import nav_benchmark_seed
-from sinav_sim.simulator import Simulator
+from sinav_sim.reachability import sample_far_trip, sample_reachable_goal
+from sinav_sim.seeding import far_trip_seed, nav_benchmark_seed
+from sinav_sim.simulator import Simulator, SimulatorError
 
 __all__ = ["STATIC_WORLDS", "DYNAMIC_WORLDS", "bench_nav"]
 
@@ -41,59 +43,98 @@ def _hit_while_standing(outcome) -> bool:
     return float(np.hypot(*(path[-1] - path[0]))) / max(float(np.ptp(t[before])), 1e-9) < 0.05
 
 
+def _summary(outcomes: list, recoveries: list[int]) -> dict:
+    successes = [o for o in outcomes if o.succeeded]
+    return {
+        "trials": len(outcomes),
+        "success_rate": round(len(successes) / len(outcomes), 4),
+        "trials_with_collision": sum(bool(o.collisions) for o in outcomes),
+        "trials_hit_while_standing": sum(_hit_while_standing(o) for o in outcomes),
+        "trials_with_recovery": sum(count > 0 for count in recoveries),
+        "mean_time_s": round(float(np.mean([o.duration for o in successes])), 2) if successes else None,
+        "mean_path_m": round(float(np.mean([o.path_length for o in successes])), 2) if successes else None,
+        "failures": dict(Counter(o.reason.split(" (")[0].split(" for ")[0] for o in outcomes if not o.succeeded)),
+    }
+
+
+def _far_trips(sim: Simulator, stack: NavStack, seed: int, world_index: int, trials: int, timeout: float, bar) -> dict:
+    """``trials`` far trips (5-8 m behind an obstacle) in ``sim``'s world."""
+    outcomes, recoveries = [], []
+    for trial in range(trials):
+        rng = np.random.default_rng(far_trip_seed(seed, world_index, trial))
+        while True:
+            start, goal = sample_far_trip(sim.world, rng)
+            try:
+                sim.reset(seed=int(rng.integers(2**31)), pose=start)
+                break
+            except SimulatorError:   # a moving obstacle stands on the start: draw another trip
+                continue
+        stack.reset_perception()
+        outcomes.append(stack.navigate(goal, timeout=timeout))
+        recoveries.append(len(stack.navigator.recovery_log))
+        bar.update()
+    return _summary(outcomes, recoveries)
+
+
 def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: int = 20, seed: int = 0,
-              timeout: float = 60.0, progress: bool = True) -> dict:
-    timings: dict[str, list[float]] = {"costmap_update": [], "plan": []}
+              timeout: float = 60.0, progress: bool = True, far_trials: int = 0, far_timeout: float = 90.0) -> dict:
+    timings: dict[str, list[float]] = {"costmap_update": [], "global_costmap_update": [], "plan": []}
     per_world: dict[str, dict] = {}
-    bar = tqdm(total=len(worlds) * trials, desc="bench nav", unit="trial", disable=not progress)
+    far: dict[str, dict] = {}
+    bar = tqdm(total=len(worlds) * (trials + far_trials), desc="bench nav", unit="trial", disable=not progress)
     for world_index, name in enumerate(worlds):
         sim = Simulator(name, seed=seed)
         stack = NavStack(sim, profile=True)
-        outcomes = []
+        outcomes, recoveries = [], []
         for trial in range(trials):
             start = sim.reset(seed=nav_benchmark_seed(seed, world_index, trial))
             stack.reset_perception()
             goal = sample_reachable_goal(sim.world, start, sim.rng, min_distance=1.0)
-            outcome = stack.navigate(goal, timeout=timeout)
-            outcomes.append(outcome)
+            outcomes.append(stack.navigate(goal, timeout=timeout))
+            recoveries.append(len(stack.navigator.recovery_log))
             bar.update()
+        if trials:
+            per_world[name] = _summary(outcomes, recoveries)
+        if far_trials:
+            far[name] = _far_trips(sim, stack, seed, world_index, far_trials, far_timeout, bar)
         for key in timings:
             timings[key].extend(stack.timings[key])
-        successes = [o for o in outcomes if o.succeeded]
-        per_world[name] = {
-            "trials": trials,
-            "success_rate": round(len(successes) / trials, 4),
-            "trials_with_collision": sum(bool(o.collisions) for o in outcomes),
-            "trials_hit_while_standing": sum(_hit_while_standing(o) for o in outcomes),
-            "mean_time_s": round(float(np.mean([o.duration for o in successes])), 2) if successes else None,
-            "mean_path_m": round(float(np.mean([o.path_length for o in successes])), 2) if successes else None,
-            "failures": dict(Counter(o.reason.split(" (")[0].split(" for ")[0] for o in outcomes if not o.succeeded)),
-        }
     bar.close()
 
-    def pooled(group: tuple[str, ...]) -> tuple[float | None, int, int]:
-        names = [w for w in worlds if w in group]
-        count = sum(per_world[w]["trials"] for w in names)
+    def pooled(group: tuple[str, ...], results: dict) -> tuple[float | None, int, int]:
+        names = [w for w in worlds if w in group and w in results]
+        count = sum(results[w]["trials"] for w in names)
         if not count:
             return None, 0, 0
-        rate = sum(per_world[w]["success_rate"] * per_world[w]["trials"] for w in names) / count
-        return round(rate, 4), sum(per_world[w]["trials_with_collision"] for w in names), count
+        rate = sum(results[w]["success_rate"] * results[w]["trials"] for w in names) / count
+        return round(rate, 4), sum(results[w]["trials_with_collision"] for w in names), count
 
-    static_rate, static_collisions, static_trials = pooled(STATIC_WORLDS)
-    dynamic_rate, dynamic_collisions, dynamic_trials = pooled(DYNAMIC_WORLDS)
+    static_rate, static_collisions, static_trials = pooled(STATIC_WORLDS, per_world)
+    dynamic_rate, dynamic_collisions, dynamic_trials = pooled(DYNAMIC_WORLDS, per_world)
     others = tuple(w for w in worlds if w not in STATIC_WORLDS + DYNAMIC_WORLDS)
-    other_rate, other_collisions, other_trials = pooled(others)
+    other_rate, other_collisions, other_trials = pooled(others, per_world)
+    far_static_rate, far_static_collisions, far_static_trials = pooled(STATIC_WORLDS + others, far)
+    far_dynamic_rate, far_dynamic_collisions, far_dynamic_trials = pooled(DYNAMIC_WORLDS, far)
     return {
         "costmap_update_ms_median": _ms(timings["costmap_update"], 50),
         "costmap_update_ms_p95": _ms(timings["costmap_update"], 95),
-        "plan_ms_median": _ms(timings["plan"], 50),
-        "plan_ms_p95": _ms(timings["plan"], 95),
+        "global_costmap_update_ms_median": _ms(timings["global_costmap_update"], 50),
+        "global_costmap_update_ms_p95": _ms(timings["global_costmap_update"], 95),
+        "global_plan_ms_median": _ms(timings["plan"], 50),
+        "global_plan_ms_p95": _ms(timings["plan"], 95),
         "success_rate": static_rate if static_trials else other_rate,
         "collisions": static_collisions if static_trials else other_collisions,
         "trials": static_trials if static_trials else other_trials,
         "success_rate_dynamic": dynamic_rate,
         "collisions_dynamic": dynamic_collisions,
         "trials_dynamic": dynamic_trials,
+        "far_success_rate": far_static_rate,
+        "far_collisions": far_static_collisions,
+        "far_trials": far_static_trials,
+        "far_success_rate_dynamic": far_dynamic_rate,
+        "far_collisions_dynamic": far_dynamic_collisions,
+        "far_trials_dynamic": far_dynamic_trials,
         "collisions_counted_as": "trials with at least one contact",
         "worlds": per_world,
+        "far_worlds": far,
     }

@@ -33,7 +33,7 @@ def _nav(args: argparse.Namespace) -> int:
     from sinav_core.benchmarks.nav import bench_nav
 
     return _print(bench_nav(tuple(args.worlds.split(",")), args.trials, args.seed, args.timeout,
-                            progress=not args.json), args.json)
+                            progress=not args.json, far_trials=args.far_trials or 0), args.json)
 
 
 def _clusters(args: argparse.Namespace) -> int:
@@ -98,16 +98,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     nav = _bench(
         bench_sub, "nav", _nav, json_help="one JSON object on one line (no progress bar)",
         help="costmap/planner speed and planner-only success in the test worlds",
-        description="Costmap update and global planning times (median, p95), and point-to-point "
+        description="Local and global costmap update and global planning times (median, p95; the global "
+                    "plans are on the 10 x 10 m global costmap), and point-to-point "
                     "navigation with random reachable goals (planner only, no RL): success rate and trials "
                     "with a collision (and those where the robot stood when hit: a moving obstacle ran into it), "
                     "pooled over the static worlds (success_rate, collisions) and the "
-                    "dynamic ones (*_dynamic), and per world.")
+                    "dynamic ones (*_dynamic), and per world. With --far-trials, far trips too: from anywhere "
+                    "in the free space to a goal 5-8 m away behind an obstacle (far_*, far_worlds).")
     nav.add_argument("--worlds", default="static_1,static_2,static_3,dynamic_1,dynamic_2",
                      help="comma-separated world names or paths")
     nav.add_argument("--trials", type=count, default=20, help="trials per world")
     nav.add_argument("--seed", type=int, default=0)
     nav.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per trial")
+    nav.add_argument("--far-trials", type=count, default=None,
+                     help="far trips per world (5-8 m behind an obstacle, 90 s each); none by default")
     clusters = _bench(
         bench_sub, "clusters", _clusters,
         help="the thesis' clustering pilot: DBSCAN / Mean Shift / BIRCH x thresholds x boundary",

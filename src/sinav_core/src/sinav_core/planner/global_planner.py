@@ -1,6 +1,7 @@
-"""Global planning on the local costmap: Dijkstra from the goal over the 8-connected grid (like
-navfn), which yields both the path and a navigation function (cost-to-go of every cell) that the
-local controller uses as its progress critic.
+"""Global planning: Dijkstra from the goal over the 8-connected grid of a costmap (like navfn), which
+yields both the path and a navigation function (cost-to-go of every cell) that the local controller
+uses as its progress critic. :class:`CostmapPlanner` plans on a costmap (the global one, or the
+local window), :class:`GridGraph` is the search.
 
 Edge weight = step length x (1 + cost_factor x cost / 252) of the cell the edge enters; cells at or
 above the inscribed cost are impassable, unknown cells count as free (navfn's ``allow_unknown``).
@@ -19,9 +20,15 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from sinav_core.costmap import INSCRIBED, LETHAL, UNKNOWN
+from sinav_core.costmap import INSCRIBED, LETHAL, UNKNOWN, Costmap
+from sinav_core.planner.params import NavParams
 
-__all__ = ["GridGraph", "Plan"]
+__all__ = ["BLOCKED", "CostmapPlanner", "GridGraph", "NO_PATH", "OUTSIDE", "Plan", "PlanAttempt"]
+
+#: Why a plan could not be made (PlanAttempt.failure).
+OUTSIDE = "start outside the costmap"
+BLOCKED = "goal blocked"
+NO_PATH = "no path"
 
 _NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
 
@@ -129,3 +136,79 @@ class GridGraph:
             return potential
         distance, (rows, cols) = ndimage.distance_transform_edt(~reached, return_indices=True)
         return np.where(reached, potential, potential[rows, cols] + self.unreached_slope * distance * self.resolution)
+
+
+@dataclass(frozen=True)
+class PlanAttempt:
+    """One planning request's outcome: the plan, or why there is none."""
+
+    plan: Plan | None
+    failure: str = ""            # "" when planned, else OUTSIDE, BLOCKED or NO_PATH
+    goal_cost: int = 0           # the cost of the cell planned to
+    beyond: bool = False         # the goal lies beyond the window: the plan ends where the line to it leaves it
+
+
+class CostmapPlanner:
+    """navfn on one costmap: plans from a start to a goal on the costmap's current costs, in cells
+    ``planner_downsample`` costmap cells wide (max-pooled costs; unknown counts as free). A goal
+    beyond the window is planned to the passable cell nearest to where the start -> goal line leaves
+    it (``window_margin`` inside), so a rolling window leads the robot towards it."""
+
+    def __init__(self, costmap: Costmap, params: NavParams) -> None:
+        factor = params.planner_downsample
+        if costmap.size % factor:
+            raise ValueError(f"planner_downsample {factor} does not divide the costmap size {costmap.size}")
+        self.costmap, self.params = costmap, params
+        self.graph = GridGraph(costmap.size // factor, costmap.resolution * factor, params.cost_factor)
+
+    @property
+    def width(self) -> float:
+        """The window's side [m]."""
+        return self.costmap.size * self.costmap.resolution
+
+    def goal_cell(self, start: tuple[float, float], goal: tuple[float, float]) -> tuple[tuple[int, int], bool]:
+        """The goal's cell, or for a goal beyond the window the point where the start -> goal line
+        leaves the window, pulled ``window_margin`` inside; and whether the goal is beyond it."""
+        costmap = self.costmap
+        ox, oy = costmap.origin
+        lo = self.params.window_margin
+        hi = self.width - self.params.window_margin
+        rx, ry = start[0] - ox, start[1] - oy
+        dx, dy = goal[0] - ox - rx, goal[1] - oy - ry
+        scale = 1.0
+        for p, d in ((rx, dx), (ry, dy)):
+            if d > 0 and p + d > hi:
+                scale = min(scale, (hi - p) / d)
+            elif d < 0 and p + d < lo:
+                scale = min(scale, (lo - p) / d)
+        col, row = costmap.world_to_cell(ox + rx + scale * dx, oy + ry + scale * dy)
+        cell = int(np.clip(col, 0, costmap.size - 1)), int(np.clip(row, 0, costmap.size - 1))
+        return cell, scale < 1.0
+
+    def _nearest_passable(self, cell: tuple[int, int]) -> tuple[int, int]:
+        costs = self.costmap.costs
+        blocked = (costs >= INSCRIBED) & (costs != UNKNOWN)
+        if not blocked[cell[1], cell[0]] or blocked.all():
+            return cell
+        _, (rows, cols) = ndimage.distance_transform_edt(blocked, return_indices=True)
+        return int(cols[cell[1], cell[0]]), int(rows[cell[1], cell[0]])
+
+    def plan(self, start: tuple[float, float], goal: tuple[float, float]) -> PlanAttempt:
+        """Plan from ``start`` to ``goal`` (world points in the costmap's frame)."""
+        costmap = self.costmap
+        if not costmap.in_window(*costmap.world_to_cell(start[0], start[1])):
+            return PlanAttempt(None, OUTSIDE)
+        goal_cell, beyond = self.goal_cell(start, goal)
+        if beyond:
+            # Only an intermediate target: the passable cell nearest to it.
+            goal_cell = self._nearest_passable(goal_cell)
+        goal_cost = int(costmap.costs[goal_cell[1], goal_cell[0]])
+        if goal_cost >= INSCRIBED and goal_cost != UNKNOWN:
+            return PlanAttempt(None, BLOCKED, goal_cost, beyond)
+        factor, n = self.params.planner_downsample, self.graph.size
+        costs = costmap.costs.copy()
+        costs[costs == UNKNOWN] = 0
+        coarse = costs.reshape(n, factor, n, factor).max(axis=(1, 3))
+        start_cell = tuple(int(v) // factor for v in costmap.world_to_cell(start[0], start[1]))
+        plan = self.graph.plan(coarse, start_cell, (goal_cell[0] // factor, goal_cell[1] // factor), costmap.origin)
+        return PlanAttempt(plan, "" if plan is not None else NO_PATH, goal_cost, beyond)

@@ -1,10 +1,13 @@
 """A move_base-like navigator: a state machine over the global planner and the local controller.
 
-One :class:`Navigator` holds one goal at a time (in the costmap's odom frame). ``replan`` runs the
-global planner (at the planner rate, after costmap updates); ``control`` runs at the controller rate
-and returns the velocity command. The outcome is SUCCEEDED or ABORTED with a reason (goal in an
-obstacle, no path, no progress, timeout); a new goal simply replaces the old one, and the robot
-keeps its velocity across the change (no stop-and-go on preemption).
+One :class:`Navigator` holds one goal at a time (in the costmaps' odom frame). ``replan`` runs the
+global planner on the global costmap (on the local window when there is none; at the planner rate,
+after costmap updates); ``control`` runs at the controller rate and returns the velocity command,
+checked against the local costmap and following the global plan's navigation function. A failure
+(goal in an obstacle, no path, no progress) runs move_base's recovery behaviours
+(:mod:`sinav_core.planner.recovery`) before the goal is ABORTED with the reason; the other
+outcomes are SUCCEEDED and ABORTED on a timeout. A new goal simply replaces the old one, and the
+robot keeps its velocity across the change (no stop-and-go on preemption).
 
 The planning is :mod:`sinav_core.planner.global_planner` (navfn-like Dijkstra), the control
 :mod:`sinav_core.planner.local_controller` (DWA with base_local_planner-style critics, go-to-point
@@ -16,14 +19,16 @@ from __future__ import annotations
 import enum
 import math
 
-import numpy as np
-from scipy import ndimage
+from collections.abc import Callable
 
-from sinav_core.costmap import INSCRIBED, UNKNOWN, Costmap
-from sinav_core.planner.global_planner import GridGraph, Plan
+import numpy as np
+
+from sinav_core.costmap import INSCRIBED, Costmap
+from sinav_core.planner.global_planner import BLOCKED, NO_PATH, OUTSIDE, CostmapPlanner, Plan
 from sinav_core.planner.local_controller import (DwaController, go_to_point, plan_heading_error, rotate_in_place,
                                                  segment_free)
 from sinav_core.planner.params import NavParams
+from sinav_core.planner.recovery import ROTATE_RECOVERY, InPlaceRotation, recovery_behaviours
 from sinav_sim.se2 import wrap_angle
 
 __all__ = ["NavParams", "NavStatus", "Navigator"]
@@ -43,21 +48,33 @@ class NavStatus(enum.Enum):
 
 class Navigator:
     """move_base's state machine for one goal: set_goal, then ``replan`` and ``control`` at their
-    rates until the status leaves ACTIVE (``reason`` says why)."""
+    rates until the status leaves ACTIVE (``reason`` says why).
 
-    def __init__(self, costmap: Costmap, params: NavParams | None = None) -> None:
+    ``costmap`` is the local window the controller checks its arcs against; the planner plans on
+    ``global_costmap`` when given. ``clear_costmaps(distance)`` is how the reset recovery
+    behaviours ask the owner of the costmaps to clear the obstacles farther than ``distance``
+    from the robot (without it they only wait another patience period)."""
+
+    def __init__(self, costmap: Costmap, params: NavParams | None = None, global_costmap: Costmap | None = None,
+                 clear_costmaps: Callable[[float], None] | None = None) -> None:
         self.costmap = costmap
         self.params = params or NavParams()
-        factor = self.params.planner_downsample
-        if costmap.size % factor:
-            raise ValueError(f"planner_downsample {factor} does not divide the costmap size {costmap.size}")
-        self.graph = GridGraph(costmap.size // factor, costmap.resolution * factor, self.params.cost_factor)
+        self.planner = CostmapPlanner(global_costmap if global_costmap is not None else costmap, self.params)
         self.controller = DwaController(costmap, self.params)
+        self.clear_costmaps = clear_costmaps
+        self.recoveries = recovery_behaviours(self.params)
         self.status = NavStatus.IDLE
         self.reason = ""
         self.goal: tuple[float, float, float] | None = None
         self.plan: Plan | None = None
         self.path_xy = np.zeros((0, 2))
+        #: The recovery behaviours run for the current goal: (time, name, the failure that caused it).
+        self.recovery_log: list[tuple[float, str, str]] = []
+        self._rotation: InPlaceRotation | None = None
+
+    @property
+    def planning_on_global(self) -> bool:
+        return self.planner.costmap is not self.costmap
 
     # --- goals -----------------------------------------------------------------------------------------
 
@@ -69,96 +86,90 @@ class Navigator:
         self.status, self.reason = NavStatus.ACTIVE, ""
         self.plan, self.path_xy = None, np.zeros((0, 2))
         self._goal_time = now
-        self._goal_free_time = now
-        self._last_plan_time = now
-        self._best_remaining = math.inf
-        self._progress_time = now
+        self._recovery_index, self.recovery_log, self._rotation = 0, [], None
+        self._restart_clocks(now, math.inf)
         self.controller.reset()
 
     def cancel(self) -> None:
         self.goal, self.plan, self.path_xy = None, None, np.zeros((0, 2))
         self.status, self.reason = NavStatus.IDLE, ""
+        self._rotation = None
 
-    def _beyond(self, distance: float) -> str:
-        """For an abort: that the goal lies beyond the costmap window, where nothing is known (the
-        window is the navigator's whole map, so "outside the map" is all it can say)."""
-        half = self.costmap.size * self.costmap.resolution / 2
-        return f"; the goal is {distance:.1f} m away, outside the {2 * half:.0f} m costmap window" if distance > half else ""
+    def _restart_clocks(self, now: float, remaining: float) -> None:
+        """Each failure gets its full patience from ``now``; progress counts from ``remaining``."""
+        self._goal_free_time = self._last_plan_time = self._progress_time = now
+        self._best_remaining = remaining
+
+    def _outside(self, distance: float) -> str:
+        """For an abort: that the goal lies beyond the map planned on, where nothing is known."""
+        what = "global costmap" if self.planning_on_global else "costmap window"
+        return f"; the goal is {distance:.1f} m away, outside the {self.planner.width:.0f} m {what}"
 
     def _finish(self, status: NavStatus, reason: str) -> None:
         self.status, self.reason = status, reason
-        self.plan = None
+        self.plan, self._rotation = None, None
+
+    def _remaining(self, robot: tuple[float, float, float]) -> float:
+        """How far the robot still has to go: along the plan (cost-to-go) when there is one, else
+        as the crow flies. Going around an obstacle may take the robot away from the goal for a while."""
+        distance = math.hypot(self.goal[0] - robot[0], self.goal[1] - robot[1])
+        remaining = self.plan.cost_to_go(robot[0], robot[1]) if self.plan is not None else distance
+        return remaining if math.isfinite(remaining) else distance
+
+    def _fail(self, now: float, robot: tuple[float, float, float], reason: str) -> None:
+        """A failure: the next recovery behaviour, or ABORTED once none is left. A goal outside
+        the map planned on gets none: clearing obstacles cannot tell whether it can be reached,
+        it only sends the robot exploring again."""
+        if self._rotation is not None:
+            return   # failures during a rotation recovery do not count; the clocks restart after it
+        distance = math.hypot(self.goal[0] - robot[0], self.goal[1] - robot[1])
+        outside = self.planner.goal_cell(robot[:2], self.goal[:2])[1]
+        if outside or self._recovery_index == len(self.recoveries):
+            tried = ", ".join(r.name for r in self.recoveries[:self._recovery_index])
+            after = f"; also after the recovery behaviours ({tried})" if tried else ""
+            self._finish(NavStatus.ABORTED, f"{reason}{self._outside(distance) if outside else ''}{after}")
+            return
+        recovery = self.recoveries[self._recovery_index]
+        self._recovery_index += 1
+        self.recovery_log.append((now, recovery.name, reason))
+        if recovery.name == ROTATE_RECOVERY:
+            self._rotation = InPlaceRotation(self.params, robot[2], now)
+        elif self.clear_costmaps is not None:
+            self.clear_costmaps(recovery.reset_distance)
+        self._restart_clocks(now, self._remaining(robot))
 
     # --- planning --------------------------------------------------------------------------------------
 
-    def _goal_cell(self, robot: tuple[float, float, float]) -> tuple[tuple[int, int], bool]:
-        """The goal's cell, or for a goal beyond the window the point where the robot->goal line
-        leaves the window, pulled ``window_margin`` inside; and whether the goal is beyond it."""
-        gx, gy, _ = self.goal
-        ox, oy = self.costmap.origin
-        lo = self.params.window_margin
-        hi = self.costmap.size * self.costmap.resolution - self.params.window_margin
-        rx, ry = robot[0] - ox, robot[1] - oy
-        dx, dy = gx - ox - rx, gy - oy - ry
-        scale = 1.0
-        for p, d in ((rx, dx), (ry, dy)):
-            if d > 0 and p + d > hi:
-                scale = min(scale, (hi - p) / d)
-            elif d < 0 and p + d < lo:
-                scale = min(scale, (lo - p) / d)
-        col, row = self.costmap.world_to_cell(ox + rx + scale * dx, oy + ry + scale * dy)
-        cell = int(np.clip(col, 0, self.costmap.size - 1)), int(np.clip(row, 0, self.costmap.size - 1))
-        return cell, scale < 1.0
-
-    def _nearest_passable(self, cell: tuple[int, int]) -> tuple[int, int]:
-        costs = self.costmap.costs
-        blocked = (costs >= INSCRIBED) & (costs != UNKNOWN)
-        if not blocked[cell[1], cell[0]] or blocked.all():
-            return cell
-        _, (rows, cols) = ndimage.distance_transform_edt(blocked, return_indices=True)
-        return int(cols[cell[1], cell[0]]), int(rows[cell[1], cell[0]])
-
     def replan(self, now: float, robot: tuple[float, float, float]) -> None:
-        """Plan from the robot to the goal on the current costmap; abort per the rules above."""
+        """Plan from the robot to the goal on the current costmap; fail per the rules above."""
         if self.status is not NavStatus.ACTIVE:
             return
         _check_finite("robot pose", robot)
         if math.hypot(self.goal[0] - robot[0], self.goal[1] - robot[1]) <= self.params.direct_range \
                 and segment_free(self.costmap, robot, self.goal):
             return   # go-to-point control needs no plan (see control)
-        if not self.costmap.in_window(*self.costmap.world_to_cell(robot[0], robot[1])):
+        attempt = self.planner.plan(robot[:2], self.goal[:2])
+        if attempt.failure == OUTSIDE:
             # A costmap from before a jump of the odometry: wait for one around the robot.
             self.plan = None
             if now - self._last_plan_time > self.params.planner_patience:
                 self._finish(NavStatus.ABORTED, f"robot outside the costmap window for "
                                                 f"{self.params.planner_patience:.1f} s; no plan")
             return
-        goal_cell, beyond_window = self._goal_cell(robot)
-        if beyond_window:
-            # Only an intermediate target: steer to the passable cell nearest to it.
-            goal_cell = self._nearest_passable(goal_cell)
-        goal_cost = int(self.costmap.costs[goal_cell[1], goal_cell[0]])
-        if goal_cost >= INSCRIBED and goal_cost != UNKNOWN:
+        if attempt.failure == BLOCKED:
             # A moving obstacle may only pass over the goal: give it a moment before giving up.
-            if now - self._goal_free_time >= self.params.goal_blocked_patience:
-                what = "an obstacle" if goal_cost > INSCRIBED else "the inscribed radius of an obstacle"
-                self._finish(NavStatus.ABORTED, f"goal in {what} (cost {goal_cost}) for "
-                                                f"{self.params.goal_blocked_patience:.1f} s; not reachable")
             self.plan = None
+            if now - self._goal_free_time >= self.params.goal_blocked_patience:
+                what = "an obstacle" if attempt.goal_cost > INSCRIBED else "the inscribed radius of an obstacle"
+                self._fail(now, robot, f"goal in {what} (cost {attempt.goal_cost}) for "
+                                       f"{self.params.goal_blocked_patience:.1f} s; not reachable")
             return
         self._goal_free_time = now
-        factor = self.params.planner_downsample
-        n = self.graph.size
-        costs = self.costmap.costs.copy()
-        costs[costs == UNKNOWN] = 0
-        coarse = costs.reshape(n, factor, n, factor).max(axis=(1, 3))
-        start_cell = tuple(int(v) // factor for v in self.costmap.world_to_cell(robot[0], robot[1]))
-        plan = self.graph.plan(coarse, start_cell, (goal_cell[0] // factor, goal_cell[1] // factor),
-                               self.costmap.origin)
-        if plan is None:
+        if attempt.failure == NO_PATH:
             if now - self._last_plan_time > self.params.planner_patience:
-                self._finish(NavStatus.ABORTED, f"no path to the goal for {self.params.planner_patience:.1f} s")
+                self._fail(now, robot, f"no path to the goal for {self.params.planner_patience:.1f} s")
             return
+        plan = attempt.plan
         self.plan = plan
         # The route itself may change (a passage turned out closed): progress counts along the new one.
         remaining = plan.cost_to_go(robot[0], robot[1])
@@ -182,22 +193,24 @@ class Navigator:
         if p.goal_timeout and now - self._goal_time > p.goal_timeout:
             self._finish(NavStatus.ABORTED, f"timeout: goal not reached in {p.goal_timeout:.1f} s")
             return 0.0, 0.0
+        if self._rotation is not None:
+            command = self._rotation.command(now, robot, velocity)
+            if command is not None:
+                return command
+            self._rotation = None
+            self._restart_clocks(now, self._remaining(robot))
         if distance <= p.xy_goal_tolerance:
             yaw_error = wrap_angle(gyaw - robot[2])
             if p.yaw_goal_tolerance >= math.pi or abs(yaw_error) <= p.yaw_goal_tolerance:
                 self._finish(NavStatus.SUCCEEDED, "goal reached")
                 return 0.0, 0.0
             return rotate_in_place(p, yaw_error, velocity)
-        # Progress is measured along the plan (cost-to-go), not as the crow flies: going around an
-        # obstacle may take the robot away from the goal for a while.
-        remaining = self.plan.cost_to_go(robot[0], robot[1]) if self.plan is not None else distance
-        if not math.isfinite(remaining):
-            remaining = distance
+        remaining = self._remaining(robot)
         if remaining < self._best_remaining - 0.05:
             self._best_remaining, self._progress_time = remaining, now
         elif now - self._progress_time > p.progress_timeout:
-            self._finish(NavStatus.ABORTED, f"no progress for {p.progress_timeout:.1f} s (blocked){self._beyond(distance)}")
-            return 0.0, 0.0
+            self._fail(now, robot, f"no progress for {p.progress_timeout:.1f} s (blocked)")
+            return (0.0, 0.0) if self.status is not NavStatus.ACTIVE else rotate_in_place(p, 0.0, velocity)
         if distance <= p.direct_range and segment_free(self.costmap, robot, self.goal):
             return go_to_point(p, robot, (gx, gy), velocity, distance)
         if self.plan is None:

@@ -41,6 +41,11 @@ class NavParams:
     route_change: float = 0.3            # [m] a plan this much longer than the best so far restarts the progress clock
     goal_timeout: float = 0.0            # [s] per goal, 0 = none
     window_margin: float = 0.15          # goals beyond the window are pulled this far inside [m]
+    global_planning: bool = True         # plan on the global costmap (false: on the local window only)
+    recovery_behavior_enabled: bool = True   # recovery behaviours before aborting (planner.recovery)
+    clearing_rotation_allowed: bool = True   # ... including the in-place rotations
+    conservative_reset_dist: float = 3.0     # [m] conservative_reset keeps the obstacles this close
+    aggressive_reset_dist: float = 1.1       # [m] aggressive_reset keeps these (move_base: 4 x circumscribed radius)
 
 
 #: Navigator settings for the DDPG agent's subgoals 2..35 cm away (fast-mode training environment
@@ -48,10 +53,12 @@ class NavParams:
 #: (the lower bound exists so that the robot always moves), go-to-point control when the line is
 #: free with a brisk approach (speed 2.5 x distance, at least 0.1 m/s: the default 1.2 x / 0.05 m/s
 #: creep made the last centimetres of each subgoal take most of its time), orientation ignored,
-#: quick give-up (3 s without progress, shorter than the environment's step time limit).
+#: quick give-up (3 s without progress, shorter than the environment's step time limit) without
+#: recovery behaviours, planning on the local window alone (a subgoal lies inside it).
 SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, progress_timeout=3.0, direct_range=0.45,
                         max_vel_theta=2.0, approach_gain=2.5, direct_min_vel=0.1,
-                        goal_blocked_patience=0.5, planner_patience=1.0)
+                        goal_blocked_patience=0.5, planner_patience=1.0, global_planning=False,
+                        recovery_behavior_enabled=False)
 
 #: The named settings ``move_base``'s ``~profile`` selects (its other ~parameters override them).
 NAV_PROFILES = {"default": NavParams(), "subgoal": SUBGOAL_NAV}
