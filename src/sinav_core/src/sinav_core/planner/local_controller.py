@@ -137,7 +137,7 @@ def goal_distance_cost(end_x: np.ndarray, end_y: np.ndarray, goal: tuple[float, 
 
 
 def lookahead_cost(plan: Plan, end_x: np.ndarray, end_y: np.ndarray, end_yaw: np.ndarray,
-                   lookahead: float) -> np.ndarray:
+                   lookahead: float | np.ndarray) -> np.ndarray:
     """LOOKAHEAD_SCALE x the navigation function ``lookahead`` metres ahead of the arc's end
     (base_local_planner's forward point): rewards ending up facing down the gradient. Weighed at
     half, so that standing short of the goal never ties with reaching it."""
@@ -226,8 +226,11 @@ class DwaController:
         costs[costs == UNKNOWN] = 0
         safe_steps, valid = admissible(costs, arcs.v, INSCRIBED if escaping else INSCRIBED - 1, p)
         end_x, end_y, end_yaw = arc_ends(arcs, safe_steps)
-        # Near the goal the look-ahead point would overshoot it: shorten it.
-        lookahead = min(p.lookahead, distance)
+        # Near the goal the look-ahead point would overshoot it: shorten it to each arc end's distance
+        # (the robot's distance would put it behind the goal for arcs that get closer, and a goal in
+        # an obstacle's inflation, where the potential rises steeply behind it, would then look
+        # better stood short of).
+        lookahead = np.minimum(p.lookahead, np.hypot(end_x - goal[0], end_y - goal[1]))
         score = (potential_cost(plan, end_x, end_y) + goal_distance_cost(end_x, end_y, goal)
                  + lookahead_cost(plan, end_x, end_y, end_yaw, lookahead)
                  + obstacle_cost(costs, safe_steps, valid, p.occdist_scale))
