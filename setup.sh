@@ -45,7 +45,7 @@ apt_packages=(
   python3-std-srvs ros-std-srvs ros-tf2-msgs ros-rosgraph-msgs ros-actionlib-msgs
   python3-diagnostic-msgs ros-diagnostic-msgs
   libstd-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
-  python3-visualization-msgs ros-visualization-msgs
+  python3-visualization-msgs ros-visualization-msgs python3-map-msgs ros-map-msgs
   python3-pyode python3-venv
 )
 missing=()
