@@ -82,7 +82,7 @@ def test_a_goal_far_outside_the_map_is_aborted_saying_so(static_1):
     outcome = static_1.navigate((20.0, 0.0, 0.0), timeout=60)        # 16 m beyond the east wall
     assert outcome.status is NavStatus.ABORTED
     assert outcome.reason.startswith("no path to the goal for 2.0 s; the goal is ")
-    assert outcome.reason.endswith(" m away, outside the 10 m global costmap")   # no recovery behaviours
+    assert outcome.reason.endswith(" m away, outside the 10 x 10 m costmap planned on")   # no recovery behaviours
     assert outcome.duration < 20.0 and not outcome.collisions
 
 

@@ -1,8 +1,11 @@
 """Fast mode: simulator + costmaps + navigator composed in one process, stepping simulated time as
 fast as the CPU allows. The same classes the ROS nodes wrap, at the same rates: physics 50 Hz,
-laser/sonar 10 Hz, local and global costmap 5 Hz, planner 5 Hz, controller 10 Hz. The global
-costmap (``global_costmap_params``) exists when the navigation parameters plan on it
-(``NavParams.global_planning``; the DDPG agent's subgoals do not).
+laser/sonar 10 Hz, local and global costmap 5 Hz, planner 5 Hz, controller 10 Hz. The costmaps'
+grids are handed over in-process (``NavStack.grid`` and ``NavStack.global_grid``, the snapshots of
+their last updates), as move_base holds its costmaps, instead of through OccupancyGrid messages.
+The global costmap (``global_costmap_params``) exists when the navigation parameters plan on it
+(``NavParams.global_planning``; the DDPG agent's subgoals do not): the navigator plans on it and
+controls on the local one.
 
 Everything the navigation sees comes from the sensors and odometry (never the simulator's ground
 truth); ground truth is used only to score the outcome.
@@ -17,9 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import Costmap, CostmapParams, Observation, global_costmap_params, sonar_reading
 from sinav_core.planner import NavParams, NavStatus, Navigator
-from sinav_core.preprocessing import ProbabilityGrid
 from sinav_sim.robot import Pose2D
 from sinav_sim.se2 import path_length, relative
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan
@@ -69,10 +72,14 @@ class NavStack:
         #: Wall seconds of each costmap update and replan, when profiling (for the benchmarks).
         self.timings: dict[str, list[float]] | None = defaultdict(list) if profile else None
         self.costmap = Costmap(costmap_params)
+        #: The costmap's latest grid: what the navigator, the pre-processing and the recorder read.
+        self.grid: CostGrid = self.costmap.grid
         nav_params = nav_params or NavParams()
         self.global_costmap = Costmap(global_costmap_params(self.costmap.params)) \
             if nav_params.global_planning else None
-        self.navigator = Navigator(self.costmap, nav_params, self.global_costmap, self.clear_costmaps)
+        #: The global costmap's latest grid (None without one): what the navigator plans on.
+        self.global_grid: CostGrid | None = None if self.global_costmap is None else self.global_costmap.grid
+        self.navigator = Navigator(nav_params, self.clear_costmaps)
         dt = sim.config.dt
         self._costmap_every = max(1, round(1.0 / (self.costmap.params.update_rate * dt)))
         self._plan_every = max(1, round(1.0 / (self.navigator.params.planner_frequency * dt)))
@@ -84,8 +91,9 @@ class NavStack:
 
     def reset_perception(self) -> None:
         """Forget the costmap and sensor buffers (after the simulator was reset or teleported)."""
-        for costmap in self._costmaps():
-            costmap.reset()
+        self.costmap.reset()
+        if self.global_costmap is not None:
+            self.global_costmap.reset()
         self.navigator.cancel()
         self._ticks = 0
         # Look once before moving, as a robot that was just placed would (kept for the bag recorder:
@@ -106,39 +114,32 @@ class NavStack:
             s = config.sonar
             self._sonars = sonar_observations(sonar, odom, s.yaws, s.mount_radius, s.fov, s.range_min, s.range_max)
 
-    def _timed(self, name: str, function, *args) -> None:
+    def _timed(self, name: str, function, *args):
         if self.timings is None:
-            function(*args)
-            return
+            return function(*args)
         start = time.perf_counter()
-        function(*args)
+        result = function(*args)
         self.timings[name].append(time.perf_counter() - start)
+        return result
 
-    def probability_grid(self) -> ProbabilityGrid:
-        """The costmap as published (OccupancyGrid values) read as the probability grid the
-        pre-processing and the shared-intelligence policies take."""
-        costmap = self.costmap
-        return ProbabilityGrid.from_occupancy(costmap.occupancy().ravel(), costmap.size, costmap.size,
-                                              costmap.resolution, costmap.origin)
-
-    def _costmaps(self) -> list[Costmap]:
-        return [self.costmap] if self.global_costmap is None else [self.costmap, self.global_costmap]
+    def update_costmap(self) -> None:
+        observations = [self._laser, *self._sonars]
+        self.grid = self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2], observations)
+        if self.global_costmap is not None:
+            self.global_grid = self._timed("global_costmap_update", self.global_costmap.update,
+                                           self.sim.odom_pose[:2], observations)
+        self.costmap_updates += 1
 
     def clear_costmaps(self, distance: float) -> None:
         """The navigator's reset recoveries: forget the obstacles farther than ``distance``."""
         x, y, _ = self.sim.odom_pose
-        for costmap in self._costmaps():
-            costmap.clear_outside(x, y, distance)
-
-    def update_costmap(self) -> None:
-        observations = [self._laser, *self._sonars]
-        self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2], observations)
+        self.grid = self.costmap.clear_outside(x, y, distance)
         if self.global_costmap is not None:
-            self._timed("global_costmap_update", self.global_costmap.update, self.sim.odom_pose[:2], observations)
-        self.costmap_updates += 1
+            self.global_grid = self.global_costmap.clear_outside(x, y, distance)
 
     def replan(self) -> None:
-        self._timed("plan", self.navigator.replan, self.sim.time, self.sim.odom_pose)
+        grid = self.grid if self.global_grid is None else self.global_grid
+        self._timed("plan", self.navigator.replan, self.sim.time, self.sim.odom_pose, grid)
 
     def step(self):
         """One simulator tick with perception, planning and control at their rates."""
@@ -152,7 +153,7 @@ class NavStack:
         if self._ticks % self._plan_every == 0:
             self.replan()
         if self._ticks % self._control_every == 0:
-            sim.set_command(*self.navigator.control(sim.time, odom, sim.odom_velocity))
+            sim.set_command(*self.navigator.control(sim.time, odom, sim.odom_velocity, self.grid))
         return tick
 
     def navigate(self, goal_map: tuple[float, float, float], timeout: float = 60.0,

@@ -20,7 +20,7 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from sinav_core.costmap import INSCRIBED, LETHAL, UNKNOWN, Costmap
+from sinav_core.costgrid import INSCRIBED, LETHAL, UNKNOWN, CostGrid
 from sinav_core.planner.params import NavParams
 
 __all__ = ["BLOCKED", "CostmapPlanner", "GridGraph", "NO_PATH", "OUTSIDE", "Plan", "PlanAttempt"]
@@ -149,30 +149,37 @@ class PlanAttempt:
 
 
 class CostmapPlanner:
-    """navfn on one costmap: plans from a start to a goal on the costmap's current costs, in cells
+    """navfn on a costmap: plans from a start to a goal on a grid's costs, in cells
     ``planner_downsample`` costmap cells wide (max-pooled costs; unknown counts as free). A goal
-    beyond the window is planned to the passable cell nearest to where the start -> goal line leaves
-    it (``window_margin`` inside), so a rolling window leads the robot towards it."""
+    beyond the grid is planned to the passable cell nearest to where the start -> goal line leaves
+    it (``window_margin`` inside), so a rolling window leads the robot towards it. The search graph
+    is kept for the geometry of the last grid planned on."""
 
-    def __init__(self, costmap: Costmap, params: NavParams) -> None:
-        factor = params.planner_downsample
-        if costmap.size % factor:
-            raise ValueError(f"planner_downsample {factor} does not divide the costmap size {costmap.size}")
-        self.costmap, self.params = costmap, params
-        self.graph = GridGraph(costmap.size // factor, costmap.resolution * factor, params.cost_factor)
+    def __init__(self, params: NavParams) -> None:
+        self.params = params
+        self.graph: GridGraph | None = None
 
-    @property
-    def width(self) -> float:
-        """The window's side [m]."""
-        return self.costmap.size * self.costmap.resolution
+    def prepare(self, grid: CostGrid) -> GridGraph:
+        """The planning graph for ``grid``'s window (built again when its size or resolution
+        changed); a ValueError names a window the planner cannot use."""
+        rows, cols = grid.shape
+        factor = self.params.planner_downsample
+        if rows != cols or rows % factor:
+            raise ValueError(f"costmap {cols}x{rows} at {grid.resolution} m: the planner needs a square window "
+                             f"whose size planner_downsample {factor} divides")
+        size, resolution = rows // factor, grid.resolution * factor
+        if self.graph is None or (self.graph.size, self.graph.resolution) != (size, resolution):
+            self.graph = GridGraph(size, resolution, self.params.cost_factor)
+        return self.graph
 
-    def goal_cell(self, start: tuple[float, float], goal: tuple[float, float]) -> tuple[tuple[int, int], bool]:
-        """The goal's cell, or for a goal beyond the window the point where the start -> goal line
-        leaves the window, pulled ``window_margin`` inside; and whether the goal is beyond it."""
-        costmap = self.costmap
-        ox, oy = costmap.origin
+    def goal_cell(self, grid: CostGrid, start: tuple[float, float],
+                  goal: tuple[float, float]) -> tuple[tuple[int, int], bool]:
+        """The goal's cell, or for a goal beyond the grid the point where the start -> goal line
+        leaves it, pulled ``window_margin`` inside; and whether the goal is beyond it."""
+        ox, oy = grid.origin
+        size = grid.shape[0]
         lo = self.params.window_margin
-        hi = self.width - self.params.window_margin
+        hi = size * grid.resolution - self.params.window_margin
         rx, ry = start[0] - ox, start[1] - oy
         dx, dy = goal[0] - ox - rx, goal[1] - oy - ry
         scale = 1.0
@@ -181,34 +188,35 @@ class CostmapPlanner:
                 scale = min(scale, (hi - p) / d)
             elif d < 0 and p + d < lo:
                 scale = min(scale, (lo - p) / d)
-        col, row = costmap.world_to_cell(ox + rx + scale * dx, oy + ry + scale * dy)
-        cell = int(np.clip(col, 0, costmap.size - 1)), int(np.clip(row, 0, costmap.size - 1))
+        col, row = grid.world_to_cell(ox + rx + scale * dx, oy + ry + scale * dy)
+        cell = int(np.clip(col, 0, size - 1)), int(np.clip(row, 0, size - 1))
         return cell, scale < 1.0
 
-    def _nearest_passable(self, cell: tuple[int, int]) -> tuple[int, int]:
-        costs = self.costmap.costs
-        blocked = (costs >= INSCRIBED) & (costs != UNKNOWN)
+    @staticmethod
+    def nearest_passable(grid: CostGrid, cell: tuple[int, int]) -> tuple[int, int]:
+        """``cell``, or the passable cell nearest to it when it is blocked."""
+        blocked = grid.blocked()
         if not blocked[cell[1], cell[0]] or blocked.all():
             return cell
         _, (rows, cols) = ndimage.distance_transform_edt(blocked, return_indices=True)
         return int(cols[cell[1], cell[0]]), int(rows[cell[1], cell[0]])
 
-    def plan(self, start: tuple[float, float], goal: tuple[float, float]) -> PlanAttempt:
-        """Plan from ``start`` to ``goal`` (world points in the costmap's frame)."""
-        costmap = self.costmap
-        if not costmap.in_window(*costmap.world_to_cell(start[0], start[1])):
+    def plan(self, grid: CostGrid, start: tuple[float, float], goal: tuple[float, float]) -> PlanAttempt:
+        """Plan from ``start`` to ``goal`` (world points in the grid's frame)."""
+        graph = self.prepare(grid)
+        if not grid.contains(*grid.world_to_cell(start[0], start[1])):
             return PlanAttempt(None, OUTSIDE)
-        goal_cell, beyond = self.goal_cell(start, goal)
+        goal_cell, beyond = self.goal_cell(grid, start, goal)
         if beyond:
             # Only an intermediate target: the passable cell nearest to it.
-            goal_cell = self._nearest_passable(goal_cell)
-        goal_cost = int(costmap.costs[goal_cell[1], goal_cell[0]])
+            goal_cell = self.nearest_passable(grid, goal_cell)
+        goal_cost = int(grid.costs[goal_cell[1], goal_cell[0]])
         if goal_cost >= INSCRIBED and goal_cost != UNKNOWN:
             return PlanAttempt(None, BLOCKED, goal_cost, beyond)
-        factor, n = self.params.planner_downsample, self.graph.size
-        costs = costmap.costs.copy()
+        factor, n = self.params.planner_downsample, graph.size
+        costs = grid.costs.copy()
         costs[costs == UNKNOWN] = 0
         coarse = costs.reshape(n, factor, n, factor).max(axis=(1, 3))
-        start_cell = tuple(int(v) // factor for v in costmap.world_to_cell(start[0], start[1]))
-        plan = self.graph.plan(coarse, start_cell, (goal_cell[0] // factor, goal_cell[1] // factor), costmap.origin)
+        start_cell = tuple(int(v) // factor for v in grid.world_to_cell(start[0], start[1]))
+        plan = graph.plan(coarse, start_cell, (goal_cell[0] // factor, goal_cell[1] // factor), grid.origin)
         return PlanAttempt(plan, "" if plan is not None else NO_PATH, goal_cost, beyond)

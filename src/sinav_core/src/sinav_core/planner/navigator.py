@@ -1,9 +1,11 @@
 """A move_base-like navigator: a state machine over the global planner and the local controller.
 
 One :class:`Navigator` holds one goal at a time (in the costmaps' odom frame). ``replan`` runs the
-global planner on the global costmap (on the local window when there is none; at the planner rate,
-after costmap updates); ``control`` runs at the controller rate and returns the velocity command,
-checked against the local costmap and following the global plan's navigation function. A failure
+global planner on the grid it is given — the global costmap's (the local window's when there is
+none) — at the planner rate, after costmap updates; ``control`` runs at the controller rate and
+returns the velocity command, checked against the local costmap's grid it is given and following
+the global plan's navigation function. Both take the geometry from the
+:class:`~sinav_core.costgrid.CostGrid`. A failure
 (goal in an obstacle, no path, no progress) runs move_base's recovery behaviours
 (:mod:`sinav_core.planner.recovery`) before the goal is ABORTED with the reason; the other
 outcomes are SUCCEEDED and ABORTED on a timeout. A new goal simply replaces the old one, and the
@@ -23,7 +25,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from sinav_core.costmap import INSCRIBED, Costmap
+from sinav_core.costgrid import INSCRIBED, CostGrid
 from sinav_core.planner.global_planner import BLOCKED, NO_PATH, OUTSIDE, CostmapPlanner, Plan
 from sinav_core.planner.local_controller import (DwaController, go_to_point, plan_heading_error, rotate_in_place,
                                                  segment_free)
@@ -50,17 +52,14 @@ class Navigator:
     """move_base's state machine for one goal: set_goal, then ``replan`` and ``control`` at their
     rates until the status leaves ACTIVE (``reason`` says why).
 
-    ``costmap`` is the local window the controller checks its arcs against; the planner plans on
-    ``global_costmap`` when given. ``clear_costmaps(distance)`` is how the reset recovery
-    behaviours ask the owner of the costmaps to clear the obstacles farther than ``distance``
-    from the robot (without it they only wait another patience period)."""
+    ``clear_costmaps(distance)`` is how the reset recovery behaviours ask the owner of the costmaps
+    to clear the obstacles farther than ``distance`` from the robot (without it they only wait
+    another patience period)."""
 
-    def __init__(self, costmap: Costmap, params: NavParams | None = None, global_costmap: Costmap | None = None,
-                 clear_costmaps: Callable[[float], None] | None = None) -> None:
-        self.costmap = costmap
+    def __init__(self, params: NavParams | None = None, clear_costmaps: Callable[[float], None] | None = None) -> None:
         self.params = params or NavParams()
-        self.planner = CostmapPlanner(global_costmap if global_costmap is not None else costmap, self.params)
-        self.controller = DwaController(costmap, self.params)
+        self.planner = CostmapPlanner(self.params)
+        self.controller = DwaController(self.params)
         self.clear_costmaps = clear_costmaps
         self.recoveries = recovery_behaviours(self.params)
         self.status = NavStatus.IDLE
@@ -71,10 +70,7 @@ class Navigator:
         #: The recovery behaviours run for the current goal: (time, name, the failure that caused it).
         self.recovery_log: list[tuple[float, str, str]] = []
         self._rotation: InPlaceRotation | None = None
-
-    @property
-    def planning_on_global(self) -> bool:
-        return self.planner.costmap is not self.costmap
+        self._plan_grid: CostGrid | None = None   # the last grid planned on
 
     # --- goals -----------------------------------------------------------------------------------------
 
@@ -86,7 +82,7 @@ class Navigator:
         self.status, self.reason = NavStatus.ACTIVE, ""
         self.plan, self.path_xy = None, np.zeros((0, 2))
         self._goal_time = now
-        self._recovery_index, self.recovery_log, self._rotation = 0, [], None
+        self._recovery_index, self.recovery_log, self._rotation, self._plan_grid = 0, [], None, None
         self._restart_clocks(now, math.inf)
         self.controller.reset()
 
@@ -100,10 +96,11 @@ class Navigator:
         self._goal_free_time = self._last_plan_time = self._progress_time = now
         self._best_remaining = remaining
 
-    def _outside(self, distance: float) -> str:
+    @staticmethod
+    def _outside(grid: CostGrid, distance: float) -> str:
         """For an abort: that the goal lies beyond the map planned on, where nothing is known."""
-        what = "global costmap" if self.planning_on_global else "costmap window"
-        return f"; the goal is {distance:.1f} m away, outside the {self.planner.width:.0f} m {what}"
+        width = grid.shape[0] * grid.resolution
+        return f"; the goal is {distance:.1f} m away, outside the {width:.0f} x {width:.0f} m costmap planned on"
 
     def _finish(self, status: NavStatus, reason: str) -> None:
         self.status, self.reason = status, reason
@@ -123,11 +120,12 @@ class Navigator:
         if self._rotation is not None:
             return   # failures during a rotation recovery do not count; the clocks restart after it
         distance = math.hypot(self.goal[0] - robot[0], self.goal[1] - robot[1])
-        outside = self.planner.goal_cell(robot[:2], self.goal[:2])[1]
+        grid = self._plan_grid
+        outside = grid is not None and self.planner.goal_cell(grid, robot[:2], self.goal[:2])[1]
         if outside or self._recovery_index == len(self.recoveries):
             tried = ", ".join(r.name for r in self.recoveries[:self._recovery_index])
             after = f"; also after the recovery behaviours ({tried})" if tried else ""
-            self._finish(NavStatus.ABORTED, f"{reason}{self._outside(distance) if outside else ''}{after}")
+            self._finish(NavStatus.ABORTED, f"{reason}{self._outside(grid, distance) if outside else ''}{after}")
             return
         recovery = self.recoveries[self._recovery_index]
         self._recovery_index += 1
@@ -140,15 +138,17 @@ class Navigator:
 
     # --- planning --------------------------------------------------------------------------------------
 
-    def replan(self, now: float, robot: tuple[float, float, float]) -> None:
-        """Plan from the robot to the goal on the current costmap; fail per the rules above."""
+    def replan(self, now: float, robot: tuple[float, float, float], grid: CostGrid) -> None:
+        """Plan from the robot to the goal on ``grid``; fail per the rules above."""
         if self.status is not NavStatus.ACTIVE:
             return
         _check_finite("robot pose", robot)
+        self.planner.prepare(grid)
         if math.hypot(self.goal[0] - robot[0], self.goal[1] - robot[1]) <= self.params.direct_range \
-                and segment_free(self.costmap, robot, self.goal):
+                and segment_free(grid, robot, self.goal):
             return   # go-to-point control needs no plan (see control)
-        attempt = self.planner.plan(robot[:2], self.goal[:2])
+        self._plan_grid = grid
+        attempt = self.planner.plan(grid, robot[:2], self.goal[:2])
         if attempt.failure == OUTSIDE:
             # A costmap from before a jump of the odometry: wait for one around the robot.
             self.plan = None
@@ -181,8 +181,9 @@ class Navigator:
 
     # --- control ---------------------------------------------------------------------------------------
 
-    def control(self, now: float, robot: tuple[float, float, float], velocity: tuple[float, float]) -> tuple[float, float]:
-        """The velocity command for this control period (0, 0 when idle or finished)."""
+    def control(self, now: float, robot: tuple[float, float, float], velocity: tuple[float, float],
+                grid: CostGrid) -> tuple[float, float]:
+        """The velocity command for this control period on ``grid`` (0, 0 when idle or finished)."""
         p = self.params
         if self.status is not NavStatus.ACTIVE:
             return 0.0, 0.0
@@ -211,7 +212,7 @@ class Navigator:
         elif now - self._progress_time > p.progress_timeout:
             self._fail(now, robot, f"no progress for {p.progress_timeout:.1f} s (blocked)")
             return (0.0, 0.0) if self.status is not NavStatus.ACTIVE else rotate_in_place(p, 0.0, velocity)
-        if distance <= p.direct_range and segment_free(self.costmap, robot, self.goal):
+        if distance <= p.direct_range and segment_free(grid, robot, self.goal):
             return go_to_point(p, robot, (gx, gy), velocity, distance)
         if self.plan is None:
             return rotate_in_place(p, 0.0, velocity)
@@ -220,4 +221,4 @@ class Navigator:
         heading_error = plan_heading_error(self.path_xy, robot, p.lookahead)
         if abs(heading_error) > p.rotate_to_plan_angle and velocity[0] < 0.15:
             return rotate_in_place(p, heading_error, velocity)
-        return self.controller.command(now, robot, velocity, self.plan, (gx, gy), distance)
+        return self.controller.command(grid, now, robot, velocity, self.plan, (gx, gy), distance)

@@ -22,18 +22,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sinav_core.preprocessing.grid import PreprocessingError, ProbabilityGrid
+from sinav_core.costgrid import CostGrid
 
-__all__ = ["ALGORITHMS", "BOUNDARIES", "Cluster", "ClusterParams", "describe_clusters", "find_clusters", "label_cells"]
+__all__ = ["ALGORITHMS", "BOUNDARIES", "Cluster", "ClusterParams", "PreprocessingError", "describe_clusters",
+           "find_clusters", "label_cells"]
 
 ALGORITHMS = ("birch", "dbscan", "meanshift")
 BOUNDARIES = ("closest_point", "alpha_shape")
 
 
+class PreprocessingError(ValueError):
+    """Input the pre-processing cannot use; the message names the field and the value."""
+
+
 @dataclass(frozen=True)
 class ClusterParams:
     algorithm: str = "birch"
-    threshold: float = 0.30             # occupancy probability for "occupied"
+    threshold: float = 0.30             # occupancy probability (published value / 100) for "occupied"
+    unknown_probability: float = 0.0    # the probability unknown cells count as (0: unknown space is
+                                        # not an obstacle, as for the planner)
     boundary: str = "closest_point"     # or "alpha_shape": nearest point of the cluster's alpha-shape outline
     pool: int = 10                      # cells per block side before clustering (1 = no pooling)
     birch_threshold: float = 0.25       # [m] BIRCH subcluster radius
@@ -51,6 +58,8 @@ class ClusterParams:
             raise PreprocessingError(f"pool must be >= 1, got {self.pool}")
         if self.boundary not in BOUNDARIES:
             raise PreprocessingError(f"boundary must be one of {BOUNDARIES}, got {self.boundary!r}")
+        if not 0.0 <= self.unknown_probability <= 1.0:
+            raise PreprocessingError(f"unknown_probability must be in [0, 1], got {self.unknown_probability}")
 
 
 @dataclass(frozen=True)
@@ -61,18 +70,33 @@ class Cluster:
     distance: float           # robot -> closest point [m]
 
 
+def _pairwise(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.hypot(a[:, None, 0] - b[None, :, 0], a[:, None, 1] - b[None, :, 1])
+
+
+def _single_linkage(points: np.ndarray, distance: float) -> np.ndarray:
+    """Single-linkage clusters cut at ``distance``: the connected components of the graph joining
+    points closer than it (AgglomerativeClustering(linkage="single", distance_threshold=distance)'s
+    partition, without building the tree)."""
+    from scipy.sparse.csgraph import connected_components
+
+    return connected_components(_pairwise(points, points) < distance, directed=False)[1]
+
+
 def _labels(points: np.ndarray, params: ClusterParams) -> np.ndarray:
-    from sklearn.cluster import DBSCAN, AgglomerativeClustering, Birch, MeanShift
+    from sklearn.cluster import DBSCAN, Birch, MeanShift
 
     if len(points) == 1:
         return np.zeros(1, dtype=int)
     if params.algorithm == "birch":
-        birch = Birch(threshold=params.birch_threshold, n_clusters=None).fit(points)
-        centres = birch.subcluster_centers_
+        # Birch's own labels are each point's nearest subcluster centre; its pairwise-argmin
+        # machinery costs more than the clustering itself on these few points (threads and
+        # checks), so they are taken here, with the same nearest-centre rule.
+        centres = Birch(threshold=params.birch_threshold, n_clusters=None, compute_labels=False).fit(points) \
+            .subcluster_centers_
         if len(centres) == 1:
             return np.zeros(len(points), dtype=int)
-        merge = AgglomerativeClustering(n_clusters=None, distance_threshold=params.merge_distance, linkage="single")
-        return merge.fit_predict(centres)[birch.labels_]
+        return _single_linkage(centres, params.merge_distance)[np.argmin(_pairwise(points, centres), axis=1)]
     if params.algorithm == "dbscan":
         labels = DBSCAN(eps=params.dbscan_eps, min_samples=params.dbscan_min_samples).fit_predict(points)
         # Noise points (-1) are still obstacles: each becomes its own cluster.
@@ -117,17 +141,16 @@ def _closest_on_segments(segments: np.ndarray, robot: np.ndarray) -> tuple[np.nd
     return candidates[i], float(distance[i])
 
 
-def label_cells(grid: ProbabilityGrid, params: ClusterParams) -> tuple[np.ndarray, np.ndarray]:
+def label_cells(grid: CostGrid, params: ClusterParams) -> tuple[np.ndarray, np.ndarray]:
     """The occupied cells' centres (N, 2) and their cluster labels (0 .. K-1)."""
     if not 0.0 < params.threshold <= 1.0:
         raise PreprocessingError(f"threshold must be in (0, 1], got {params.threshold}")
-    rows, cols = np.nonzero(grid.p >= params.threshold)
-    cells = np.stack([grid.origin[0] + (cols + 0.5) * grid.resolution,
-                      grid.origin[1] + (rows + 0.5) * grid.resolution], axis=1)
+    rows, cols = np.nonzero(grid.probabilities(params.unknown_probability) >= params.threshold)
+    cells = np.stack(grid.cell_to_world(cols, rows), axis=1)
     if rows.size == 0:
         return cells, np.zeros(0, dtype=int)
     # Pool into blocks by integer block id (1-D unique is fast; unique rows are not).
-    blocks_per_row = grid.p.shape[1] // params.pool + 1
+    blocks_per_row = grid.shape[1] // params.pool + 1
     _, cell_block = np.unique((rows // params.pool) * blocks_per_row + cols // params.pool, return_inverse=True)
     counts = np.bincount(cell_block)
     block_points = np.stack([np.bincount(cell_block, cells[:, 0]), np.bincount(cell_block, cells[:, 1])], axis=1)
@@ -159,7 +182,7 @@ def describe_clusters(cells: np.ndarray, labels: np.ndarray, robot: tuple[float,
     return clusters
 
 
-def find_clusters(grid: ProbabilityGrid, robot: tuple[float, float], params: ClusterParams | None = None) -> list[Cluster]:
+def find_clusters(grid: CostGrid, robot: tuple[float, float], params: ClusterParams | None = None) -> list[Cluster]:
     """Clusters of the occupied cells, nearest first."""
     params = params or ClusterParams()
     cells, labels = label_cells(grid, params)
