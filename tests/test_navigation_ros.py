@@ -119,3 +119,96 @@ def test_clear_costmaps_service_wipes_the_map_and_it_is_rebuilt(rospy_node, navi
         time.sleep(0.05)
     sub.unregister()
     assert 0 < sum(v != -1 for v in grids[count].data) <= known_before
+
+
+def _wait_for(condition, timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert time.monotonic() < deadline, what
+        time.sleep(0.05)
+
+
+def test_global_costmap_its_updates_and_the_footprint_are_published(rospy_node, navigation):
+    """The global costmap (10 x 10 m at 0.025 m round the robot), its costmap_updates (the changed
+    cells of a window that did not move) and both costmaps' footprints (16 points at the robot)."""
+    rospy = rospy_node
+    from geometry_msgs.msg import PolygonStamped
+    from map_msgs.msg import OccupancyGridUpdate
+    from nav_msgs.msg import OccupancyGrid, Odometry
+
+    grids, updates, footprints = [], [], {"local_costmap": [], "global_costmap": []}
+    subs = [rospy.Subscriber("/move_base/global_costmap/costmap", OccupancyGrid, grids.append),
+            rospy.Subscriber("/move_base/global_costmap/costmap_updates", OccupancyGridUpdate, updates.append),
+            *(rospy.Subscriber(f"/move_base/{name}/footprint", PolygonStamped, received.append)
+              for name, received in footprints.items())]
+    _wait_for(lambda: len(grids) >= 2 and updates and all(footprints.values()), 30, "no global costmap topics")
+    for sub in subs:
+        sub.unregister()
+    grid = grids[-1]
+    assert (grid.info.width, grid.info.height, grid.header.frame_id) == (400, 400, "odom")
+    assert grid.info.resolution == pytest.approx(0.025)
+    assert sum(v == 100 for v in grid.data) > 100                      # the room's walls and the objects
+    update = updates[-1]
+    assert update.header.frame_id == "odom" and len(update.data) == update.width * update.height > 0
+    assert update.x + update.width <= 400 and update.y + update.height <= 400
+    odom = rospy.wait_for_message("/mobile_base_controller/odom", Odometry, timeout=10).pose.pose.position
+    for received in footprints.values():
+        points = received[-1].polygon.points
+        assert len(points) == 16 and received[-1].header.frame_id == "odom"
+        assert all(math.hypot(p.x - odom.x, p.y - odom.y) == pytest.approx(0.275, abs=0.05) for p in points)
+
+
+def test_make_plan_returns_a_plan_around_the_obstacles(rospy_node, navigation):
+    """nav_msgs/GetPlan on /move_base/make_plan: from the robot (empty start frame) and from a given
+    start, in the goal's frame, around box_ne; an enclosed goal gives an empty plan."""
+    rospy = rospy_node
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.srv import GetPlan
+
+    rospy.wait_for_service("/move_base/make_plan", timeout=20)
+    make_plan = rospy.ServiceProxy("/move_base/make_plan", GetPlan)
+    goal, start = PoseStamped(), PoseStamped()
+    goal.header.frame_id = "map"
+    goal.pose.position.x, goal.pose.position.y = 2.2, 2.0           # behind box_ne seen from the centre
+    goal.pose.orientation.w = 1.0
+    start.header.frame_id = "map"
+    start.pose.orientation.w = 1.0
+    for request_start in (PoseStamped(), start):
+        plan = make_plan(start=request_start, goal=goal, tolerance=0.0).plan
+        assert plan.header.frame_id == "map" and len(plan.poses) > 10
+        end = plan.poses[-1].pose.position
+        assert (end.x, end.y) == pytest.approx((2.2, 2.0), abs=1e-6)
+        points = [(p.pose.position.x, p.pose.position.y) for p in plan.poses]
+        length = sum(math.dist(a, b) for a, b in zip(points, points[1:]))
+        assert length > math.hypot(2.2, 2.0)                         # round the box, not through it
+    goal.pose.position.x, goal.pose.position.y = -1.4, -1.1          # the centre of box_sw
+    assert make_plan(start=PoseStamped(), goal=goal, tolerance=0.0).plan.poses == []
+    near = make_plan(start=PoseStamped(), goal=goal, tolerance=0.8).plan.poses    # the nearest free cell
+    assert near and math.hypot(near[-1].pose.position.x + 1.4, near[-1].pose.position.y + 1.1) <= 0.8
+
+
+def test_a_far_goal_behind_obstacles_is_reached_through_ros(rospy_node, navigation):
+    """7.6 m across static_1 from the south-east corner, with objects on the straight line: beyond
+    the local window, reached through the global costmap; an ordinary actionlib client."""
+    rospy = rospy_node
+    import actionlib
+    from actionlib_msgs.msg import GoalStatus
+    from geometry_msgs.msg import Pose2D
+    from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+    from nav_msgs.msg import Odometry
+    from sinav_msgs.srv import Teleport
+
+    rospy.wait_for_service("/sinav_sim/teleport", timeout=20)
+    assert rospy.ServiceProxy("/sinav_sim/teleport", Teleport)(Pose2D(x=3.08, y=-2.47, theta=1.76)).success
+    time.sleep(1.0)                                                  # the costmaps start again from there
+    client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+    assert client.wait_for_server(rospy.Duration(20))
+    goal = MoveBaseGoal()
+    goal.target_pose.header.frame_id = "map"
+    goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = -2.17, 3.08
+    goal.target_pose.pose.orientation.w = 1.0
+    client.send_goal(goal)
+    assert client.wait_for_result(rospy.Duration(90))
+    assert client.get_state() == GoalStatus.SUCCEEDED, client.get_goal_status_text() + navigation.output()[-3000:]
+    truth = rospy.wait_for_message("/sinav/ground_truth", Odometry, timeout=10).pose.pose.position
+    assert math.hypot(truth.x + 2.17, truth.y - 3.08) < 0.2

@@ -16,6 +16,7 @@ add_message_files(FILES
 )
 
 add_service_files(FILES
+  ClearCostmaps.srv
   Reset.srv
   Teleport.srv
 )

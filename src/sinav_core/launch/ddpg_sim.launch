@@ -23,6 +23,7 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="agent" value="$(eval arg('checkpoint') or arg('config'))"/>
     <arg name="nav_profile" value="subgoal"/>
+    <arg name="global_costmap" value="false"/>
     <arg name="record" value="$(arg record)"/>
     <arg name="bag" value="$(arg bag)"/>
     <arg name="record_options" value="$(arg record_options)"/>

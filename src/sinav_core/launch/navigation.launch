@@ -1,6 +1,8 @@
 <launch>
-  <!-- sinav navigation: local costmap + pre-processing (/sinav/clusters) + move_base-compatible planner (use with a simulator or robot
-       that publishes /scan, /sonar_base, /mobile_base_controller/odom and tf). -->
+  <!-- sinav navigation: local and global costmaps + pre-processing (/sinav/clusters) + move_base-compatible planner (use with a
+       simulator or robot that publishes /scan, /sonar_base, /mobile_base_controller/odom and tf). Parameters live where
+       move_base's do: /move_base/local_costmap/*, /move_base/global_costmap/*, the planner's /move_base/* (arg params: a
+       YAML file loaded there). -->
   <!-- Empty: move_base's own default (of its ~profile; sinav_core.planner.NAV_PROFILES). -->
   <arg name="max_vel_x" default="" doc="[m/s]"/>
   <arg name="xy_goal_tolerance" default="" doc="[m]"/>
@@ -12,7 +14,12 @@
   <arg name="sectors" default="0" doc="0: the thesis' cluster state; 16 for sinav_agent4's sector state"/>
   <arg name="nav_profile" default="default" doc="move_base's settings: default, or subgoal (the DDPG agent's short subgoals)"/>
   <arg name="tracking" default="true" doc="run the obstacle tracker (/sinav/tracks, /sinav/tracks/markers)"/>
-  <node pkg="sinav_core" type="costmap_node" name="local_costmap" output="screen"/>
+  <arg name="global_costmap" default="true" doc="run the global costmap (move_base plans on the local window without it)"/>
+  <arg name="params" default="" doc="a YAML file of parameters loaded into /move_base (local_costmap:, global_costmap:, planner names)"/>
+  <rosparam if="$(eval arg('params') != '')" command="load" file="$(arg params)" ns="/move_base"/>
+  <node pkg="sinav_core" type="costmap_node" name="local_costmap" output="screen">
+    <param name="global_costmap" value="$(arg global_costmap)"/>
+  </node>
   <node if="$(arg tracking)" pkg="sinav_core" type="tracker_node" name="obstacle_tracker" output="screen"/>
   <node pkg="sinav_core" type="preprocessing_node" name="preprocessing" output="screen">
     <param name="algorithm" value="$(arg clustering)"/>

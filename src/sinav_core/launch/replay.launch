@@ -15,7 +15,9 @@
   <arg name="topics" default="/scan /sonar_base /mobile_base_controller/odom /tf /tf_static /sinav/event /sinav/goal /sinav/user_command"
        doc="the inputs played (sinav_core.bags.replay.PLAYED_TOPICS)"/>
   <param name="/use_sim_time" value="true"/>
-  <node pkg="sinav_core" type="costmap_node" name="local_costmap" output="screen"/>
+  <node pkg="sinav_core" type="costmap_node" name="local_costmap" output="screen">
+    <param name="global_costmap" value="false"/>
+  </node>
   <node pkg="sinav_core" type="preprocessing_node" name="preprocessing" output="screen"/>
   <node pkg="sinav_core" type="si_node" name="shared_intelligence" output="screen">
     <param name="policy" value="$(arg rl)"/>

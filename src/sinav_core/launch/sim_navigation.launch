@@ -8,6 +8,9 @@
   <arg name="sectors" default="0" doc="sector state (see navigation.launch)"/>
   <arg name="nav_profile" default="default" doc="move_base's settings (see navigation.launch)"/>
   <arg name="agent" default="" doc="the agent whose state the pre-processing publishes (see navigation.launch)"/>
+  <arg name="global_costmap" default="true" doc="run the global costmap (see navigation.launch)"/>
+  <arg name="localization" default="fake_localization" doc="source of map -> odom (see sinav_sim's sim.launch)"/>
+  <arg name="params" default="" doc="a YAML file of navigation parameters loaded into /move_base (see navigation.launch)"/>
   <arg name="record" default="false" doc="true: rosbag record the run's topics (sinav_core.bags.topics) into the bag file (arg bag)"/>
   <arg name="bag" default="$(env PWD)/sinav_run.bag" doc="bag file for record:=true"/>
   <arg name="record_options" default="" doc="extra rosbag record options, e.g. --bz2"/>
@@ -15,12 +18,15 @@
     <arg name="world" value="$(arg world)"/>
     <arg name="rate" value="$(arg rate)"/>
     <arg name="seed" value="$(arg seed)"/>
+    <arg name="localization" value="$(arg localization)"/>
   </include>
   <include file="$(find sinav_core)/launch/navigation.launch">
     <arg name="state_size" value="$(arg state_size)"/>
     <arg name="sectors" value="$(arg sectors)"/>
     <arg name="nav_profile" value="$(arg nav_profile)"/>
     <arg name="agent" value="$(arg agent)"/>
+    <arg name="params" value="$(arg params)"/>
+    <arg name="global_costmap" value="$(arg global_costmap)"/>
   </include>
   <node if="$(arg record)" pkg="sinav_core" type="record_run" name="record_run" output="screen"
         args="$(arg bag) $(arg record_options)"/>

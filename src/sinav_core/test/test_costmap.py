@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from sinav_core.costgrid import FREE, INSCRIBED, LETHAL, UNKNOWN, CostGrid, GridError
-from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
+from sinav_core.costgrid import FREE, INSCRIBED, LETHAL, UNKNOWN, CostGrid, GridError, changed_region
+from sinav_core.costmap import (Costmap, CostmapParams, Observation, footprint_polygon, global_costmap_params,
+                                sonar_reading)
 
 
 def wall_scan(distance: float, beams: int = 361, fov: float = math.pi) -> Observation:
@@ -166,3 +167,38 @@ def test_bad_observations_are_rejected(kwargs, message):
         Observation(**{**base, **kwargs})
     with pytest.raises(ValueError, match="robot position not finite"):
         Costmap().roll_to(math.inf, 0.0)
+
+
+def test_the_changed_region_bounds_the_cells_whose_published_value_changed():
+    before = CostGrid(np.zeros((10, 10), dtype=np.uint8), 0.05, (0.0, 0.0))
+    costs = np.zeros((10, 10), dtype=np.uint8)
+    costs[2, 3], costs[6, 1] = LETHAL, 1          # cost 1 publishes as 1, not as 0
+    after = CostGrid(costs, 0.05, (0.0, 0.0))
+    assert changed_region(before, after) == (1, 2, 3, 5)          # x, y, width, height
+    assert changed_region(after, after) is None
+    with pytest.raises(ValueError, match="different cells"):
+        changed_region(before, CostGrid(costs, 0.05, (0.05, 0.0)))
+
+
+def test_clear_outside_keeps_the_obstacles_near_the_robot_only():
+    costmap = Costmap(CostmapParams(width_m=4.0, resolution=0.05))
+    costs = np.zeros((80, 80), dtype=np.uint8)
+    costs[40, 44] = costs[40, 70] = LETHAL                         # 0.2 m and 1.5 m east of (2, 2)
+    costmap.restore(CostGrid(costs, 0.05, (0.0, 0.0)))
+    grid = costmap.clear_outside(2.0, 2.0, 1.0)
+    assert grid.costs[40, 44] == LETHAL and grid.costs[40, 70] == UNKNOWN
+    assert grid.costs[40, 60] == FREE and grid.costs[0, 0] == UNKNOWN       # inside / outside the 1 m square
+    assert costmap.grid is grid
+
+
+def test_the_footprint_is_the_robot_circle():
+    points = footprint_polygon(1.0, -2.0, 0.275)
+    assert points.shape == (16, 2)
+    np.testing.assert_allclose(np.hypot(points[:, 0] - 1.0, points[:, 1] + 2.0), 0.275)
+
+
+def test_the_global_costmap_sees_farther_and_updates_at_half_the_rate():
+    local = CostmapParams(inscribed_radius=0.3)
+    params = global_costmap_params(local)
+    assert (params.width_m, params.obstacle_range, params.raytrace_range) == (10.0, 4.5, 5.0)
+    assert (params.resolution, params.inscribed_radius, params.update_rate) == (0.025, 0.3, 2.5)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["FREE", "INSCRIBED", "LETHAL", "UNKNOWN", "CostGrid", "GridError"]
+__all__ = ["FREE", "INSCRIBED", "LETHAL", "UNKNOWN", "CostGrid", "GridError", "changed_region"]
 
 FREE = 0
 INSCRIBED = 253
@@ -167,3 +167,16 @@ class CostGrid:
         if not (0 <= col < cols and 0 <= row < rows):
             raise GridError(f"grid ({cols} x {rows} cells of {self.resolution} m at {self.origin}) does not "
                             f"contain the robot at ({point[0]:.2f}, {point[1]:.2f})")
+
+
+def changed_region(before: CostGrid, after: CostGrid) -> tuple[int, int, int, int] | None:
+    """The bounding box (x, y, width, height, in cells) of the cells whose published values differ
+    between two grids of the same geometry and origin (what costmap_2d sends on costmap_updates),
+    None when none differ. A ValueError when the grids do not lie on the same cells."""
+    if (before.shape, before.resolution, before.origin) != (after.shape, after.resolution, after.origin):
+        raise ValueError(f"grids on different cells: {before.shape} at {before.resolution} m from {before.origin} "
+                         f"and {after.shape} at {after.resolution} m from {after.origin}")
+    rows, cols = np.nonzero(before.occupancy() != after.occupancy())
+    if rows.size == 0:
+        return None
+    return int(cols.min()), int(rows.min()), int(cols.max() - cols.min() + 1), int(rows.max() - rows.min() + 1)

@@ -30,8 +30,8 @@ from scipy import ndimage
 from sinav_core.costgrid import FREE, INSCRIBED, LETHAL, UNKNOWN, CostGrid
 from sinav_sim.se2 import wrap_angle
 
-__all__ = ["CostmapParams", "Observation", "Costmap", "GLOBAL_WIDTH", "SONAR_MARK_RANGE", "global_costmap_params",
-           "sonar_reading"]
+__all__ = ["CostmapParams", "Observation", "Costmap", "GLOBAL_WIDTH", "SONAR_MARK_RANGE", "footprint_polygon",
+           "global_costmap_params", "sonar_reading"]
 
 CLEARING_NEIGHBOURS = 2   # beams on each side whose reach also bounds a cell's clearing
 
@@ -60,8 +60,10 @@ GLOBAL_WIDTH = 10.0
 def global_costmap_params(local: CostmapParams) -> CostmapParams:
     """The global costmap's parameters: the local costmap's in a GLOBAL_WIDTH window that marks
     obstacles up to 4.5 m and clears up to 5 m away (what the laser sees inside the window, so
-    that the walls of a room are known before the robot reaches them)."""
-    return replace(local, width_m=GLOBAL_WIDTH, obstacle_range=GLOBAL_WIDTH / 2 - 0.5, raytrace_range=GLOBAL_WIDTH / 2)
+    that the walls of a room are known before the robot reaches them), updated at half the local
+    rate (6x the cells; the controller checks its arcs against the local costmap anyway)."""
+    return replace(local, width_m=GLOBAL_WIDTH, obstacle_range=GLOBAL_WIDTH / 2 - 0.5, raytrace_range=GLOBAL_WIDTH / 2,
+                   update_rate=local.update_rate / 2)
 
 
 @dataclass(frozen=True)
@@ -88,6 +90,13 @@ class Observation:
                              f"(last beam at {last_angle} rad)")
         if math.isnan(self.range_min) or math.isnan(self.range_max):
             raise ValueError(f"observation range limits must not be NaN: {self.range_min}, {self.range_max}")
+
+
+def footprint_polygon(x: float, y: float, radius: float, points: int = 16) -> np.ndarray:
+    """The round footprint of ``radius`` at (x, y) as a polygon (points x 2), as costmap_2d makes
+    one from ``robot_radius`` (16 points)."""
+    angles = 2 * np.pi * np.arange(points) / points
+    return np.stack([x + radius * np.cos(angles), y + radius * np.sin(angles)], axis=1)
 
 
 #: Sonar echoes farther than this do not mark: across a 0.5 rad cone the echo's direction is uncertain

@@ -1,6 +1,6 @@
 """Fast mode: simulator + costmaps + navigator composed in one process, stepping simulated time as
 fast as the CPU allows. The same classes the ROS nodes wrap, at the same rates: physics 50 Hz,
-laser/sonar 10 Hz, local and global costmap 5 Hz, planner 5 Hz, controller 10 Hz. The costmaps'
+laser/sonar 10 Hz, local costmap 5 Hz, global costmap 2.5 Hz, planner 5 Hz, controller 10 Hz. The costmaps'
 grids are handed over in-process (``NavStack.grid`` and ``NavStack.global_grid``, the snapshots of
 their last updates), as move_base holds its costmaps, instead of through OccupancyGrid messages.
 The global costmap (``global_costmap_params``) exists when the navigation parameters plan on it
@@ -82,6 +82,8 @@ class NavStack:
         self.navigator = Navigator(nav_params, self.clear_costmaps)
         dt = sim.config.dt
         self._costmap_every = max(1, round(1.0 / (self.costmap.params.update_rate * dt)))
+        if self.global_costmap is not None:
+            self._global_every = max(1, round(1.0 / (self.global_costmap.params.update_rate * dt)))
         self._plan_every = max(1, round(1.0 / (self.navigator.params.planner_frequency * dt)))
         self._control_every = max(1, round(1.0 / (self.navigator.params.controller_frequency * dt)))
         #: How many times the costmap took in the sensors; a listener (the bag recorder) compares it
@@ -101,6 +103,8 @@ class NavStack:
         self.first_look = (self.sim.laser_scan(), self.sim.sonar_scan())
         self._sense(*self.first_look)
         self.update_costmap()
+        if self.global_costmap is not None:
+            self.update_global_costmap()
 
     def goal_in_odom(self, goal_map: tuple[float, float, float]) -> tuple[float, float, float]:
         return relative(self.sim.odom_origin, goal_map)
@@ -123,12 +127,13 @@ class NavStack:
         return result
 
     def update_costmap(self) -> None:
-        observations = [self._laser, *self._sonars]
-        self.grid = self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2], observations)
-        if self.global_costmap is not None:
-            self.global_grid = self._timed("global_costmap_update", self.global_costmap.update,
-                                           self.sim.odom_pose[:2], observations)
+        self.grid = self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2],
+                                [self._laser, *self._sonars])
         self.costmap_updates += 1
+
+    def update_global_costmap(self) -> None:
+        self.global_grid = self._timed("global_costmap_update", self.global_costmap.update,
+                                       self.sim.odom_pose[:2], [self._laser, *self._sonars])
 
     def clear_costmaps(self, distance: float) -> None:
         """The navigator's reset recoveries: forget the obstacles farther than ``distance``."""
@@ -150,6 +155,8 @@ class NavStack:
         self._sense(tick.scan, tick.sonar)
         if self._ticks % self._costmap_every == 0:
             self.update_costmap()
+        if self.global_costmap is not None and self._ticks % self._global_every == 0:
+            self.update_global_costmap()
         if self._ticks % self._plan_every == 0:
             self.replan()
         if self._ticks % self._control_every == 0:

@@ -29,12 +29,13 @@ def transform_xyyaw(transform: Transform) -> tuple[float, float, float]:
 
 
 def costgrid_to_msg(grid: CostGrid, msg: OccupancyGrid) -> OccupancyGrid:
-    """Fill ``msg`` (header set by the caller) with the grid's geometry and published values."""
+    """Fill ``msg`` (header set by the caller) with the grid's geometry and published values (an
+    int8 array: a ``numpy_msg(OccupancyGrid)`` publisher writes it as bytes at once)."""
     msg.info.resolution = grid.resolution
     msg.info.height, msg.info.width = grid.shape
     msg.info.origin.position.x, msg.info.origin.position.y = grid.origin
     msg.info.origin.orientation.w = 1.0
-    msg.data = grid.occupancy().ravel().tolist()
+    msg.data = grid.occupancy().ravel()
     return msg
 
 

@@ -1,18 +1,26 @@
 """move_base-compatible navigation node: actionlib ``move_base`` (move_base_msgs/MoveBaseAction)
-and /move_base_simple/goal, planning on /move_base/local_costmap/costmap, commanding
-/mobile_base_controller/cmd_vel, publishing /move_base/plan.
+and /move_base_simple/goal, planning on /move_base/global_costmap/costmap (the local window
+/move_base/local_costmap/costmap until a global costmap arrives, and always with
+``global_planning: false``), controlling on the local costmap, commanding
+/mobile_base_controller/cmd_vel, publishing /move_base/plan; the service /move_base/make_plan
+(nav_msgs/GetPlan) plans without moving the robot.
 
-Parameters (private): ~profile ("default" | "subgoal": the base settings, sinav_core.planner.NAV_PROFILES;
-"subgoal" executes the DDPG agent's subgoals as fast mode does), then over them ~controller_frequency,
-~planner_frequency, ~xy_goal_tolerance, ~yaw_goal_tolerance, ~max_vel_x, ~max_vel_theta,
-~planner_patience, ~progress_timeout, ~goal_timeout, ~goal_blocked_patience, ~odom_frame ("odom");
-~costmap_timeout and ~odom_timeout (1.0 s of ROS time each).
+Parameters (private, the typed NavParams, sinav_core.planner): ~profile ("default" | "subgoal": the
+base settings, NAV_PROFILES; "subgoal" executes the DDPG agent's subgoals as fast mode does), then
+any NavParams field over them, move_base's own names where it has them (~controller_frequency,
+~planner_frequency, ~planner_patience, ~recovery_behavior_enabled, ~clearing_rotation_allowed,
+~conservative_reset_dist, ...), the local planner's (~max_vel_x, ~xy_goal_tolerance, ...) and the
+global planner's (~cost_factor, ...) in the same namespace; ~odom_frame ("odom"); ~costmap_timeout
+and ~odom_timeout (1.0 s of ROS time each).
 
-The costmap's size and resolution come from its messages (a square window of any size).
+The costmaps' size and resolution come from their messages (square windows of any size).
 Goals may be given in any frame tf can relate to odom (usually ``map``). A new goal replaces the
-current one without stopping the robot (the old goal ends PREEMPTED); a cancel stops it. Results
-carry the reason in their text: SUCCEEDED "goal reached"; ABORTED "no path ...", "goal in an
-obstacle ...", "no progress ...", "timeout ...".
+current one without stopping the robot (the old goal ends PREEMPTED); a cancel stops it. A
+failure runs move_base's recovery behaviours (sinav_core.planner.recovery; the clearing ones through
+the costmap node's /move_base/clear_costmaps_beyond) before the goal is aborted. Results carry the
+reason in their text: SUCCEEDED "goal reached"; ABORTED "no path ...", "goal in an obstacle ...",
+"no progress ...", "timeout ...", with the recovery behaviours tried or that the goal lies outside
+the global costmap.
 
 Reliability (docs/design.md): costmaps and odometry are checked (sinav_sim.validation) and invalid
 ones dropped, counted and reported on /diagnostics. Goals are checked as move_base does: a named
@@ -25,7 +33,7 @@ from before the jump. New goals work again once fresh inputs arrive.
 
 from __future__ import annotations
 
-import dataclasses
+import math
 import threading
 
 import actionlib
@@ -34,10 +42,15 @@ import tf2_ros
 from geometry_msgs.msg import PoseStamped, Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseGoal, MoveBaseResult
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
+from nav_msgs.srv import GetPlan, GetPlanResponse
+from rospy.numpy_msg import numpy_msg
+from sinav_msgs.srv import ClearCostmaps
 
 from sinav_core.costgrid import CostGrid
 from sinav_core.planner import NAV_PROFILES, NavParams, NavStatus, Navigator
+from sinav_core.planner.global_planner import BLOCKED, CostmapPlanner
 from sinav_core.ros.conversions import costgrid_from_msg, pose_xyyaw, quaternion_of, transform_xyyaw
+from sinav_core.ros.params import private_params
 from sinav_sim.ros.guard import Guard
 from sinav_sim.se2 import compose, quaternion_to_yaw
 from sinav_sim.validation import InvalidMessage, check_grid, check_odometry, goal_pose
@@ -51,10 +64,7 @@ def _params_from_ros() -> NavParams:
     profile = rospy.get_param("~profile", "default")
     if profile not in NAV_PROFILES:
         raise ValueError(f"~profile {profile!r}: valid: {', '.join(NAV_PROFILES)}")
-    defaults = NAV_PROFILES[profile]
-    values = {f.name: type(getattr(defaults, f.name))(rospy.get_param(f"~{f.name}", getattr(defaults, f.name)))
-              for f in dataclasses.fields(NavParams)}
-    return NavParams(**values)
+    return private_params(NavParams, NAV_PROFILES[profile])
 
 
 class MoveBaseNode:
@@ -63,8 +73,11 @@ class MoveBaseNode:
         self.frame = rospy.get_param("~odom_frame", "odom")
         self.costmap_timeout = float(rospy.get_param("~costmap_timeout", 1.0))
         self.odom_timeout = float(rospy.get_param("~odom_timeout", 1.0))
-        self.grid: CostGrid | None = None               # the latest costmap
-        self.navigator = Navigator(self.params)
+        self.grid: CostGrid | None = None               # the latest local costmap
+        self.global_grid: CostGrid | None = None        # the latest global costmap
+        self.navigator = Navigator(self.params, self._clear_costmaps)
+        self.plan_service_planner = CostmapPlanner(self.params)   # make_plan's, apart from the navigator's
+        self._recoveries_logged = 0
         self.lock = threading.Lock()
         self.odom: tuple[float, float, float] | None = None
         self.velocity = (0.0, 0.0)
@@ -78,6 +91,10 @@ class MoveBaseNode:
         self.plan_pub = rospy.Publisher("/move_base/plan", Path, queue_size=1)
         self.guard = Guard(rospy.get_name())
         self.guard.subscribe("/move_base/local_costmap/costmap", OccupancyGrid, self._on_costmap, check_grid)
+        if self.params.global_planning:
+            self.guard.subscribe("/move_base/global_costmap/costmap", numpy_msg(OccupancyGrid), self._on_global_costmap,
+                                 check_grid)
+        self.clear_beyond = rospy.ServiceProxy("/move_base/clear_costmaps_beyond", ClearCostmaps)
         self.guard.subscribe("/mobile_base_controller/odom", Odometry, self._on_odom, check_odometry)
         self.guard.subscribe("/move_base_simple/goal", PoseStamped, self._on_simple_goal)
         self.guard.on_time_jump(self._on_time_jump)
@@ -87,6 +104,8 @@ class MoveBaseNode:
         self.server.start()
         self._survive_time_jumps(self.server.action_server)
         self.simple_client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+        rospy.Service("/move_base/make_plan", GetPlan,
+                      lambda request: self.guard.call("make_plan", self._make_plan, request) or GetPlanResponse())
 
     @staticmethod
     def _survive_time_jumps(action_server: actionlib.ActionServer) -> None:
@@ -103,11 +122,29 @@ class MoveBaseNode:
         ~resolution); one the planner cannot use (not square, an odd size) is dropped."""
         grid = costgrid_from_msg(msg)
         with self.lock:
-            self.navigator.prepare(grid)
+            self.navigator.planner.prepare(grid)
             if self.grid is None or (self.grid.shape, self.grid.resolution) != (grid.shape, grid.resolution):
                 rospy.loginfo("move_base: costmap geometry %dx%d at %.3f m", grid.shape[1], grid.shape[0],
                               grid.resolution)
             self.grid, self.costmap_time = grid, rospy.Time.now()
+
+    def _on_global_costmap(self, msg: OccupancyGrid) -> None:
+        grid = costgrid_from_msg(msg)
+        with self.lock:
+            self.navigator.planner.prepare(grid)
+            self.global_grid = grid
+
+    @property
+    def planning_grid(self) -> CostGrid | None:
+        """What the planner plans on: the global costmap once there is one, else the local window."""
+        return self.global_grid if self.global_grid is not None else self.grid
+
+    def _clear_costmaps(self, distance: float) -> None:
+        """A reset recovery: the costmap node clears beyond ``distance``."""
+        try:
+            self.clear_beyond(keep_distance=distance)
+        except (rospy.ServiceException, rospy.ROSException) as exc:
+            rospy.logwarn("move_base: cannot clear the costmaps beyond %.2f m: %s", distance, exc)
 
     def _on_odom(self, msg: Odometry) -> None:
         with self.lock:
@@ -119,7 +156,7 @@ class MoveBaseNode:
         """Like move_base on a backward jump: the goal is given up, the inputs from before are
         forgotten (their stamps lie in the future now), the robot stops."""
         with self.lock:
-            self.odom, self.costmap_time, self.odom_time = None, None, None
+            self.odom, self.costmap_time, self.odom_time, self.global_grid = None, None, None, None
         self.tf_buffer.clear()
         self._abort(f"ROS time moved backwards from {before.to_sec():.3f} to {after.to_sec():.3f} s; "
                     f"goal given up, inputs reset")
@@ -151,15 +188,59 @@ class MoveBaseNode:
         # Like move_base: a simple goal becomes an action goal of our own server.
         self.simple_client.send_goal(MoveBaseGoal(target_pose=msg))
 
+    def _frame_pose(self, target: str, source: str) -> tuple[float, float, float]:
+        """The pose of frame ``source`` in frame ``target`` (the latest), one of them odom; a
+        ValueError naming the other (the goal's) when tf cannot relate them."""
+        try:
+            t = self.tf_buffer.lookup_transform(target, source, rospy.Time(0), rospy.Duration(1.0))
+        except tf2_ros.TransformException as exc:
+            goal_frame = source if target == self.frame else target
+            raise ValueError(f"goal frame '{goal_frame}' not connected to '{self.frame}': {exc}") from exc
+        return transform_xyyaw(t.transform)
+
     def _goal_in_odom(self, target: PoseStamped) -> tuple[float, float, float]:
         """The checked goal in the odom frame. Raises ValueError with the reason to abort."""
         x, y, q = goal_pose(target)
-        frame = target.header.frame_id
-        try:
-            t = self.tf_buffer.lookup_transform(self.frame, frame, rospy.Time(0), rospy.Duration(1.0))
-        except tf2_ros.TransformException as exc:
-            raise ValueError(f"goal frame '{frame}' not connected to '{self.frame}': {exc}") from exc
-        return compose(transform_xyyaw(t.transform), (x, y, quaternion_to_yaw(*q)))
+        return compose(self._frame_pose(self.frame, target.header.frame_id), (x, y, quaternion_to_yaw(*q)))
+
+    def _make_plan(self, request) -> GetPlanResponse:
+        """nav_msgs/GetPlan as move_base answers it: a plan from ``start`` (the robot when its frame
+        is empty) to ``goal`` on the planner's costmap, in the goal's frame; a goal in an obstacle
+        moves to the nearest free cell within ``tolerance``; an empty plan when there is none."""
+        with self.lock:
+            grid, robot = self.planning_grid, self.odom
+        if grid is None or (robot is None and not request.start.header.frame_id):
+            raise ValueError("make_plan: no costmap or odometry yet")
+        goal = self._goal_in_odom(request.goal)
+        start = self._goal_in_odom(request.start) if request.start.header.frame_id else robot
+        planner = self.plan_service_planner
+        attempt = planner.plan(grid, start[:2], goal[:2])
+        if attempt.failure == BLOCKED and request.tolerance > 0:
+            col, row = planner.nearest_passable(grid, tuple(int(v) for v in grid.world_to_cell(goal[0], goal[1])))
+            x, y = (float(v) for v in grid.cell_to_world(col, row))
+            if math.hypot(x - goal[0], y - goal[1]) <= request.tolerance:
+                goal = (x, y, goal[2])
+                attempt = planner.plan(grid, start[:2], goal[:2])
+        response = GetPlanResponse()
+        frame = request.goal.header.frame_id
+        response.plan.header.stamp, response.plan.header.frame_id = rospy.Time.now(), frame
+        if attempt.plan is None:
+            rospy.logwarn("move_base: make_plan found no plan (%s)", attempt.failure)
+            return response
+        points = attempt.plan.waypoints()
+        if not attempt.beyond:
+            points[-1] = goal[:2]
+        to_frame = self._frame_pose(frame, self.frame)
+        for i, (x, y) in enumerate(points):
+            ahead = points[min(i + 1, len(points) - 1)] - points[max(i - 1, 0)] if len(points) > 1 else (0.0, 0.0)
+            yaw = goal[2] if i == len(points) - 1 else math.atan2(ahead[1], ahead[0])
+            pose = PoseStamped()
+            pose.header = response.plan.header
+            px, py, pyaw = compose(to_frame, (float(x), float(y), yaw))
+            pose.pose.position.x, pose.pose.position.y = px, py
+            pose.pose.orientation = quaternion_of(pyaw)
+            response.plan.poses.append(pose)
+        return response
 
     def _on_goal(self) -> None:
         goal = self.server.accept_new_goal()
@@ -169,6 +250,7 @@ class MoveBaseNode:
             target = self._goal_in_odom(goal.target_pose)
             with self.lock:
                 self.navigator.set_goal(*target, now=rospy.Time.now().to_sec())
+                self._recoveries_logged = 0
         except ValueError as exc:
             text = f"invalid goal: {exc}" if isinstance(exc, InvalidMessage) else str(exc)
             self.guard.drop("move_base/goal", exc)
@@ -235,10 +317,13 @@ class MoveBaseNode:
         with self.lock:
             robot, velocity = self.odom, self.velocity
             if self._cycles % self._plan_every == 0 or self.navigator.plan is None:
-                self.navigator.replan(now.to_sec(), robot, self.grid)
+                self.navigator.replan(now.to_sec(), robot, self.planning_grid)
                 self._publish_plan(now)
             command = self.navigator.control(now.to_sec(), robot, velocity, self.grid)
             status, reason = self.navigator.status, self.navigator.reason
+            for _, name, failure in self.navigator.recovery_log[self._recoveries_logged:]:
+                rospy.logwarn("move_base: %s: recovery behaviour %s", failure, name)
+            self._recoveries_logged = len(self.navigator.recovery_log)
         self.cmd_pub.publish(Twist(linear=type(Twist().linear)(x=command[0]),
                                    angular=type(Twist().angular)(z=command[1])))
         if status is NavStatus.SUCCEEDED:
