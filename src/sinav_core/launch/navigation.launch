@@ -12,7 +12,7 @@
   <arg name="agent" default="" doc="a policy / checkpoint file or agent config: the pre-processing publishes its state (sets the next two)"/>
   <arg name="state_size" default="14" doc="RL state on /sinav/clusters: 14 or 8 (clusters), 2 + sectors"/>
   <arg name="sectors" default="0" doc="0: the thesis' cluster state; 16 for sinav_agent4's sector state"/>
-  <arg name="nav_profile" default="default" doc="move_base's settings: default, or subgoal (the DDPG agent's short subgoals)"/>
+  <arg name="nav_profile" default="default" doc="move_base's settings: default, local (short-lived goals inside the local window: the SI subgoals) or subgoal (the DDPG agent's short subgoals)"/>
   <arg name="tracking" default="true" doc="run the obstacle tracker (/sinav/tracks, /sinav/tracks/markers)"/>
   <arg name="global_costmap" default="true" doc="run the global costmap (move_base plans on the local window without it)"/>
   <arg name="params" default="" doc="a YAML file of parameters loaded into /move_base (local_costmap:, global_costmap:, planner names)"/>

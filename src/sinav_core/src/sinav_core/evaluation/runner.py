@@ -82,6 +82,7 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
     from sinav_core.ddpg.env import SubgoalEnv
     from sinav_core.ddpg.policy import load_agent
     from sinav_core.ddpg.rollout import RandomPolicy
+    from sinav_core.planner import LOCAL_NAV
     from sinav_core.stack import NavStack
     from sinav_sim.simulator import Simulator
 
@@ -90,7 +91,7 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
         sim = Simulator(spec.world, seed=seed)
         start = sim.reset(seed=seed)
         goal, feasible = _goal(sim.world, start, seed)
-        stack = NavStack(sim)
+        stack = NavStack(sim, nav_params=LOCAL_NAV)
         outcome = stack.navigate((*goal, 0.0), timeout=PLANNER_TIMEOUT)
         trajectory = outcome.trajectory
         collided = bool(outcome.collisions)

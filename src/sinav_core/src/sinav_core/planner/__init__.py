@@ -3,6 +3,6 @@ base_local_planner-style critics, and the move_base-like navigator that runs the
 
 from sinav_core.planner.global_planner import GridGraph, Plan
 from sinav_core.planner.navigator import NavStatus, Navigator
-from sinav_core.planner.params import NAV_PROFILES, SUBGOAL_NAV, NavParams
+from sinav_core.planner.params import LOCAL_NAV, NAV_PROFILES, SUBGOAL_NAV, NavParams
 
-__all__ = ["NAV_PROFILES", "SUBGOAL_NAV", "GridGraph", "NavParams", "NavStatus", "Navigator", "Plan"]
+__all__ = ["LOCAL_NAV", "NAV_PROFILES", "SUBGOAL_NAV", "GridGraph", "NavParams", "NavStatus", "Navigator", "Plan"]

@@ -217,11 +217,12 @@ class DwaController:
         costs[costs == UNKNOWN] = 0
         safe_steps, valid = admissible(costs, arcs.v, INSCRIBED if escaping else INSCRIBED - 1, p)
         end_x, end_y, end_yaw = arc_ends(arcs, safe_steps)
-        # Near the goal the look-ahead point would overshoot it: shorten it to each arc end's distance
-        # (the robot's distance would put it behind the goal for arcs that get closer, and a goal in
-        # an obstacle's inflation, where the potential rises steeply behind it, would then look
+        # Near the goal the look-ahead point would overshoot it: shorten it, to each arc end's
+        # distance (the robot's distance puts it behind the goal for arcs that get closer, and a
+        # goal in an obstacle's inflation, where the potential rises steeply behind it, then looks
         # better stood short of).
-        lookahead = np.minimum(p.lookahead, np.hypot(end_x - goal[0], end_y - goal[1]))
+        to_goal = np.hypot(end_x - goal[0], end_y - goal[1]) if p.lookahead_to_goal else distance
+        lookahead = np.minimum(p.lookahead, to_goal)
         score = (potential_cost(plan, end_x, end_y) + goal_distance_cost(end_x, end_y, goal)
                  + lookahead_cost(plan, end_x, end_y, end_yaw, lookahead)
                  + obstacle_cost(costs, safe_steps, valid, p.occdist_scale))

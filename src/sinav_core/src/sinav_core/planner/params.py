@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["NAV_PROFILES", "NavParams", "SUBGOAL_NAV"]
+__all__ = ["LOCAL_NAV", "NAV_PROFILES", "NavParams", "SUBGOAL_NAV"]
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,7 @@ class NavParams:
     vx_samples: int = 7
     vth_samples: int = 15
     lookahead: float = 0.3               # [m]
+    lookahead_to_goal: bool = True       # each rollout's look-ahead point stops at the goal (false: the robot's distance bounds it)
     rotate_to_plan_angle: float = 1.2    # [rad] turn in place first when the plan is further off the heading
     direct_range: float = 0.0            # [m] go-to-point control for goals this close with a free line (0: off)
     direct_turn_angle: float = 0.35      # [rad] go-to-point: turn in place first beyond this heading error
@@ -58,7 +59,15 @@ class NavParams:
 SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, progress_timeout=3.0, direct_range=0.45,
                         max_vel_theta=2.0, approach_gain=2.5, direct_min_vel=0.1,
                         goal_blocked_patience=0.5, planner_patience=1.0, global_planning=False,
-                        recovery_behavior_enabled=False)
+                        recovery_behavior_enabled=False, lookahead_to_goal=False)
+
+#: Navigator settings for goals inside the local window that a new one soon replaces (the
+#: shared-intelligence subgoals, 5 per second) and for the evaluation's planner baseline: planned
+#: on the local window alone, without recovery behaviours (which would turn the robot in place while
+#: the user steers), the look-ahead bounded by the robot's distance to the goal. These and
+#: SUBGOAL_NAV's are the settings the published experiment, evaluation and training results were
+#: made with (docs/shared_intelligence.md, docs/evaluation.md, docs/training.md).
+LOCAL_NAV = NavParams(global_planning=False, recovery_behavior_enabled=False, lookahead_to_goal=False)
 
 #: The named settings ``move_base``'s ``~profile`` selects (its other ~parameters override them).
-NAV_PROFILES = {"default": NavParams(), "subgoal": SUBGOAL_NAV}
+NAV_PROFILES = {"default": NavParams(), "local": LOCAL_NAV, "subgoal": SUBGOAL_NAV}

@@ -5,8 +5,10 @@ and /move_base_simple/goal, planning on /move_base/global_costmap/costmap (the l
 /mobile_base_controller/cmd_vel, publishing /move_base/plan; the service /move_base/make_plan
 (nav_msgs/GetPlan) plans without moving the robot.
 
-Parameters (private, the typed NavParams, sinav_core.planner): ~profile ("default" | "subgoal": the
-base settings, NAV_PROFILES; "subgoal" executes the DDPG agent's subgoals as fast mode does), then
+Parameters (private, the typed NavParams, sinav_core.planner): ~profile ("default" | "local" |
+"subgoal": the base settings, NAV_PROFILES; "local" plans the shared intelligence's subgoals on the
+local window without recovery behaviours, "subgoal" executes the DDPG agent's subgoals, each as fast
+mode does), then
 any NavParams field over them, move_base's own names where it has them (~controller_frequency,
 ~planner_frequency, ~planner_patience, ~recovery_behavior_enabled, ~clearing_rotation_allowed,
 ~conservative_reset_dist, ...), the local planner's (~max_vel_x, ~xy_goal_tolerance, ...) and the

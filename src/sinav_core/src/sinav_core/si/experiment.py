@@ -24,7 +24,7 @@ from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import CostmapParams
 from sinav_core.params import param
 from sinav_core.paths import WORKSPACE_ROOT
-from sinav_core.planner import NavStatus
+from sinav_core.planner import LOCAL_NAV, NavStatus
 from sinav_core.si.params import SIParams, UserParams
 from sinav_core.si.system import Command, RLProposal, SharedIntelligence, SIDecision, SubgoalHandover
 from sinav_core.si.user import SimulatedUser
@@ -146,7 +146,7 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
         raise ValueError(f"world '{sim.world.name}' has no targets (the experiment needs a 'targets' list)")
     sim.reset(seed=seed)
     costmap_params = CostmapParams(inscribed_radius=params.inscribed_radius)
-    stack = NavStack(sim, costmap_params)
+    stack = NavStack(sim, costmap_params, LOCAL_NAV)
     navigator = stack.navigator
     si = SharedIntelligence(si_params, rl)
     handover = SubgoalHandover(si_params.subgoal_min_change)
