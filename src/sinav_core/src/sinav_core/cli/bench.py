@@ -36,6 +36,12 @@ def _nav(args: argparse.Namespace) -> int:
                             progress=not args.json, far_trials=args.far_trials or 0), args.json)
 
 
+def _nav_ros(args: argparse.Namespace) -> int:
+    from sinav_core.benchmarks.nav_ros import bench_nav_ros
+
+    return _print(bench_nav_ros(args.world, args.trips, args.rate, args.seed), args.json)
+
+
 def _clusters(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -112,6 +118,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     nav.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per trial")
     nav.add_argument("--far-trials", type=count, default=None,
                      help="far trips per world (5-8 m behind an obstacle, 90 s each); none by default")
+    nav_ros = _bench(
+        bench_sub, "nav-ros", _nav_ros,
+        help="far trips through the ROS graph with an ordinary actionlib client",
+        description="sim_navigation.launch on a private roscore and a MoveBaseAction client: the far trips of "
+                    "bench nav (start teleported anywhere in the free space, goal 5-8 m away behind an obstacle, "
+                    "map frame); success rate, trips with a contact, mean time, the failures' result texts.")
+    nav_ros.add_argument("--world", default="static_1", help="world name or path")
+    nav_ros.add_argument("--trips", type=count, default=20)
+    nav_ros.add_argument("--rate", type=positive_float, default=3.0, help="simulator real-time factor")
+    nav_ros.add_argument("--seed", type=int, default=0)
     clusters = _bench(
         bench_sub, "clusters", _clusters,
         help="the thesis' clustering pilot: DBSCAN / Mean Shift / BIRCH x thresholds x boundary",
