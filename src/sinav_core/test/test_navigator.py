@@ -26,6 +26,8 @@ def window(lethal: tuple[slice, slice] | None = None, free: tuple[slice, slice] 
 
 
 GRID = window()
+#: The failures themselves, without the recovery behaviours (tested in test_recovery.py).
+NO_RECOVERY = NavParams(recovery_behavior_enabled=False)
 
 
 def test_a_goal_is_planned_and_driven_towards():
@@ -59,7 +61,7 @@ def test_at_the_goal_position_it_turns_to_the_goal_yaw():
 
 def test_goal_in_an_obstacle_aborts_after_the_patience():
     grid = window(lethal=(slice(18, 22), slice(28, 32)))          # around (1.5, 1.0)
-    nav = Navigator()
+    nav = Navigator(NO_RECOVERY)
     nav.set_goal(*GOAL, now=0.0)
     nav.replan(2.9, ROBOT, grid)
     assert nav.status is NavStatus.ACTIVE and nav.plan is None
@@ -70,7 +72,7 @@ def test_goal_in_an_obstacle_aborts_after_the_patience():
 
 def test_an_enclosed_goal_aborts_for_want_of_a_path():
     grid = window(lethal=(slice(16, 24), slice(26, 34)), free=(slice(18, 22), slice(28, 32)))  # a ring round (1.5, 1.0)
-    nav = Navigator()
+    nav = Navigator(NO_RECOVERY)
     nav.set_goal(*GOAL, now=0.0)
     nav.replan(1.0, ROBOT, grid)
     assert nav.status is NavStatus.ACTIVE and nav.plan is None
@@ -79,7 +81,7 @@ def test_an_enclosed_goal_aborts_for_want_of_a_path():
 
 
 def test_standing_still_aborts_for_want_of_progress():
-    nav = Navigator()
+    nav = Navigator(NO_RECOVERY)
     nav.set_goal(*GOAL, now=0.0)
     nav.replan(0.0, ROBOT, GRID)
     nav.control(0.0, ROBOT, (0.0, 0.0), GRID)
@@ -131,12 +133,12 @@ def test_the_geometry_comes_from_each_grid():
     nav = Navigator()
     nav.set_goal(*GOAL, now=0.0)
     nav.replan(0.0, ROBOT, GRID)
-    assert (nav.graph.size, nav.graph.resolution) == (20, 0.1)
+    assert (nav.planner.graph.size, nav.planner.graph.resolution) == (20, 0.1)
     wide = CostGrid(np.zeros((60, 60), dtype=np.uint8), 0.1, (-2.0, -2.0))     # 6 m at 0.1 m, elsewhere
     nav.replan(0.1, ROBOT, wide)
-    assert (nav.graph.size, nav.graph.resolution) == (30, 0.2)
+    assert (nav.planner.graph.size, nav.planner.graph.resolution) == (30, 0.2)
     np.testing.assert_allclose(nav.plan.origin, (-2.0, -2.0))
     np.testing.assert_allclose(nav.path_xy[-1], GOAL[:2])
     for bad in (np.zeros((40, 20)), np.zeros((41, 41))):
         with pytest.raises(ValueError, match="square window whose size planner_downsample 2 divides"):
-            nav.prepare(CostGrid(bad.astype(np.uint8), 0.05, (0.0, 0.0)))
+            nav.planner.prepare(CostGrid(bad.astype(np.uint8), 0.05, (0.0, 0.0)))

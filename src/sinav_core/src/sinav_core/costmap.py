@@ -22,7 +22,7 @@ disappear even when nothing is behind them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import ndimage
@@ -31,7 +31,8 @@ from sinav_core.costgrid import FREE, INSCRIBED, LETHAL, UNKNOWN, CostGrid
 from sinav_sim.robot import RobotParams
 from sinav_sim.se2 import wrap_angle
 
-__all__ = ["CostmapParams", "Observation", "Costmap", "SONAR_MARK_RANGE", "sonar_reading"]
+__all__ = ["CostmapParams", "Observation", "Costmap", "GLOBAL_WIDTH", "SONAR_MARK_RANGE", "footprint_polygon",
+           "global_costmap_params", "sonar_reading"]
 
 CLEARING_NEIGHBOURS = 2   # beams on each side whose reach also bounds a cell's clearing
 #: costmap_2d's footprint_padding [m]: the inscribed radius is the robot's radius plus this.
@@ -52,6 +53,20 @@ class CostmapParams:
     @property
     def cells(self) -> int:
         return int(round(self.width_m / self.resolution))
+
+
+#: The global costmap's window [m]: rolling like the local one and fed by the same sensors
+#: (docs/design.md "Global costmap").
+GLOBAL_WIDTH = 10.0
+
+
+def global_costmap_params(local: CostmapParams) -> CostmapParams:
+    """The global costmap's parameters: the local costmap's in a GLOBAL_WIDTH window that marks
+    obstacles up to 4.5 m and clears up to 5 m away (what the laser sees inside the window, so
+    that the walls of a room are known before the robot reaches them), updated at half the local
+    rate (6x the cells; the controller checks its arcs against the local costmap anyway)."""
+    return replace(local, width_m=GLOBAL_WIDTH, obstacle_range=GLOBAL_WIDTH / 2 - 0.5, raytrace_range=GLOBAL_WIDTH / 2,
+                   update_rate=local.update_rate / 2)
 
 
 @dataclass(frozen=True)
@@ -78,6 +93,13 @@ class Observation:
                              f"(last beam at {last_angle} rad)")
         if math.isnan(self.range_min) or math.isnan(self.range_max):
             raise ValueError(f"observation range limits must not be NaN: {self.range_min}, {self.range_max}")
+
+
+def footprint_polygon(x: float, y: float, radius: float, points: int = 16) -> np.ndarray:
+    """The round footprint of ``radius`` at (x, y) as a polygon (points x 2), as costmap_2d makes
+    one from ``robot_radius`` (16 points)."""
+    angles = 2 * np.pi * np.arange(points) / points
+    return np.stack([x + radius * np.cos(angles), y + radius * np.sin(angles)], axis=1)
 
 
 #: Sonar echoes farther than this do not mark: across a 0.5 rad cone the echo's direction is uncertain
@@ -124,6 +146,16 @@ class Costmap:
         """Forget every obstacle: the grid becomes unknown (the window stays where it is)."""
         self.obstacles = np.full_like(self.obstacles, UNKNOWN)
         self.grid = CostGrid.unknown(self.size, self.resolution, self.origin)
+
+    def clear_outside(self, x: float, y: float, distance: float) -> CostGrid:
+        """Forget the obstacles outside the square of half-width ``distance`` round (x, y)
+        (clear_costmap_recovery's rule: those cells become unknown); returns the grid inflated again."""
+        col, row = self.grid.world_to_cell(x, y)
+        reach = int(math.floor(distance / self.resolution))
+        keep = np.zeros_like(self.obstacles, dtype=bool)
+        keep[max(row - reach, 0):max(row + reach + 1, 0), max(col - reach, 0):max(col + reach + 1, 0)] = True
+        self.obstacles = np.where(keep, self.obstacles, UNKNOWN).astype(np.uint8)
+        return self._inflate()
 
     def restore(self, grid: CostGrid) -> CostGrid:
         """Continue from a published costmap (e.g. the first of a recording that began mid-run):

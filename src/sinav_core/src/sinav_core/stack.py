@@ -1,8 +1,11 @@
-"""Fast mode: simulator + costmap + navigator composed in one process, stepping simulated time as
+"""Fast mode: simulator + costmaps + navigator composed in one process, stepping simulated time as
 fast as the CPU allows. The same classes the ROS nodes wrap, at the same rates: physics 50 Hz,
-laser/sonar 10 Hz, costmap 5 Hz, planner 5 Hz, controller 10 Hz. The costmap's grid is handed
-over in-process (``NavStack.grid``, the snapshot of its last update), as move_base holds its
-costmap, instead of through an OccupancyGrid message.
+laser/sonar 10 Hz, local costmap 5 Hz, global costmap 2.5 Hz, planner 5 Hz, controller 10 Hz. The costmaps'
+grids are handed over in-process (``NavStack.grid`` and ``NavStack.global_grid``, the snapshots of
+their last updates), as move_base holds its costmaps, instead of through OccupancyGrid messages.
+The global costmap (``global_costmap_params``) exists when the navigation parameters plan on it
+(``NavParams.global_planning``; the DDPG agent's subgoals do not): the navigator plans on it and
+controls on the local one.
 
 Everything the navigation sees comes from the sensors and odometry (never the simulator's ground
 truth); ground truth is used only to score the outcome.
@@ -18,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sinav_core.costgrid import CostGrid
-from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
+from sinav_core.costmap import Costmap, CostmapParams, Observation, global_costmap_params, sonar_reading
 from sinav_core.planner import NavParams, NavStatus, Navigator
 from sinav_sim.robot import Pose2D
 from sinav_sim.se2 import path_length, relative
@@ -71,9 +74,16 @@ class NavStack:
         self.costmap = Costmap(costmap_params)
         #: The costmap's latest grid: what the navigator, the pre-processing and the recorder read.
         self.grid: CostGrid = self.costmap.grid
-        self.navigator = Navigator(nav_params)
+        nav_params = nav_params or NavParams()
+        self.global_costmap = Costmap(global_costmap_params(self.costmap.params)) \
+            if nav_params.global_planning else None
+        #: The global costmap's latest grid (None without one): what the navigator plans on.
+        self.global_grid: CostGrid | None = None if self.global_costmap is None else self.global_costmap.grid
+        self.navigator = Navigator(nav_params, self.clear_costmaps)
         dt = sim.config.dt
         self._costmap_every = max(1, round(1.0 / (self.costmap.params.update_rate * dt)))
+        if self.global_costmap is not None:
+            self._global_every = max(1, round(1.0 / (self.global_costmap.params.update_rate * dt)))
         self._plan_every = max(1, round(1.0 / (self.navigator.params.planner_frequency * dt)))
         self._control_every = max(1, round(1.0 / (self.navigator.params.controller_frequency * dt)))
         #: How many times the costmap took in the sensors; a listener (the bag recorder) compares it
@@ -84,6 +94,8 @@ class NavStack:
     def reset_perception(self) -> None:
         """Forget the costmap and sensor buffers (after the simulator was reset or teleported)."""
         self.costmap.reset()
+        if self.global_costmap is not None:
+            self.global_costmap.reset()
         self.navigator.cancel()
         self._ticks = 0
         # Look once before moving, as a robot that was just placed would (kept for the bag recorder:
@@ -91,6 +103,8 @@ class NavStack:
         self.first_look = (self.sim.laser_scan(), self.sim.sonar_scan())
         self._sense(*self.first_look)
         self.update_costmap()
+        if self.global_costmap is not None:
+            self.update_global_costmap()
 
     def goal_in_odom(self, goal_map: tuple[float, float, float]) -> tuple[float, float, float]:
         return relative(self.sim.odom_origin, goal_map)
@@ -117,8 +131,20 @@ class NavStack:
                                 [self._laser, *self._sonars])
         self.costmap_updates += 1
 
+    def update_global_costmap(self) -> None:
+        self.global_grid = self._timed("global_costmap_update", self.global_costmap.update,
+                                       self.sim.odom_pose[:2], [self._laser, *self._sonars])
+
+    def clear_costmaps(self, distance: float) -> None:
+        """The navigator's reset recoveries: forget the obstacles farther than ``distance``."""
+        x, y, _ = self.sim.odom_pose
+        self.grid = self.costmap.clear_outside(x, y, distance)
+        if self.global_costmap is not None:
+            self.global_grid = self.global_costmap.clear_outside(x, y, distance)
+
     def replan(self) -> None:
-        self._timed("plan", self.navigator.replan, self.sim.time, self.sim.odom_pose, self.grid)
+        grid = self.grid if self.global_grid is None else self.global_grid
+        self._timed("plan", self.navigator.replan, self.sim.time, self.sim.odom_pose, grid)
 
     def step(self):
         """One simulator tick with perception, planning and control at their rates."""
@@ -129,6 +155,8 @@ class NavStack:
         self._sense(tick.scan, tick.sonar)
         if self._ticks % self._costmap_every == 0:
             self.update_costmap()
+        if self.global_costmap is not None and self._ticks % self._global_every == 0:
+            self.update_global_costmap()
         if self._ticks % self._plan_every == 0:
             self.replan()
         if self._ticks % self._control_every == 0:
