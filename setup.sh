@@ -131,7 +131,7 @@ if [[ $check_imports == 1 ]]; then
   "$python" - <<'EOF' || die "import check failed (run ./sinav doctor for details)"
 import importlib
 for name in ("rospy", "rosbag", "actionlib", "ode", "torch", "numpy", "scipy", "sklearn", "filterpy",
-             "rosbags", "gymnasium", "sinav_msgs.msg", "sinav_msgs.srv", "sinav_core", "sinav_sim"):
+             "rosbags", "gymnasium", "ray", "sinav_msgs.msg", "sinav_msgs.srv", "sinav_core", "sinav_sim"):
     importlib.import_module(name)
 EOF
   step "ready: source $root/devel/setup.bash (puts the venv first on PATH) or use $root/sinav"

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 __all__ = ["main", "build_parser"]
 
 #: Modules under sinav_core.cli that provide subcommands, in --help order.
-SUBCOMMAND_MODULES = ("demo", "doctor", "sim", "bench", "train", "evaluate", "experiment", "bag")
+SUBCOMMAND_MODULES = ("demo", "doctor", "sim", "bench", "train", "sweep", "evaluate", "experiment", "bag")
 
 _DESCRIPTION = """\
 sinav: shared-intelligence navigation for a TIAGo-class robot, with a DDPG subgoal policy.

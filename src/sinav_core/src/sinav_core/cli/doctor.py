@@ -118,6 +118,25 @@ def check_roscore() -> Check:
             return Check("roscore", False, str(exc), "apt-get install ros-core (or ./setup.sh)")
 
 
+def check_ray() -> Check:
+    """Ray (sinav sweep, sinav eval --ray): an embedded local instance starts and stops."""
+    try:
+        import ray
+    except ImportError as exc:
+        return Check("ray", False, f"cannot import ray: {exc}", _SETUP_FIX)
+    from sinav_core.raytasks import connect
+
+    start = time.monotonic()
+    try:
+        with connect() as cluster:
+            elapsed = time.monotonic() - start
+    except Exception as exc:  # noqa: BLE001 - any start failure is what the doctor reports
+        return Check("ray", False, f"ray {ray.__version__}: a local instance did not start: {exc}",
+                     "see /tmp/ray/session_latest/logs; check free memory and /dev/shm")
+    return Check("ray", True, f"{ray.__version__}: a local instance ({cluster.cpus:g} CPUs) started in "
+                              f"{elapsed:.1f} s and stopped")
+
+
 CHECKS: tuple[Callable[[], Check], ...] = (
     check_interpreter,
     _import("rospy", "apt-get install python3-rospy (or ./setup.sh)"),
@@ -131,6 +150,7 @@ CHECKS: tuple[Callable[[], Check], ...] = (
     check_typestore,
     check_devel_space,
     check_roscore,
+    check_ray,
 )
 
 
@@ -156,7 +176,7 @@ def _handle(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
-        "doctor", help="check the runtime (interpreter, ROS, ODE, torch, rosbags, workspace, roscore)",
+        "doctor", help="check the runtime (interpreter, ROS, ODE, torch, rosbags, workspace, roscore, Ray)",
         description="Check every part of the runtime sinav needs; for each failure, say what is wrong "
                     "and how to fix it. Exits 1 if any check fails.")
     parser.add_argument("--json", action="store_true", help="print the checks as a JSON list")

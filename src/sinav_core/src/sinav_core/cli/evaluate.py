@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import sys
 from pathlib import Path
 
-from sinav_core.cli.types import count
+from sinav_core.cli.types import count, ray_address, usage_error
 
 __all__ = ["register"]
 
@@ -31,10 +30,9 @@ def _check_bags(args: argparse.Namespace, specs, results: Path) -> None:
 
 
 def _handle(args: argparse.Namespace) -> int:
-    from sinav_core.benchmarks.nav import DYNAMIC_WORLDS
-    from sinav_core.evaluation.report import write_report
+    from sinav_core.evaluation.report import resolve_worlds, write_report
     from sinav_core.evaluation.runner import AgentSpec, TrialSpec, run_trials
-    from sinav_sim.world import load_world
+    from sinav_core.raytasks import LOCAL, RayConnectError
 
     agents = [AgentSpec(name, name) for name in args.baselines.split(",") if name]
     for entry in args.checkpoint:
@@ -43,18 +41,25 @@ def _handle(args: argparse.Namespace) -> int:
             raise SystemExit(f"checkpoint {path} not found")
         # A run's checkpoint.pt is named after its run directory, a policy file after itself.
         default = Path(path).parent.name if Path(path).stem == "checkpoint" else Path(path).stem
-        agents.append(AgentSpec(name or default, "ddpg", str(path)))
-    worlds = [load_world(w).name if not Path(w).suffix else w for w in args.worlds.split(",")]
-    dynamic = tuple(w for w in worlds if w in DYNAMIC_WORLDS or load_world(w).is_dynamic)
+        # Absolute: Ray tasks and worker processes may run in another working directory.
+        agents.append(AgentSpec(name or default, "ddpg", str(Path(path).resolve())))
+    if (args.ray or args.address) and args.workers > 1:
+        return usage_error("sinav eval: --workers is for local worker processes; with --ray or --address the trials "
+                           "run as Ray tasks on every CPU of the Ray instance")
+    worlds, dynamic = resolve_worlds(args.worlds.split(","))
     out = Path(args.out)
-    specs = [TrialSpec(agent, world, trial, args.seed, args.max_actions, args.bag_dir or "", args.bag_bz2)
+    bag_dir = str(Path(args.bag_dir).resolve()) if args.bag_dir else ""
+    specs = [TrialSpec(agent, world, trial, args.seed, args.max_actions, bag_dir, args.bag_bz2)
              for agent in agents for world in worlds for trial in range(args.trials)]
     try:
         _check_bags(args, specs, out / "trials.jsonl")
     except ValueError as exc:
-        print(f"sinav eval: {exc}", file=sys.stderr)
-        return 2
-    by_agent = run_trials(specs, out / "trials.jsonl", workers=args.workers)
+        return usage_error(f"sinav eval: {exc}")
+    try:
+        by_agent = run_trials(specs, out / "trials.jsonl", workers=args.workers,
+                              ray_address=args.address or (LOCAL if args.ray else None))
+    except RayConnectError as exc:
+        return usage_error(f"sinav eval: {exc}")
     write_report(by_agent, worlds, dynamic, out, pictures=not args.no_pictures)
     print((out / "evaluation.md").read_text())
     return 0
@@ -68,7 +73,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "world's goal region and may lie on obstacles (as in the thesis); feasibility by ground "
                     "truth is reported. Writes evaluation.md/.csv/.json (one table per world, rows = agents, "
                     "and the weighted summary of Table 5.8), trajectory PNGs and trials.jsonl (an interrupted "
-                    "run resumes without redoing finished trials). Results do not depend on --workers.")
+                    "run resumes without redoing finished trials). Results do not depend on --workers, --ray or "
+                    "--address (for the same torch thread count, OMP_NUM_THREADS).")
     parser.add_argument("--checkpoint", action="append", default=[], help="a `sinav train` checkpoint.pt or an exported policy, optionally "
                         "NAME=PATH to name its rows (repeatable)")
     parser.add_argument("--baselines", default="planner,random",
@@ -80,6 +86,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-actions", type=count, default=70, help="subgoal actions per trial (RL and random)")
     parser.add_argument("--workers", type=count, default=1, help="processes running trials in parallel")
+    ray = parser.add_mutually_exclusive_group()
+    ray.add_argument("--ray", action="store_true",
+                     help="run the trials as Ray tasks on an embedded local Ray with this machine's cores")
+    ray.add_argument("--address", type=ray_address,
+                     help="run the trials as Ray tasks on the Ray cluster whose head is at HOST:PORT "
+                          "(`ray start --head`; docs/sweeps.md)")
     parser.add_argument("--out", default="runs/eval", help="output directory")
     parser.add_argument("--no-pictures", action="store_true", help="skip the trajectory PNGs")
     parser.add_argument("--bag-dir", help="also record every RL and random trial as a ROS1 bag "

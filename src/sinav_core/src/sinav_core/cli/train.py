@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import functools
 import logging
 from pathlib import Path
 
@@ -106,23 +105,19 @@ def _eval_policy(args: argparse.Namespace) -> int:
 
     from tqdm import tqdm
 
-    from sinav_core.ddpg.policy import load_agent
-    from sinav_core.ddpg.rollout import evaluation_env, run_episodes
-    from sinav_sim.seeding import held_out_seed
-
     from sinav_core.bags.episodes import EpisodeBags, episode_bag_name
-    from sinav_core.ddpg.policy import PolicyFileError
+    from sinav_core.ddpg.policy import PolicyFileError, load_agent
+    from sinav_core.ddpg.rollout import held_out_episodes
 
     try:
         _bag_dir_check(args, [episode_bag_name(e) for e in range(args.episodes)])
         agent = load_agent(args.policy)
     except (ValueError, FileNotFoundError, PolicyFileError) as exc:
         return usage_error(f"sinav eval-policy: {exc}")
-    env = evaluation_env(agent.config, world=args.world, seed=args.seed)
     bags = EpisodeBags(Path(args.bag_dir), args.bag_bz2) if args.bag_dir else None
     with tqdm(total=args.episodes, desc="episodes", unit="ep") as bar:
-        stats = run_episodes(agent, env, args.episodes, seed_of=functools.partial(held_out_seed, args.seed),
-                             progress=bar, bags=bags)
+        stats = held_out_episodes(agent, agent.config, args.episodes, world=args.world, seed=args.seed, progress=bar,
+                                  bags=bags)
     result = {"policy": str(args.policy), "world": args.world or agent.config.world, "seed": args.seed,
               **stats.as_dict()}
     print(json.dumps(result))

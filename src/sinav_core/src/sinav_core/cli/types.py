@@ -7,7 +7,7 @@ import argparse
 import math
 import sys
 
-__all__ = ["count", "positive_float", "usage_error"]
+__all__ = ["count", "positive_float", "ray_address", "usage_error"]
 
 
 def usage_error(message: str) -> int:
@@ -36,3 +36,12 @@ def positive_float(text: str) -> float:
     if not math.isfinite(value) or value <= 0:
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
     return value
+
+
+def ray_address(text: str) -> str:
+    """A Ray cluster's address as `ray start --head` prints it: HOST:PORT."""
+    host, _, port = text.rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT of a Ray head (as `ray start --head` prints it), "
+                                         f"got {text!r}")
+    return text

@@ -5,6 +5,7 @@ reachable goals, no exploration noise)."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 from typing import TYPE_CHECKING, NamedTuple, Protocol
 
@@ -12,12 +13,12 @@ import numpy as np
 
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
-from sinav_sim.seeding import selection_seed
+from sinav_sim.seeding import held_out_seed, selection_seed
 
 if TYPE_CHECKING:
     from sinav_core.bags.episodes import EpisodeBags
 
-__all__ = ["EpisodeStats", "Policy", "RandomPolicy", "evaluation_env", "run_episodes"]
+__all__ = ["EpisodeStats", "Policy", "RandomPolicy", "evaluation_env", "held_out_episodes", "run_episodes"]
 
 
 def evaluation_env(config: AgentConfig, world: str | None = None, seed: int = 0) -> SubgoalEnv:
@@ -84,3 +85,13 @@ def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_of: Callabl
             progress.update(1)
     return EpisodeStats(episodes, float(np.mean(goals)), 1.0 - float(np.mean(collisions)), float(np.mean(steps)),
                         float(np.mean(rewards)))
+
+
+def held_out_episodes(agent: Policy, config: AgentConfig, episodes: int, world: str | None = None, seed: int = 0,
+                      progress=None, bags: EpisodeBags | None = None) -> EpisodeStats:
+    """``sinav eval-policy``: ``episodes`` noise-free episodes with reachable random goals in ``world``
+    (default: the config's training world), chosen by ``seed`` alone (held_out_seed), so policies
+    compare on the same goals and never on their own selection episodes."""
+    env = evaluation_env(config, world=world, seed=seed)
+    return run_episodes(agent, env, episodes, seed_of=functools.partial(held_out_seed, seed), progress=progress,
+                        bags=bags)

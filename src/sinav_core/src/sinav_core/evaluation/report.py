@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import csv
 import json
+from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
 from sinav_core.evaluation.metrics import TrialRecord, WorldMetrics, weighted_summary, world_metrics
 
-__all__ = ["DEFINITIONS", "write_report"]
+__all__ = ["DEFINITIONS", "resolve_worlds", "write_report"]
 
 DEFINITIONS = """Metrics (per world, over its trials; sinav_core/evaluation/metrics.py):
 GA = goals reached / trials [%] (GA_f: over the goals feasible by ground truth); SA = trials without
@@ -18,6 +19,16 @@ and the nearest obstacle along the path [m]; AT = mean time of the trials that r
 Summary = weighted mean over worlds (1 static, 1.5 dynamic; thesis Table 5.8)."""
 
 _COLUMNS = [("GA %", "ga"), ("GA_f %", "ga_feasible"), ("SA %", "sa"), ("APL m", "apl"), ("MD m", "md"), ("AT s", "at")]
+
+
+def resolve_worlds(names: Sequence[str]) -> tuple[list[str], tuple[str, ...]]:
+    """The worlds of an evaluation (shipped worlds by name, others by YAML path) and the dynamic
+    ones among them (weight 1.5 in the summary); an unknown world raises WorldError."""
+    from sinav_core.benchmarks.nav import DYNAMIC_WORLDS
+    from sinav_sim.world import load_world
+
+    worlds = [load_world(w).name if not Path(w).suffix else w for w in names]
+    return worlds, tuple(w for w in worlds if w in DYNAMIC_WORLDS or load_world(w).is_dynamic)
 
 
 def _fmt(value) -> str:

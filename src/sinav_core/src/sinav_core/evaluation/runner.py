@@ -3,8 +3,9 @@ checkpoints) in test worlds, with the same start pose and goal per (world, trial
 
 A trial's seed fixes the simulator's start pose, noise and the goal, drawn uniformly in the world's
 goal region — so, as in the thesis, a goal may lie on an obstacle; its ground-truth feasibility is
-recorded. Trials are independent, so they run in any number of worker processes with identical
-results; finished trials are appended to a JSON-lines file, and a re-run skips them (resume).
+recorded. Trials are independent, so they run in any number of worker processes (or as Ray tasks,
+on this machine or a cluster) with identical results; finished trials are appended to a JSON-lines
+file, and a re-run skips them (resume).
 A spec with ``bag_dir`` also records an RL or random trial as a ROS1 bag (``AGENT_WORLD_trialNNN.bag``,
 sinav_core.bags.episodes); the planner baseline makes no subgoal decisions and is not recorded.
 """
@@ -151,10 +152,23 @@ def _store(handle, done: dict, spec: TrialSpec, record: TrialRecord) -> None:
     done[key] = (agent, stored)
 
 
-def run_trials(specs: list[TrialSpec], results: Path, workers: int = 1,
-               progress: bool = True) -> dict[str, list[tuple[str, TrialRecord]]]:
+def _ray_results(todo: list[TrialSpec], address: str):
+    """(spec, record) of each trial run as a Ray task, as they finish; a failed trial raises."""
+    from sinav_core.raytasks import connect, imap_unordered
+
+    with connect(address):
+        for finished in imap_unordered(_run, todo):
+            if finished.error:
+                raise RuntimeError(f"trial {finished.item.key} failed on Ray: {finished.error}")
+            yield finished.result
+
+
+def run_trials(specs: list[TrialSpec], results: Path, workers: int = 1, progress: bool = True,
+               ray_address: str | None = None) -> dict[str, list[tuple[str, TrialRecord]]]:
     """Run the trials not yet in ``results`` (JSON lines), append them, return all records by agent
-    in (world, trial) order."""
+    in (world, trial) order. The trials run here (``workers`` 1), in a pool of ``workers``
+    processes, or with ``ray_address`` as Ray tasks of one CPU each (``raytasks.LOCAL``: an
+    embedded local Ray; else a running cluster's address)."""
     done: dict[str, tuple[str, TrialRecord]] = {}
     if results.is_file():
         for line in results.read_text().splitlines():
@@ -165,7 +179,11 @@ def run_trials(specs: list[TrialSpec], results: Path, workers: int = 1,
     results.parent.mkdir(parents=True, exist_ok=True)
     with results.open("a") as handle, tqdm(total=len(specs), initial=len(specs) - len(todo), desc="eval",
                                            unit="trial", disable=not progress) as bar:
-        if workers > 1 and len(todo) > 1:
+        if ray_address is not None and todo:
+            for spec, record in _ray_results(todo, ray_address):
+                _store(handle, done, spec, record)
+                bar.update()
+        elif workers > 1 and len(todo) > 1:
             context = multiprocessing.get_context("spawn")
             with context.Pool(workers) as pool:
                 for spec, record in pool.imap_unordered(_run, todo):
