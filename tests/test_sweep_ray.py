@@ -66,7 +66,7 @@ def test_tiny_sweep_on_a_two_node_cluster(tmp_path):
                         "--address", cluster.address, "--out", str(out), cwd=tmp_path)
         logs = cluster.logs()
     assert result.returncode == 1, result.stderr[-3000:] + logs    # one trial failed, the others finished
-    assert "running on the Ray cluster at" in result.stderr and "2 nodes, 2 CPUs" in result.stderr, result.stderr
+    assert "to run on the Ray cluster at" in result.stderr and "2 nodes, 2 CPUs" in result.stderr, result.stderr
     assert "tiny_broken_seed0 FAILED: ValueError: Invalid learning rate: -1.0" in result.stderr, result.stderr
     summary = json.loads((out / "results.json").read_text())
     assert [t["trial"] for t in summary["trials"]] == ["tiny_a_seed0", "tiny_b_seed0"]
@@ -131,7 +131,7 @@ def test_a_killed_sweep_resumes_where_it_stopped(tmp_path):
     assert (trials / "tiny_a_seed0" / "result.json").read_text() == finished_before
     resumed = json.loads((trials / "tiny_b_seed0" / "result.json").read_text())
     assert resumed["resumed_from"] >= 10 and resumed["resumed_from"] % 10 == 0
-    assert f"tiny_b_seed0 done in" in rerun.stderr and f"(resumed at episode {resumed['resumed_from']})" in rerun.stderr
+    assert "tiny_b_seed0 done in" in rerun.stderr and f"(resumed at episode {resumed['resumed_from']})" in rerun.stderr
     summary = json.loads((out / "results.json").read_text())
     assert [t["trial"] for t in summary["trials"]] == ["tiny_a_seed0", "tiny_b_seed0"] and not summary["failed"]
     # Killed and resumed, the second trial trained exactly as `sinav train` does in one go.

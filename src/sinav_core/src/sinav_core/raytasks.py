@@ -69,45 +69,24 @@ def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
 
 
 @contextlib.contextmanager
-def _environ(**values: str) -> Iterator[None]:
-    """``values`` in os.environ for the block only (Ray reads them as it starts its processes), so
-    they do not leak into this process's later subprocesses."""
-    before = {name: os.environ.get(name) for name in values}
-    os.environ.update(values)
-    try:
-        yield
-    finally:
-        for name, value in before.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
-
-
-@contextlib.contextmanager
 def connect(address: str = LOCAL) -> Iterator[ClusterInfo]:
     """Ray for the ``with`` block: ``LOCAL`` starts an embedded instance with this machine's cores
     (no service to start beforehand), any other address (HOST:PORT) attaches to that running
     cluster (``ray start --head``). Ray is shut down (the embedded instance stopped, this driver's
     tasks ended) when the block exits, however it exits."""
     # No usage reports to Ray's servers: sinav reaches no network beyond its package registries.
-    settings = {"RAY_USAGE_STATS_ENABLED": "0"}
-    if address == LOCAL:
-        # The embedded instance serves this machine only, so it listens on the loopback address rather
-        # than the network's (Ray reads this when it is first imported in a process).
-        settings["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
-    else:
+    os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
+    if address != LOCAL:
         _check_reachable(address)
-    with _environ(**settings):
-        import ray
+    import ray
 
-        options: dict[str, Any] = {"include_dashboard": False} if address == LOCAL else {}
-        try:
-            ray.init(address=address, logging_level=logging.WARNING, **options)
-        except (ConnectionError, RuntimeError, ValueError) as exc:
-            message = " ".join(str(exc).split())
-            raise RayConnectError(f"--address {address}: no Ray cluster could be reached there ({message}); "
-                                  f"start one with `ray start --head` (docs/sweeps.md)") from exc
+    options: dict[str, Any] = {"include_dashboard": False} if address == LOCAL else {}
+    try:
+        ray.init(address=address, logging_level=logging.WARNING, **options)
+    except (ConnectionError, RuntimeError, ValueError) as exc:
+        message = " ".join(str(exc).split())
+        raise RayConnectError(f"--address {address}: no Ray cluster could be reached there ({message}); start "
+                              f"one with `ray start --head` (docs/sweeps.md)") from exc
     try:
         nodes = [node for node in ray.nodes() if node.get("Alive")]
         yield ClusterInfo(address, len(nodes), float(ray.cluster_resources().get("CPU", 0.0)),

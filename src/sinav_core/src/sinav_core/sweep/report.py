@@ -110,7 +110,8 @@ def _curves(results: Sequence[dict], trials: Path, out: Path) -> None:
 def write_results(results: Sequence[dict], failed: dict[str, str], out: Path, settings: dict, usage: dict) -> dict:
     """results.md/.csv/.json, curves/CONFIG.png and rlp/ in ``out`` from the finished trials'
     result.json contents (in the sweep's order); returns results.json's content."""
-    world = results[0]["config"]["world"] if results else "training world"
+    trained_in = {r["config"]["world"] for r in results}
+    world = trained_in.pop() if len(trained_in) == 1 else "training-world"
     headers = [header.format(world=world) for _, header, _ in METRICS]
     configs: list[dict] = []
     for name in dict.fromkeys(r["config_name"] for r in results):

@@ -30,12 +30,17 @@ TICK_S = 5.0               # [s] between looks at the trials' directories
 STATUS_EVERY_S = 60.0      # [s] between status lines while nothing else happens
 
 
+def _record_settings(out: Path, settings: SweepSettings) -> None:
+    """A new sweep's settings, in OUT/sweep.json (which also shows the trials that they see OUT)."""
+    if not (out / "sweep.json").is_file():
+        out.mkdir(parents=True, exist_ok=True)
+        write_json(out / "sweep.json", {"settings": to_mapping(settings)})
+
+
 def _check_settings(out: Path, settings: SweepSettings) -> None:
-    """A new sweep records its settings; a rerun must have the same ones (its trials resume)."""
+    """A rerun must have the settings the sweep in ``out`` was started with (its trials resume)."""
     path = out / "sweep.json"
     if not path.is_file():
-        out.mkdir(parents=True, exist_ok=True)
-        write_json(path, {"settings": to_mapping(settings)})
         return
     stored = from_mapping(SweepSettings, read_json(path)["settings"], str(path))
     changed = [f"{name} {getattr(stored, name)!r} (now {getattr(settings, name)!r})"
@@ -99,7 +104,6 @@ def run_sweep(trials: Sequence[SweepTrial], settings: SweepSettings, out: Path, 
     results = {t.key: read_json(trial_dir(out, t) / "result.json") for t in trials
                if (trial_dir(out, t) / "result.json").is_file()}
     todo = [t for t in trials if t.key not in results]
-    log.info("%d trials: %d finished in an earlier run (skipped), %d to run", len(trials), len(results), len(todo))
     failed: dict[str, str] = {}
     cpu_seconds, cluster = 0.0, "nothing to run"
     if todo:
@@ -107,8 +111,10 @@ def run_sweep(trials: Sequence[SweepTrial], settings: SweepSettings, out: Path, 
             if info.max_node_cpus < settings.cpus_per_trial:
                 raise SweepError(f"--cpus-per-trial {settings.cpus_per_trial}: no node of {info.describe()} has "
                                  f"that many CPUs")
+            _record_settings(out, settings)
             cluster = info.describe()
-            log.info("running on %s; %d CPU(s) per trial", cluster, settings.cpus_per_trial)
+            log.info("%d trials: %d finished in an earlier run (skipped), %d to run on %s; %d CPU(s) per trial",
+                     len(trials), len(results), len(todo), cluster, settings.cpus_per_trial)
             invocation = uuid.uuid4().hex
             progress = _Progress(out, trials, todo, invocation)
             jobs = [TrialJob(t, settings, out, invocation, str(WORKSPACE_ROOT)) for t in todo]
@@ -132,6 +138,8 @@ def run_sweep(trials: Sequence[SweepTrial], settings: SweepSettings, out: Path, 
                              if finished.result["resumed_from"] else "",
                              finished.result["test_worlds"]["ga"], finished.result["test_worlds"]["sa"])
                 progress.finished(trial, ok=not finished.error)
+    else:
+        log.info("all %d trials finished in an earlier run", len(trials))
     wall = time.perf_counter() - started
     usage = {"trials_run": len(todo) - len(failed), "wall_seconds": round(wall, 3),
              "trial_cpu_seconds": round(cpu_seconds, 3), "cores_busy": round(cpu_seconds / wall, 3),

@@ -2,7 +2,8 @@
 --block`` process as a person would start them (docs/sweeps.md), for the sweep's cluster tests.
 
 Ray refuses loopback addresses for a cluster of several nodes, so the nodes use this machine's own
-network address (traffic to it stays on the machine). Stopping sends each ``ray start --block``
+network address (traffic to it stays on the machine). The nodes get this process's environment
+(the workspace's, from ./test.sh). Stopping sends each ``ray start --block``
 SIGTERM, which stops that node's processes (raylet, object store, its workers) and only those;
 whatever is left after the timeout is SIGKILLed by process group.
 """
@@ -43,11 +44,6 @@ class RayCluster:
         # Short: Ray's socket paths under it must fit in 107 characters.
         self.temp_dir = Path(tempfile.mkdtemp(prefix="sinav-ray-"))
 
-    def _env(self) -> dict[str, str]:
-        env = {k: v for k, v in os.environ.items() if k != "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"}
-        env["RAY_USAGE_STATS_ENABLED"] = "0"
-        return env
-
     def _start_node(self, index: int, arguments: list[str]) -> str:
         log = self.temp_dir / f"node{index}.log"
         with log.open("wb") as handle:
@@ -55,7 +51,7 @@ class RayCluster:
                 [str(Path(sys.executable).parent / "ray"), "start", "--block", "--num-cpus", str(self.cpus[index]),
                  "--disable-usage-stats", "--temp-dir", str(self.temp_dir),
                  "--dashboard-agent-listen-port", str(free_port()), *arguments],
-                env=self._env(), stdout=handle, stderr=subprocess.STDOUT, start_new_session=True)
+                stdout=handle, stderr=subprocess.STDOUT, start_new_session=True)
         self._nodes.append((process, log))
         deadline = time.monotonic() + self.timeout_s
         while _READY not in (text := log.read_text(errors="replace")):
