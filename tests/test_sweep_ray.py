@@ -139,6 +139,29 @@ def test_a_killed_sweep_resumes_where_it_stopped(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_trial_whose_worker_is_killed_is_rerun_by_ray_from_its_checkpoint(tmp_path):
+    (config,) = _configs(tmp_path, "tiny_a")
+    out = tmp_path / "sweep"
+    trial = out / "trials" / "tiny_a_seed0"
+    with (tmp_path / "sweep.log").open("wb") as log:
+        sweep = subprocess.Popen([SINAV, "sweep", "--configs", str(config), "--episodes", "40", *SWEEP_FLAGS,
+                                  "--out", str(out)], cwd=tmp_path, env=_env(), stdout=log, stderr=subprocess.STDOUT,
+                                 start_new_session=True)
+        try:
+            _wait_for(lambda: (trial / "train" / "checkpoint.pt").is_file(), 240, "the trial's first checkpoint")
+            worker = json.loads((trial / "attempt.json").read_text())["pid"]
+            os.kill(worker, signal.SIGKILL)         # the trial's process dies; the sweep goes on
+            assert sweep.wait(timeout=240) == 0, (tmp_path / "sweep.log").read_text()[-3000:]
+        finally:
+            if sweep.poll() is None:
+                os.killpg(sweep.pid, signal.SIGKILL)
+                sweep.wait()
+    result = json.loads((trial / "result.json").read_text())
+    assert result["resumed_from"] >= 10 and json.loads((trial / "attempt.json").read_text())["pid"] != worker
+    _same_as_sinav_train(tmp_path, config, trial, 40)
+
+
+@pytest.mark.slow
 def test_eval_on_ray_equals_one_worker(tmp_path):
     from sinav_core.ddpg.policy import SHIPPED_POLICY
 

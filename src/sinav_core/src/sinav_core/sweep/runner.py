@@ -126,6 +126,7 @@ def run_sweep(trials: Sequence[SweepTrial], settings: SweepSettings, out: Path, 
                 trial = finished.item.trial
                 if finished.error:
                     failed[trial.key] = finished.error_line
+                    trial_dir(out, trial).mkdir(parents=True, exist_ok=True)
                     (trial_dir(out, trial) / "error.txt").write_text(finished.error + "\n")
                     log.error("%s FAILED: %s (traceback: %s)", trial.key, finished.error_line,
                               trial_dir(out, trial) / "error.txt")

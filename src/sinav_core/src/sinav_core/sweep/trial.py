@@ -115,6 +115,7 @@ def _train_minutes(run: Path) -> float:
 
 def run_trial(job: TrialJob) -> dict:
     """Train, measure and record one trial (its Ray task); returns result.json's content."""
+    wall, cpu = time.perf_counter(), time.process_time()
     import torch
 
     from sinav_core.ddpg.config import load_config
@@ -124,7 +125,6 @@ def run_trial(job: TrialJob) -> dict:
     from sinav_core.evaluation.report import resolve_worlds, write_report
     from sinav_core.evaluation.runner import AgentSpec, TrialSpec, run_trials
 
-    wall, cpu = time.perf_counter(), time.process_time()
     settings, trial = job.settings, job.trial
     host = socket.gethostname()
     if not (job.out / "sweep.json").is_file():
