@@ -102,7 +102,7 @@ def _wait_for(condition, timeout_s: float, what: str) -> None:
 
 
 @pytest.mark.slow
-def test_a_killed_sweep_resumes_where_it_stopped(tmp_path):
+def test_a_stopped_sweep_resumes_where_it_stopped(tmp_path):
     first, second = _configs(tmp_path, "tiny_a", "tiny_b")
     out = tmp_path / "sweep"
     argv = [SINAV, "sweep", "--configs", f"{first},{second}", "--episodes", "40", *SWEEP_FLAGS,
@@ -112,17 +112,21 @@ def test_a_killed_sweep_resumes_where_it_stopped(tmp_path):
         sweep = subprocess.Popen(argv, cwd=tmp_path, env=_env(), stdout=log, stderr=subprocess.STDOUT,
                                  start_new_session=True)
         try:
-            # The first trial finished, the second checkpointed at least once: kill the whole sweep
-            # (driver and embedded Ray) as a crash would.
+            # The first trial finished, the second checkpointed at least once: stop the sweep as
+            # `kill` or a batch scheduler does; its embedded Ray and the running trial stop with it.
             _wait_for(lambda: (trials / "tiny_b_seed0" / "train" / "checkpoint.pt").is_file(), 240,
                       "the second trial's first checkpoint")
             assert (trials / "tiny_a_seed0" / "result.json").is_file()
             assert not (trials / "tiny_b_seed0" / "result.json").is_file()
+            os.kill(sweep.pid, signal.SIGTERM)
+            assert sweep.wait(timeout=60) == 130
         finally:
-            os.killpg(sweep.pid, signal.SIGKILL)
-            sweep.wait()
+            if sweep.poll() is None:
+                os.killpg(sweep.pid, signal.SIGKILL)
+                sweep.wait()
+    assert "interrupted: rerun the same command to resume" in (tmp_path / "killed.log").read_text()
     worker = json.loads((trials / "tiny_b_seed0" / "attempt.json").read_text())["pid"]
-    _wait_for(lambda: not Path(f"/proc/{worker}").exists(), 30, "the killed trial's worker to exit")
+    _wait_for(lambda: not Path(f"/proc/{worker}").exists(), 30, "the stopped trial's worker to exit")
     finished_before = (trials / "tiny_a_seed0" / "result.json").read_text()
 
     rerun = subprocess.run(argv, cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=300)
@@ -134,7 +138,7 @@ def test_a_killed_sweep_resumes_where_it_stopped(tmp_path):
     assert "tiny_b_seed0 done in" in rerun.stderr and f"(resumed at episode {resumed['resumed_from']})" in rerun.stderr
     summary = json.loads((out / "results.json").read_text())
     assert [t["trial"] for t in summary["trials"]] == ["tiny_a_seed0", "tiny_b_seed0"] and not summary["failed"]
-    # Killed and resumed, the second trial trained exactly as `sinav train` does in one go.
+    # Stopped and resumed, the second trial trained exactly as `sinav train` does in one go.
     _same_as_sinav_train(tmp_path, second, trials / "tiny_b_seed0", 40)
 
 

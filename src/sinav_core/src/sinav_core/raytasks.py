@@ -17,6 +17,8 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
+from sinav_core.interrupts import signals_interrupt
+
 __all__ = ["LOCAL", "RETRIES_ON_WORKER_DEATH", "ClusterInfo", "Finished", "RayConnectError", "connect",
            "imap_unordered"]
 
@@ -73,7 +75,8 @@ def connect(address: str = LOCAL) -> Iterator[ClusterInfo]:
     """Ray for the ``with`` block: ``LOCAL`` starts an embedded instance with this machine's cores
     (no service to start beforehand), any other address (HOST:PORT) attaches to that running
     cluster (``ray start --head``). Ray is shut down (the embedded instance stopped, this driver's
-    tasks ended) when the block exits, however it exits."""
+    tasks ended) when the block exits, however it exits; SIGTERM and SIGINT raise KeyboardInterrupt
+    in it (sinav_core.interrupts)."""
     # No usage reports to Ray's servers: sinav reaches no network beyond its package registries.
     os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
     if address != LOCAL:
@@ -89,8 +92,11 @@ def connect(address: str = LOCAL) -> Iterator[ClusterInfo]:
                               f"one with `ray start --head` (docs/sweeps.md)") from exc
     try:
         nodes = [node for node in ray.nodes() if node.get("Alive")]
-        yield ClusterInfo(address, len(nodes), float(ray.cluster_resources().get("CPU", 0.0)),
-                          max((float(node["Resources"].get("CPU", 0.0)) for node in nodes), default=0.0))
+        # After ray.init, which installs Ray's own SIGTERM handler: a SIGTERM or SIGINT interrupts the
+        # block like Ctrl-C, so Ray is always shut down below.
+        with signals_interrupt():
+            yield ClusterInfo(address, len(nodes), float(ray.cluster_resources().get("CPU", 0.0)),
+                              max((float(node["Resources"].get("CPU", 0.0)) for node in nodes), default=0.0))
     finally:
         ray.shutdown()
 

@@ -44,7 +44,7 @@ from sinav_core.ddpg.buffer import ReplayBuffer
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.policy import atomic_save, save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, run_episodes
-from sinav_core.ddpg.train import _signals_interrupt
+from sinav_core.interrupts import signals_interrupt
 
 __all__ = ["ALGORITHMS", "OfflineArgs", "OfflineDataError", "UPDATE_FIELDS", "buffer_of", "offline_config",
            "train_offline"]
@@ -198,7 +198,7 @@ def train_offline(config: AgentConfig, args: OfflineArgs) -> Path:
                disable=not args.progress)
     wall = time.perf_counter()
     losses = []
-    with _signals_interrupt():
+    with signals_interrupt():
         try:
             while update < args.updates:
                 losses.append(agent.update(buffer.sample(config.batch_size)))

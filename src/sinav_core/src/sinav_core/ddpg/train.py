@@ -18,11 +18,8 @@ With ``bag_dir`` every training episode is also recorded as ``bag_dir/episode_NN
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import logging
-import signal
-import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -40,6 +37,7 @@ from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
 from sinav_core.ddpg.policy import atomic_save, save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, run_episodes
+from sinav_core.interrupts import signals_interrupt
 from sinav_sim.seeding import episode_seed
 
 __all__ = ["TrainArgs", "CSV_FIELDS", "EVAL_FIELDS", "train", "save_checkpoint", "load_checkpoint"]
@@ -78,26 +76,6 @@ def load_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer) -> tuple[int,
     agent.load_state_dict(state["agent"])
     buffer.load_state_dict(state["buffer"])
     return int(state["episode"]), state.get("best")
-
-
-@contextlib.contextmanager
-def _signals_interrupt():
-    """SIGTERM (kill, a batch scheduler) and SIGINT raise KeyboardInterrupt while training, so any
-    way of stopping saves the checkpoint — also where a non-interactive shell started the process
-    in the background with SIGINT ignored."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt(signal.Signals(signum).name)
-
-    previous = {number: signal.signal(number, interrupt) for number in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
 
 
 def _truncate_csv(path: Path, fields: list[str], start: int) -> None:
@@ -156,7 +134,7 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
     bar = tqdm(range(start, episodes), desc=config.name, unit="ep", disable=not args.progress, initial=start,
                total=episodes)
     goals, collisions = [], []
-    with _signals_interrupt():
+    with signals_interrupt():
         try:
             for episode in bar:
                 wall = time.perf_counter()
