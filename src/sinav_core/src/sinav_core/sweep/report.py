@@ -111,8 +111,8 @@ def write_results(results: Sequence[dict], failed: dict[str, str], out: Path, se
     """results.md/.csv/.json, curves/CONFIG.png and rlp/ in ``out`` from the finished trials'
     result.json contents (in the sweep's order); returns results.json's content."""
     trained_in = {r["config"]["world"] for r in results}
-    world = trained_in.pop() if len(trained_in) == 1 else "training-world"
-    headers = [header.format(world=world) for _, header, _ in METRICS]
+    world = trained_in.pop() if len(trained_in) == 1 else ""        # "": the configs' worlds differ
+    headers = [header.format(world=world or "training-world") for _, header, _ in METRICS]
     configs: list[dict] = []
     for name in dict.fromkeys(r["config_name"] for r in results):
         runs = [r for r in results if r["config_name"] == name]
@@ -135,9 +135,10 @@ def write_results(results: Sequence[dict], failed: dict[str, str], out: Path, se
     hyper_names = list(hyperparameters(results[0]["config"])) if results else []
     lines = ["# Sweep results", "",
              f"{len(results)} finished trials of {len(configs)} configs; every trial trained "
-             f"{settings['episodes'] or 'its config’s'} episodes in {world}, selected its best actor on "
-             f"{settings['eval_episodes']} noise-free episodes every {settings['eval_every']} episodes, measured "
-             f"it on {settings['policy_episodes']} fresh {world} episodes and in "
+             f"{settings['episodes'] or 'its config’s'} episodes in {world or 'its config’s world'}, selected its "
+             f"best actor on {settings['eval_episodes']} noise-free episodes every {settings['eval_every']} "
+             f"episodes, measured it on {settings['policy_episodes']} fresh episodes of "
+             f"{world or 'its training world'} and in "
              f"{', '.join(settings['eval_worlds'])} ({settings['eval_trials']} trials each; GA / GA_f / SA are "
              f"the weighted summary of Table 5.8). CF = collision-free. Training min = wall time of the "
              f"training episodes.", "",
