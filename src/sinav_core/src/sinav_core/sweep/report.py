@@ -134,7 +134,8 @@ def write_results(results: Sequence[dict], failed: dict[str, str], out: Path, se
 
     hyper_names = list(hyperparameters(results[0]["config"])) if results else []
     lines = ["# Sweep results", "",
-             f"{len(results)} finished trials of {len(configs)} configs; every trial trained "
+             f"{len(results)} finished trial{'s' * (len(results) != 1)} of {len(configs)} "
+             f"config{'s' * (len(configs) != 1)}; every trial trained "
              f"{settings['episodes'] or 'its config’s'} episodes in {world or 'its config’s world'}, selected its "
              f"best actor on {settings['eval_episodes']} noise-free episodes every {settings['eval_every']} "
              f"episodes, measured it on {settings['policy_episodes']} fresh episodes of "
