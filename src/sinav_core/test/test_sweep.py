@@ -18,7 +18,8 @@ from sinav_core.sweep.runner import _check_settings, _record_settings
 from sinav_core.testing import free_port
 
 SETTINGS = to_mapping(SweepSettings(episodes=40, eval_worlds=("static_1",), eval_trials=2))
-USAGE = {"trials_run": 3, "wall_seconds": 10.0, "trial_cpu_seconds": 19.0, "cores_busy": 1.9, "cluster": "test",
+USAGE = {"trials_run": 3, "wall_seconds": 10.0, "trial_cpu_seconds": 19.0, "trial_wall_seconds": 20.0,
+         "cores_busy": 1.9, "trial_cpu_share": 0.95, "cluster": "test",
          "max_concurrent": None}
 
 
@@ -56,7 +57,7 @@ def test_results_table_has_the_thesis_layout_with_mean_and_std(tmp_path):
     improved_row = next(line for line in table.splitlines() if line.startswith("| improved |")).split(" | ")
     assert improved_row[1] == "18 (sectors + goal direction)" and improved_row[8] == "TD3"
     assert "| thesis_seed1 | 1 | 25 |" in table and "- broken_seed0: ValueError: bad" in table
-    assert "1.90 cores busy" in table
+    assert "1.90 cores busy on average (test); each trial computed 95 % of its wall time" in table
     rows = list(csv.DictReader((tmp_path / "results.csv").open()))
     assert [(r["config"], r["seed"]) for r in rows] == [
         ("thesis", "0"), ("thesis", "1"), ("thesis", "mean"), ("thesis", "std"),

@@ -166,7 +166,8 @@ def write_results(results: Sequence[dict], failed: dict[str, str], out: Path, se
         lines += [f"- {name}: {error}" for name, error in failed.items()]
     lines += ["", f"Usage of this run: {usage['trials_run']} trials in {usage['wall_seconds']:.0f} s, "
                   f"{usage['trial_cpu_seconds']:.0f} CPU-seconds in trials, "
-                  f"{usage['cores_busy']:.2f} cores busy on average ({usage['cluster']})."]
+                  f"{usage['cores_busy']:.2f} cores busy on average ({usage['cluster']}); each trial computed "
+                  f"{100 * (usage['trial_cpu_share'] or 0):.0f} % of its wall time."]
     (out / "results.md").write_text("\n".join(lines) + "\n")
 
     fields = ["config", "seed", *hyper_names, "best_episode", *(key for key, _, _ in METRICS)]

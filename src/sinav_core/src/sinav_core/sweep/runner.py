@@ -105,7 +105,7 @@ def run_sweep(trials: Sequence[SweepTrial], settings: SweepSettings, out: Path, 
                if (trial_dir(out, t) / "result.json").is_file()}
     todo = [t for t in trials if t.key not in results]
     failed: dict[str, str] = {}
-    cpu_seconds, cluster = 0.0, "nothing to run"
+    cpu_seconds, trial_seconds, cluster = 0.0, 0.0, "nothing to run"
     if todo:
         with connect(address) as info:
             if info.max_node_cpus < settings.cpus_per_trial:
@@ -133,6 +133,7 @@ def run_sweep(trials: Sequence[SweepTrial], settings: SweepSettings, out: Path, 
                 else:
                     results[trial.key] = finished.result
                     cpu_seconds += finished.result["cpu_seconds"]
+                    trial_seconds += finished.result["wall_seconds"]
                     log.info("%s done in %.1f min%s: GA %.1f %%, SA %.1f %%", trial.key,
                              finished.result["wall_seconds"] / 60,
                              f" (resumed at episode {finished.result['resumed_from']})"
@@ -142,8 +143,12 @@ def run_sweep(trials: Sequence[SweepTrial], settings: SweepSettings, out: Path, 
     else:
         log.info("all %d trials finished in an earlier run", len(trials))
     wall = time.perf_counter() - started
+    # cores_busy: the cores the trials kept busy on average over the whole run; trial_cpu_share: the
+    # share of its wall time a trial computed (below 1 when other work competed for the cores).
     usage = {"trials_run": len(todo) - len(failed), "wall_seconds": round(wall, 3),
-             "trial_cpu_seconds": round(cpu_seconds, 3), "cores_busy": round(cpu_seconds / wall, 3),
+             "trial_cpu_seconds": round(cpu_seconds, 3), "trial_wall_seconds": round(trial_seconds, 3),
+             "cores_busy": round(cpu_seconds / wall, 3),
+             "trial_cpu_share": round(cpu_seconds / trial_seconds, 3) if trial_seconds else None,
              "cluster": cluster, "max_concurrent": max_concurrent}
     summary = write_results([results[t.key] for t in trials if t.key in results], failed, out, to_mapping(settings),
                             usage)
