@@ -141,9 +141,11 @@ def run_trial(job: TrialJob) -> dict:
     config = load_config(trial.config, world=settings.world, max_actions=settings.max_actions)
     run = folder / "train"
     resumed_from = _checkpoint_episode(run)
+    # Evaluations inline: a forked evaluation worker would take a core Ray did not give the trial, and
+    # fork a process full of Ray's threads (the results are the same either way).
     train(config, TrainArgs(out=run, seed=trial.seed, episodes=trial.episodes, resume=True,
                             checkpoint_every=settings.checkpoint_every, eval_every=settings.eval_every,
-                            eval_episodes=settings.eval_episodes, progress=False))
+                            eval_episodes=settings.eval_episodes, progress=False, background_eval=False))
     best = run / "best_actor.pt"
     policy_path = folder / "policy.json"
     if not policy_path.is_file():
