@@ -26,7 +26,7 @@ def test_tracker_node_publishes_moving_tracks(rospy_node, roscore, tmp_path):
     subs = [rospy_node.Subscriber("/sinav/tracks", TrackedObstacles, tracks.append),
             rospy_node.Subscriber("/sinav/tracks/markers", MarkerArray, markers.append)]
     with RosLaunch(roscore, "sinav_core", "sim_navigation.launch", tmp_path / "launch.log", world="dynamic_1",
-                   rate=2, seed=0) as launch:
+                   rate=2, seed=0, global_costmap="false") as launch:
         launch.wait_for_topics("/sinav/tracks", timeout_s=60)
         deadline = time.monotonic() + 60
         while not any(_settled_moving(m) >= 2 for m in tracks[-20:]):
