@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import functools
 import logging
+from collections.abc import Callable
 from pathlib import Path
 
 from sinav_core.cli.types import count, usage_error
@@ -26,12 +26,27 @@ def _bag_dir_check(args: argparse.Namespace, names) -> None:
     check_bag_dir(args.bag_dir, names)
 
 
+def _supervised(start: Callable[[], Path], errors: tuple[type[Exception], ...], out: Path, done: str) -> int:
+    """Run ``start`` (the checks, then a training returning its checkpoint): ``errors`` are one-line
+    usage errors, Ctrl-C exits 130 (the training has saved), else ``done`` is logged with the
+    checkpoint and ``out``."""
+    try:
+        checkpoint = start()
+    except errors as exc:
+        return usage_error(f"sinav train: {exc}")
+    except KeyboardInterrupt:
+        return 130
+    log.info(done, checkpoint, out)
+    return 0
+
+
 def _train_offline(args: argparse.Namespace, config) -> int:
     from sinav_core.bags.transitions import bag_files
     from sinav_core.ddpg.offline import ALGORITHMS, OfflineArgs, OfflineDataError, train_offline
 
     out = Path(args.out or f"runs/{config.name}_{args.algorithm}_seed{args.seed}")
-    try:
+
+    def start() -> Path:
         for flag, value in (("--episodes", args.episodes), ("--bag-dir", args.bag_dir)):
             if value is not None:
                 raise ValueError(f"{flag} has no meaning with --from-bags (offline training runs no episodes)")
@@ -41,16 +56,13 @@ def _train_offline(args: argparse.Namespace, config) -> int:
             raise ValueError("--from-bags needs --updates N (N >= 1)")
         if not (args.resume and (out / "checkpoint.pt").is_file()) and not bag_files(args.from_bags):
             raise ValueError(f"--from-bags {' '.join(args.from_bags)}: no .bag files there")
-        checkpoint = train_offline(config, OfflineArgs(
+        return train_offline(config, OfflineArgs(
             out=out, bags=tuple(args.from_bags), updates=args.updates, algorithm=args.algorithm, seed=args.seed,
             resume=args.resume, checkpoint_every=args.checkpoint_every_updates, eval_every=args.eval_every or 0,
             eval_episodes=args.eval_episodes, tensorboard=not args.no_tensorboard))
-    except (ValueError, OfflineDataError, FileNotFoundError) as exc:
-        return usage_error(f"sinav train: {exc}")
-    except KeyboardInterrupt:
-        return 130
-    log.info("done: %s (export with `sinav export %s --out POLICY.pt`)", checkpoint, out)
-    return 0
+
+    return _supervised(start, (ValueError, OfflineDataError, FileNotFoundError), out,
+                       "done: %s (export with `sinav export %s --out POLICY.pt`)")
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -65,25 +77,23 @@ def _train(args: argparse.Namespace) -> int:
     if args.from_bags:
         return _train_offline(args, config)
     out = Path(args.out or f"runs/{config.name}_seed{args.seed}")
-    try:
+
+    def start() -> Path:
         if args.updates is not None or args.algorithm != "td3bc":
             raise ValueError("--updates and --algorithm are for offline training (--from-bags)")
         if not args.resume:
             _bag_dir_check(args, [episode_bag_name(e) for e in range(args.episodes or config.episodes)])
         elif args.bag_bz2 and args.bag_dir is None:
             raise ValueError("--bag-bz2 needs --bag-dir")
-        checkpoint = train(config, TrainArgs(out=out, seed=args.seed, episodes=args.episodes, resume=args.resume,
-                                             checkpoint_every=args.checkpoint_every,
-                                             eval_every=50 if args.eval_every is None else args.eval_every,
-                                             eval_episodes=args.eval_episodes, tensorboard=not args.no_tensorboard,
-                                             bag_dir=Path(args.bag_dir) if args.bag_dir else None,
-                                             bag_bz2=args.bag_bz2, background_eval=not args.inline_eval))
-    except ValueError as exc:
-        return usage_error(f"sinav train: {exc}")
-    except KeyboardInterrupt:
-        return 130
-    log.info("done: %s (plot with `sinav plot training %s`)", checkpoint, out)
-    return 0
+        return train(config, TrainArgs(out=out, seed=args.seed, episodes=args.episodes, resume=args.resume,
+                                       checkpoint_every=args.checkpoint_every,
+                                       eval_every=TrainArgs.eval_every if args.eval_every is None else args.eval_every,
+                                       eval_episodes=args.eval_episodes, tensorboard=not args.no_tensorboard,
+                                       bag_dir=Path(args.bag_dir) if args.bag_dir else None, bag_bz2=args.bag_bz2,
+                                       background_eval=not args.inline_eval,
+                                       synchronous_updates=args.synchronous_updates))
+
+    return _supervised(start, (ValueError,), out, "done: %s (plot with `sinav plot training %s`)")
 
 
 def _plot(args: argparse.Namespace) -> int:
@@ -106,23 +116,19 @@ def _eval_policy(args: argparse.Namespace) -> int:
 
     from tqdm import tqdm
 
-    from sinav_core.ddpg.policy import load_agent
-    from sinav_core.ddpg.rollout import evaluation_env, run_episodes
-    from sinav_sim.seeding import held_out_seed
-
     from sinav_core.bags.episodes import EpisodeBags, episode_bag_name
-    from sinav_core.ddpg.policy import PolicyFileError
+    from sinav_core.ddpg.policy import PolicyFileError, load_agent
+    from sinav_core.ddpg.rollout import held_out_episodes
 
     try:
         _bag_dir_check(args, [episode_bag_name(e) for e in range(args.episodes)])
         agent = load_agent(args.policy)
     except (ValueError, FileNotFoundError, PolicyFileError) as exc:
         return usage_error(f"sinav eval-policy: {exc}")
-    env = evaluation_env(agent.config, world=args.world, seed=args.seed)
     bags = EpisodeBags(Path(args.bag_dir), args.bag_bz2) if args.bag_dir else None
     with tqdm(total=args.episodes, desc="episodes", unit="ep") as bar:
-        stats = run_episodes(agent, env, args.episodes, seed_of=functools.partial(held_out_seed, args.seed),
-                             progress=bar, bags=bags)
+        stats = held_out_episodes(agent, agent.config, args.episodes, world=args.world, seed=args.seed, progress=bar,
+                                  bags=bags)
     result = {"policy": str(args.policy), "world": args.world or agent.config.world, "seed": args.seed,
               **stats.as_dict()}
     print(json.dumps(result))
@@ -130,7 +136,7 @@ def _eval_policy(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from sinav_core.ddpg.config import CONFIG_DIR
+    from sinav_core.ddpg.config import CONFIG_DIR, AgentConfig
 
     train = subparsers.add_parser(
         "train", help="train a DDPG subgoal agent in fast mode",
@@ -145,12 +151,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     f"DDPG), and sinav_agent4 (the shipped policy's; docs/training.md).")
     train.add_argument("--config", required=True,
                        help="agent YAML file or a shipped name, e.g. sinav_agent4 or table5_2_agent4")
-    train.add_argument("--episodes", type=count, help="number of episodes (default: the config's, 1250)")
+    train.add_argument("--episodes", type=count,
+                       help=f"number of episodes (default: the config's, {AgentConfig.episodes})")
     train.add_argument("--seed", type=int, default=0, help="seeds the agent, noise, buffer and every episode")
     train.add_argument("--out", help="run directory (default runs/NAME_seedS)")
     train.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
-    train.add_argument("--world", help="training world (default: the config's, office)")
-    train.add_argument("--max-actions", type=count, help="actions per episode (default: the config's, 70)")
+    train.add_argument("--world", help=f"training world (default: the config's, {AgentConfig.world})")
+    train.add_argument("--max-actions", type=count,
+                       help=f"actions per episode (default: the config's, {AgentConfig.max_actions})")
     train.add_argument("--checkpoint-every", type=count, default=25, help="episodes between checkpoints")
     train.add_argument("--eval-every", type=int,
                        help="episodes (offline: updates) between noise-free evaluations that keep the best actor "
@@ -160,6 +168,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--inline-eval", action="store_true",
                        help="run the evaluations in the training process, pausing the training (default: in a "
                             "worker process on the other core while training goes on; the results are the same)")
+    train.add_argument("--synchronous-updates", action="store_true",
+                       help="make a step's gradient updates after the step, on its transition too (the shipped "
+                            "policy's run; slower) instead of on the earlier transitions while the step runs")
     train.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard scalars")
     train.add_argument("--bag-dir", help="also record every training episode as a ROS1 bag DIR/episode_NNNNN.bag "
                                          "(the topics a ddpg_sim.launch run publishes); bags are never overwritten")

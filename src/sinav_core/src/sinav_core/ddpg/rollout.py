@@ -5,6 +5,7 @@ reachable goals, no exploration noise)."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 from typing import TYPE_CHECKING, NamedTuple, Protocol
 
@@ -12,12 +13,13 @@ import numpy as np
 
 from sinav_core.ddpg.config import AgentConfig
 from sinav_core.ddpg.env import SubgoalEnv
-from sinav_sim.seeding import selection_seed
+from sinav_sim.seeding import held_out_seed, selection_seed
 
 if TYPE_CHECKING:
     from sinav_core.bags.episodes import EpisodeBags
 
-__all__ = ["EpisodeStats", "Policy", "RandomPolicy", "evaluation_env", "run_episodes"]
+__all__ = ["EpisodeStats", "Policy", "RandomPolicy", "evaluation_env", "held_out_episodes", "run_episode",
+           "run_episodes"]
 
 
 def evaluation_env(config: AgentConfig, world: str | None = None, seed: int = 0) -> SubgoalEnv:
@@ -57,6 +59,18 @@ class EpisodeStats(NamedTuple):
         return {k: round(v, 4) if isinstance(v, float) else v for k, v in self._asdict().items()}
 
 
+def run_episode(agent: Policy, env: SubgoalEnv, seed: int, **options) -> tuple[float, dict]:
+    """One episode with the deterministic policy from ``env.reset(seed=seed, options=options)``:
+    (total reward, the last step's info)."""
+    state, _ = env.reset(seed=seed, options=options)
+    total, done = 0.0, False
+    while not done:
+        state, reward, terminated, truncated, info = env.step(agent.act(state, explore=False))
+        total += reward
+        done = terminated or truncated
+    return total, info
+
+
 def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_of: Callable[[int], int] = selection_seed,
                  progress=None, on_episode: Callable[[int, float, dict], None] | None = None,
                  bags: EpisodeBags | None = None) -> EpisodeStats:
@@ -68,12 +82,7 @@ def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_of: Callabl
     goals, collisions, steps, rewards = [], [], [], []
     for i in range(episodes):
         with maybe_recording(bags, env, i):
-            state, _ = env.reset(seed=seed_of(i), options={"episode": i})
-            total, done = 0.0, False
-            while not done:
-                state, reward, terminated, truncated, info = env.step(agent.act(state, explore=False))
-                total += reward
-                done = terminated or truncated
+            total, info = run_episode(agent, env, seed_of(i), episode=i)
         goals.append(info["goal_reached"])
         collisions.append(info["collision"])
         steps.append(info["steps"])
@@ -84,3 +93,13 @@ def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_of: Callabl
             progress.update(1)
     return EpisodeStats(episodes, float(np.mean(goals)), 1.0 - float(np.mean(collisions)), float(np.mean(steps)),
                         float(np.mean(rewards)))
+
+
+def held_out_episodes(agent: Policy, config: AgentConfig, episodes: int, world: str | None = None, seed: int = 0,
+                      progress=None, bags: EpisodeBags | None = None) -> EpisodeStats:
+    """``sinav eval-policy``: ``episodes`` noise-free episodes with reachable random goals in ``world``
+    (default: the config's training world), chosen by ``seed`` alone (held_out_seed), so policies
+    compare on the same goals and never on their own selection episodes."""
+    env = evaluation_env(config, world=world, seed=seed)
+    return run_episodes(agent, env, episodes, seed_of=functools.partial(held_out_seed, seed), progress=progress,
+                        bags=bags)

@@ -6,7 +6,9 @@ the same episodes — act with exploration noise, store transitions, and after t
 while the environment executes the step's action (:class:`_Learner`): they sample the transitions
 stored before that step, so the result does not depend on which of the two finishes first (it is
 the same for the same seed), and a step costs the longer of the two instead of their sum (torch
-releases the GIL in its kernels; the learner gets one core, the environment the other). Logs one CSV row and TensorBoard scalars per episode; checkpoints (networks, optimizers,
+releases the GIL in its kernels; the learner gets one core, the environment the other).
+``synchronous_updates`` makes them after the step instead, on its transition too, in this thread:
+the algorithm the shipped policy was trained with (docs/training.md), slower, and reproducing it. Logs one CSV row and TensorBoard scalars per episode; checkpoints (networks, optimizers,
 noise, replay buffer, counters, RNG) are written atomically every ``checkpoint_every`` episodes, at
 the end, and on Ctrl-C; ``resume`` continues from the checkpoint in ``out``.
 
@@ -17,36 +19,40 @@ training goes on, sinav_core.ddpg.evaluator); the best actor so far is kept in
 every evaluated actor in ``actors/episode_NNNNN.pt`` (policy files, like best_actor.pt), so a larger
 held-out evaluation can pick among them afterwards (`sinav eval-policy`).
 
+At the end, ``timing.json`` says where the wall time went (environment steps, updates, time the
+environment waited for the learner, evaluations and the wait for the last ones) and gives the
+process's resident memory after the first tenth of the episodes, at the end and at its peak.
+
 With ``bag_dir`` every training episode is also recorded as ``bag_dir/episode_NNNNN.bag``
 (sinav_core.bags.episodes; the recorder only reads, so the run is the same with or without it).
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
+import json
 import logging
-import signal
-import threading
 import time
-from dataclasses import asdict, dataclass
+from collections import Counter
+from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import torch
-import yaml
 from tqdm import tqdm
 
 from sinav_core.bags.episodes import EpisodeBags, check_bag_dir, episode_bag_name, maybe_recording
 from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.buffer import ReplayBuffer
-from sinav_core.ddpg.config import AgentConfig
+from sinav_core.ddpg.config import AgentConfig, save_config
 from sinav_core.ddpg.env import SubgoalEnv
 from sinav_core.ddpg.evaluator import BackgroundEvaluator, Evaluator, InlineEvaluator
 from sinav_core.ddpg.policy import atomic_save, save_policy
 from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env
-from sinav_sim.seeding import episode_seed
+from sinav_core.interrupts import signals_interrupt
+from sinav_core.resources import peak_rss_mb, rss_mb
+from sinav_sim.seeding import episode_seed, evaluation_env_seed
 
 __all__ = ["TrainArgs", "CSV_FIELDS", "EVAL_FIELDS", "train", "save_checkpoint", "load_checkpoint"]
 
@@ -71,6 +77,7 @@ class TrainArgs:
     bag_dir: Path | None = None    # record every episode as DIR/episode_NNNNN.bag (never overwritten)
     bag_bz2: bool = False          # BZ2-compress those bags
     background_eval: bool = True   # evaluations in a worker process (fast mode) while training goes on
+    synchronous_updates: bool = False  # a step's updates after it, on its transition too (no overlap)
 
 
 def save_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer, episode: int,
@@ -94,6 +101,7 @@ class _Learner:
     def __init__(self, agent: DDPG, buffer: ReplayBuffer, config: AgentConfig) -> None:
         self.agent, self.buffer, self.config = agent, buffer, config
         self.losses: list = []
+        self.seconds = 0.0        # wall time spent in updates
         self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
 
@@ -104,11 +112,13 @@ class _Learner:
             self._thread.start()
 
     def _run(self) -> None:
+        start = time.perf_counter()
         try:
             for _ in range(self.config.updates_per_step):
                 self.losses.append(self.agent.update(self.buffer.sample(self.config.batch_size)))
         except BaseException as exc:   # noqa: BLE001 - re-raised in the training thread by join()
             self._error = exc
+        self.seconds += time.perf_counter() - start
 
     def join(self) -> None:
         """Wait for the updates; an error in them is raised here."""
@@ -118,26 +128,6 @@ class _Learner:
         if self._error is not None:
             error, self._error = self._error, None
             raise error
-
-
-@contextlib.contextmanager
-def _signals_interrupt():
-    """SIGTERM (kill, a batch scheduler) and SIGINT raise KeyboardInterrupt while training, so any
-    way of stopping saves the checkpoint — also where a non-interactive shell started the process
-    in the background with SIGINT ignored."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt(signal.Signals(signum).name)
-
-    previous = {number: signal.signal(number, interrupt) for number in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
 
 
 def _truncate_csv(path: Path, fields: list[str], start: int) -> None:
@@ -154,6 +144,21 @@ def _append_csv(path: Path, fields: list[str], row: dict) -> None:
         csv.DictWriter(handle, fieldnames=fields).writerow(row)
 
 
+def _write_timing(path: Path, timing: Counter, update_s: float, wall_s: float, episodes: int,
+                  rss_early: float | None) -> None:
+    """Where the run's wall time went, and its memory: timing.json (written whole, then renamed)."""
+    figures = {"episodes": episodes, "wall_s": round(wall_s, 1), "environment_s": round(timing["environment_s"], 1),
+               "updates_s": round(update_s, 1), "learner_wait_s": round(timing["learner_wait_s"], 1),
+               "evaluation_s": round(timing["evaluation_s"], 1),
+               "evaluation_wait_s": round(timing["evaluation_wait_s"], 1),
+               "rss_mb_after_first_tenth": round(rss_early, 1) if rss_early else None,
+               "rss_mb_end": round(rss_mb(), 1), "rss_mb_peak": round(max(peak_rss_mb(), rss_mb()), 1)}
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(json.dumps(figures, indent=2) + "\n")
+    partial.replace(path)
+    log.info("timing: %s", figures)
+
+
 def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
           eval_env: gym.Env | None = None) -> Path:
     """Train ``config`` into ``args.out``. ``env`` (default: the fast-mode SubgoalEnv) is any
@@ -163,8 +168,7 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     episodes = args.episodes or config.episodes
-    (out / "config.yaml").write_text(yaml.safe_dump({k: list(v) if isinstance(v, tuple) else v
-                                                     for k, v in asdict(config).items()}))
+    save_config(config, out / "config.yaml")
     env = env or SubgoalEnv(config, seed=args.seed)
     torch.set_num_threads(1)     # the learner's core; the environment and the evaluations have the other
     agent = DDPG(config, seed=args.seed)
@@ -178,10 +182,10 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
     evaluator: Evaluator | None = None
     if args.eval_every > 0:
         if eval_env is None and args.background_eval:
-            evaluator = BackgroundEvaluator(config, args.eval_episodes, seed=args.seed + 1)
+            evaluator = BackgroundEvaluator(config, args.eval_episodes, seed=evaluation_env_seed(args.seed))
         else:
-            evaluator = InlineEvaluator(config, eval_env or evaluation_env(config, seed=args.seed + 1),
-                                        args.eval_episodes, seed=args.seed + 1)
+            seed = evaluation_env_seed(args.seed)
+            evaluator = InlineEvaluator(config, eval_env or evaluation_env(config, seed=seed), args.eval_episodes, seed)
         for snapshot in pending:
             evaluator.submit(*snapshot)
     bags = None
@@ -201,7 +205,8 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
     def record_evaluations(wait: bool = False) -> None:
         """Log the evaluations that came back, keep each actor and the best one."""
         nonlocal best
-        for evaluated, actor, stats in evaluator.results(wait) if evaluator is not None else []:
+        for evaluated, actor, stats, seconds in evaluator.results(wait) if evaluator is not None else []:
+            timing["evaluation_s"] += seconds
             _append_csv(eval_path, EVAL_FIELDS, {"episode": evaluated, **stats.as_dict()})
             if writer_tb is not None:
                 writer_tb.add_scalar("eval/goal_rate", stats.goal_rate, evaluated)
@@ -216,11 +221,13 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
         save_checkpoint(checkpoint, agent, buffer, episode, best, evaluator.pending() if evaluator else None)
 
     learner = _Learner(agent, buffer, config)
+    timing: Counter[str] = Counter()
+    started, rss_early = time.perf_counter(), None
     episode = start
     bar = tqdm(range(start, episodes), desc=config.name, unit="ep", disable=not args.progress, initial=start,
                total=episodes)
     goals, collisions = [], []
-    with _signals_interrupt():
+    with signals_interrupt():
         try:
             for episode in bar:
                 wall = time.perf_counter()
@@ -232,10 +239,18 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
                     while not done:
                         action = agent.act(state, explore=True)
                         qs.append(agent.q_value(state, action))
-                        learner.start()
+                        if not args.synchronous_updates:
+                            learner.start()       # on the transitions before this step, while it runs
+                        stepped = time.perf_counter()
                         next_state, reward, terminated, truncated, info = env.step(action)
+                        joined = time.perf_counter()
                         learner.join()
+                        timing["environment_s"] += joined - stepped
+                        timing["learner_wait_s"] += time.perf_counter() - joined
                         buffer.add(state, action, reward, next_state, terminated)
+                        if args.synchronous_updates:
+                            learner.start()       # on the transitions up to this one, after the step
+                            learner.join()
                         state, total, done = next_state, total + reward, terminated or truncated
                     agent.noise.end_episode()
                 row = {"episode": episode, "reward": round(total, 4), "mean_q": round(float(np.mean(qs)), 4),
@@ -260,8 +275,14 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
                 record_evaluations()
                 if (episode + 1) % args.checkpoint_every == 0:
                     checkpoint_at(episode + 1)
+                if episode + 1 - start == max(1, (episodes - start) // 10):
+                    rss_early = rss_mb()
+            waiting = time.perf_counter()
             record_evaluations(wait=True)
+            timing["evaluation_wait_s"] = time.perf_counter() - waiting
             checkpoint_at(episodes)
+            _write_timing(out / "timing.json", timing, learner.seconds, time.perf_counter() - started,
+                          episodes - start, rss_early)
         except KeyboardInterrupt:
             # The episode in progress is dropped; everything before it is kept.
             learner.join()
