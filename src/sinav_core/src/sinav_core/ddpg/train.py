@@ -32,6 +32,7 @@ from __future__ import annotations
 import csv
 import json
 import logging
+import threading
 import time
 from collections import Counter
 from dataclasses import dataclass

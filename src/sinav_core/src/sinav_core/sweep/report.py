@@ -144,7 +144,7 @@ def write_results(results: Sequence[dict], failed: dict[str, str], out: Path, se
              f"the weighted summary of Table 5.8). CF = collision-free. Training min = wall time of the "
              f"training episodes.", "",
              "## Per config (Tables 5.1/5.2 layout; mean ± std over seeds)", "",
-             "| config | " + " | ".join(hyper_names) + " | seeds | " + " | ".join(headers) + " |",
+             "| config | " + "".join(f"{name} | " for name in hyper_names) + "seeds | " + " | ".join(headers) + " |",
              "|---|" + "---|" * (len(hyper_names) + 1 + len(headers))]
     for c in configs:
         lines.append(f"| {c['config']} | " + " | ".join(c["hyperparameters"].values()) + f" | {len(c['seeds'])} | "
