@@ -59,7 +59,7 @@ def _same_as_sinav_train(tmp_path: Path, config: Path, trial: Path, episodes: in
 @pytest.mark.slow
 def test_tiny_sweep_on_a_two_node_cluster(tmp_path):
     good = _configs(tmp_path, "tiny_a", "tiny_b")
-    broken = _configs(tmp_path, "tiny_broken", extra="actor_lr: -1.0\n")     # fails inside its trial
+    broken = _configs(tmp_path, "tiny_broken", extra="world: no_such_world\n")  # a valid config; its trial fails
     out = tmp_path / "sweep"
     with RayCluster(cpus=(1, 1)) as cluster:
         result = _sinav("sweep", "--configs", ",".join(map(str, good + broken)), "--episodes", "20", *SWEEP_FLAGS,
@@ -67,11 +67,12 @@ def test_tiny_sweep_on_a_two_node_cluster(tmp_path):
         logs = cluster.logs()
     assert result.returncode == 1, result.stderr[-3000:] + logs    # one trial failed, the others finished
     assert "to run on the Ray cluster at" in result.stderr and "2 nodes, 2 CPUs" in result.stderr, result.stderr
-    assert "tiny_broken_seed0 FAILED: ValueError: Invalid learning rate: -1.0" in result.stderr, result.stderr
+    assert "tiny_broken_seed0 FAILED: sinav_sim.world.WorldError: world 'no_such_world' not found" in result.stderr, result.stderr
     summary = json.loads((out / "results.json").read_text())
     assert [t["trial"] for t in summary["trials"]] == ["tiny_a_seed0", "tiny_b_seed0"]
-    assert summary["failed"] == {"tiny_broken_seed0": "ValueError: Invalid learning rate: -1.0"}
-    assert "Invalid learning rate" in (out / "trials" / "tiny_broken_seed0" / "error.txt").read_text()
+    assert list(summary["failed"]) == ["tiny_broken_seed0"]
+    assert summary["failed"]["tiny_broken_seed0"].startswith("sinav_sim.world.WorldError: world 'no_such_world' not found")
+    assert "no_such_world" in (out / "trials" / "tiny_broken_seed0" / "error.txt").read_text()
     # The three trials started on both nodes (two single-CPU nodes run two trials at once).
     nodes = {json.loads((out / "trials" / f"{name}_seed0" / "attempt.json").read_text())["node"]
              for name in ("tiny_a", "tiny_b", "tiny_broken")}
