@@ -30,8 +30,8 @@ def test_costmap_and_planner_parameters_come_from_move_bases_namespaces(rospy_no
         assert (nav.recovery_behavior_enabled, nav.conservative_reset_dist) == (True, 2.0)
         assert (nav.xy_goal_tolerance, nav.global_planning) == (0.02, False)          # the profile's
         rospy.set_param("/params_test/move_base/local_costmap/resolution", "fine")
-        with pytest.raises(ParamsError, match="/params_test/move_base/local_costmap parameters, parameter "
-                                              "'resolution': expected a number, got 'fine'"):
+        with pytest.raises(ParamsError, match="/params_test/move_base/local_costmap parameters, field "
+                                              "'resolution': expected a finite number, got 'fine'"):
             params_at(CostmapParams, "/params_test/move_base/local_costmap")
     finally:
         rospy.delete_param("/params_test")
