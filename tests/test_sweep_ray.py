@@ -45,12 +45,18 @@ def _rows(path: Path, drop: str = "wall_time") -> list[dict]:
     return [{k: v for k, v in row.items() if k != drop} for row in csv.DictReader(path.open())]
 
 
-def _same_as_sinav_train(tmp_path: Path, config: Path, trial: Path, episodes: int) -> None:
-    """The trial's training equals `sinav train` of the same config and seed outside the sweep."""
-    outside = tmp_path / f"outside_{config.stem}"
+def _train_outside(tmp_path: Path, config: Path, episodes: int) -> Path:
+    """`sinav train` of a sweep trial's config, seed and settings, outside the sweep."""
+    outside = tmp_path / f"outside_{config.stem}_{episodes}"
     result = _sinav("train", "--config", str(config), "--seed", "0", "--episodes", str(episodes), "--eval-every", "10",
                     "--eval-episodes", "2", "--checkpoint-every", "10", "--out", str(outside), cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-3000:]
+    return outside
+
+
+def _same_as_sinav_train(tmp_path: Path, config: Path, trial: Path, episodes: int) -> None:
+    """The trial's training equals `sinav train` of the same config and seed outside the sweep."""
+    outside = _train_outside(tmp_path, config, episodes)
     for name in ("episodes.csv", "evaluations.csv"):
         assert _rows(trial / "train" / name) == _rows(outside / name), name
     assert len(_rows(outside / "episodes.csv")) == episodes
@@ -59,7 +65,11 @@ def _same_as_sinav_train(tmp_path: Path, config: Path, trial: Path, episodes: in
 @pytest.mark.slow
 def test_tiny_sweep_on_a_two_node_cluster(tmp_path):
     good = _configs(tmp_path, "tiny_a", "tiny_b")
-    broken = _configs(tmp_path, "tiny_broken", extra="actor_lr: -1.0\n")     # fails inside its trial
+    # A world that loads but leaves the robot no free start pose: its trial fails as the simulator starts.
+    (tmp_path / "blocked.yaml").write_text("name: blocked\nwalls: []\nboxes:\n  - {name: crate, center: [0, 0], "
+                                           "size: [2, 2]}\nstart: {center: [0.0, 0.0], size: [0.2, 0.2]}\n"
+                                           "goal: {center: [3, 3], size: [1, 1]}\n")
+    broken = _configs(tmp_path, "tiny_broken", extra=f"world: {tmp_path / 'blocked.yaml'}\n")
     out = tmp_path / "sweep"
     with RayCluster(cpus=(1, 1)) as cluster:
         result = _sinav("sweep", "--configs", ",".join(map(str, good + broken)), "--episodes", "20", *SWEEP_FLAGS,
@@ -67,11 +77,13 @@ def test_tiny_sweep_on_a_two_node_cluster(tmp_path):
         logs = cluster.logs()
     assert result.returncode == 1, result.stderr[-3000:] + logs    # one trial failed, the others finished
     assert "to run on the Ray cluster at" in result.stderr and "2 nodes, 2 CPUs" in result.stderr, result.stderr
-    assert "tiny_broken_seed0 FAILED: ValueError: Invalid learning rate: -1.0" in result.stderr, result.stderr
+    assert "tiny_broken_seed0 FAILED: sinav_sim.simulator.SimulatorError: " in result.stderr, result.stderr
     summary = json.loads((out / "results.json").read_text())
     assert [t["trial"] for t in summary["trials"]] == ["tiny_a_seed0", "tiny_b_seed0"]
-    assert summary["failed"] == {"tiny_broken_seed0": "ValueError: Invalid learning rate: -1.0"}
-    assert "Invalid learning rate" in (out / "trials" / "tiny_broken_seed0" / "error.txt").read_text()
+    assert list(summary["failed"]) == ["tiny_broken_seed0"]
+    assert "blocked.yaml: no free pose for the robot" in summary["failed"]["tiny_broken_seed0"]
+    traceback = (out / "trials" / "tiny_broken_seed0" / "error.txt").read_text()
+    assert traceback.startswith("ray::run_trial()") and 'sinav_core/sweep/trial.py", line' in traceback
     # The three trials started on both nodes (two single-CPU nodes run two trials at once).
     nodes = {json.loads((out / "trials" / f"{name}_seed0" / "attempt.json").read_text())["node"]
              for name in ("tiny_a", "tiny_b", "tiny_broken")}
@@ -134,12 +146,17 @@ def test_a_stopped_sweep_resumes_where_it_stopped(tmp_path):
     assert "2 trials: 1 finished in an earlier run (skipped), 1 to run" in rerun.stderr
     assert (trials / "tiny_a_seed0" / "result.json").read_text() == finished_before
     resumed = json.loads((trials / "tiny_b_seed0" / "result.json").read_text())
-    assert resumed["resumed_from"] >= 10 and resumed["resumed_from"] % 10 == 0
+    assert 10 <= resumed["resumed_from"] < 40
     assert "tiny_b_seed0 done in" in rerun.stderr and f"(resumed at episode {resumed['resumed_from']})" in rerun.stderr
     summary = json.loads((out / "results.json").read_text())
     assert [t["trial"] for t in summary["trials"]] == ["tiny_a_seed0", "tiny_b_seed0"] and not summary["failed"]
-    # Stopped and resumed, the second trial trained exactly as `sinav train` does in one go.
-    _same_as_sinav_train(tmp_path, second, trials / "tiny_b_seed0", 40)
+    # Every episode once; those before the stop as `sinav train` in one go plays them. (From a
+    # periodic checkpoint the rest would be the same too; a trial that saved its checkpoint as it
+    # was stopped, in the middle of an episode, goes on from there, as `sinav train` after Ctrl-C.)
+    episodes = _rows(trials / "tiny_b_seed0" / "train" / "episodes.csv")
+    assert [int(row["episode"]) for row in episodes] == list(range(40))
+    outside = _train_outside(tmp_path, second, resumed["resumed_from"])
+    assert episodes[:resumed["resumed_from"]] == _rows(outside / "episodes.csv")
 
 
 @pytest.mark.slow

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import re
 import socket
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
@@ -24,6 +25,7 @@ __all__ = ["LOCAL", "RETRIES_ON_WORKER_DEATH", "ClusterInfo", "Finished", "RayCo
 
 #: ``connect``'s address for a new Ray instance on this machine, started with the driver and stopped with it.
 LOCAL = "local"
+_ANSI_COLOUR = re.compile(r"\x1b\[[0-9;]*m")      # Ray colours the task's name in its error texts
 #: Times Ray reruns a task whose worker process died (a rerun of a training resumes from its checkpoint).
 RETRIES_ON_WORKER_DEATH = 2
 
@@ -126,5 +128,5 @@ def imap_unordered(function: Callable[[Any], Any], items: Iterable[Any], num_cpu
             try:
                 finished = Finished(item, result=ray.get(ref))
             except ray.exceptions.RayError as exc:
-                finished = Finished(item, error=str(exc) or type(exc).__name__)
+                finished = Finished(item, error=_ANSI_COLOUR.sub("", str(exc)) or type(exc).__name__)
             yield finished
