@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from sinav_sim.geometry import Fan
 from sinav_sim.robot import LaserParams, SimConfig, SonarParams
 from sinav_sim.simulator import Simulator
 from sinav_sim.world import parse_world
@@ -85,7 +86,7 @@ def test_moving_obstacle_appears_where_it_is():
     sim.advance(2.0)   # the cart is now at (1.5, 0.0), right in front of the robot
     assert sim.pose.x == pytest.approx(0.0, abs=1e-6)
     scan = sim.laser_scan()
-    ranges, owners = sim.scene.cast((LaserParams.mount_x, 0.0), scan.angle_min, scan.angle_increment, 667, 10.0)
+    ranges, owners = sim.scene.cast_owners((LaserParams.mount_x, 0.0), scan.angle_min, scan.angle_increment, 667, 10.0)
     b = beam_for(scan, 0.0)
     assert sim.scene.names[owners[b]] == "cart"
     assert scan.ranges[b] == pytest.approx(1.5 - 0.25 - LaserParams.mount_x, abs=1e-3)
@@ -99,3 +100,60 @@ def test_rear_sonars_see_close_obstacles_only():
     assert ranges[1] == pytest.approx(0.55 - 0.25, abs=0.01)
     assert np.all(ranges < 1.0)
     assert np.all(np.isinf(sim_at((0.0, 0.0, math.pi)).sonar_scan().ranges))
+
+
+def brute_force_cast(scene, origin, angle_min, increment, count, max_range) -> np.ndarray:
+    """Every ray against every edge and circle: the reference the culled cast must match."""
+    rays = scene.rays
+    theta = angle_min + np.arange(count) * increment
+    d = np.stack([np.cos(theta), np.sin(theta)], axis=1)[:, :, None]
+    p = rays.start - np.array(origin)[:, None]
+    e = rays.edge
+    denom = d[:, 0] * e[1] - d[:, 1] * e[0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (p[0] * e[1] - p[1] * e[0]) / denom
+        u = (p[0] * d[:, 1] - p[1] * d[:, 0]) / denom
+    t = np.where((u >= 0) & (u <= 1) & (t >= 0), t, np.inf)
+    c = rays.circles[:2] - np.array(origin)[:, None]
+    b = c[0] * d[:, 0] + c[1] * d[:, 1]
+    disc = b * b - (c[0] ** 2 + c[1] ** 2 - rays.circles[2] ** 2)
+    with np.errstate(invalid="ignore"):
+        tc = np.where(disc >= 0, b - np.sqrt(disc), np.inf)
+    tc[(tc < 0) | (disc < 0)] = np.inf
+    best = np.concatenate([t, tc], axis=1).min(axis=1)
+    return np.where(best <= max_range, best, np.inf)
+
+
+@pytest.mark.parametrize("world", ["office", "dynamic_1", "dynamic_2"])
+def test_cast_matches_brute_force_and_fans_match_single_casts(world):
+    sim = Simulator(world, EXACT, seed=0)
+    rng = np.random.default_rng(5)
+    casts = 0
+    while casts < 40:
+        sim.scene.set_time(float(rng.uniform(0, 60)))
+        origin = tuple(rng.uniform(-5, 5, 2))
+        if sim.scene.clearance(np.array([origin]))[0][0] < 0.2:
+            continue   # inside an obstacle only the front faces count: not the brute force's answer
+        casts += 1
+        laser = (origin, float(rng.uniform(-4, 4)), math.radians(220) / 666, 667, 10.0)
+        sonar = ((origin[0] + 0.1, origin[1]), float(rng.uniform(-4, 4)), 0.5 / 6, 20, 1.25)
+        single = [sim.scene.cast(*fan) for fan in (laser, sonar)]
+        both = sim.scene.cast_fans([Fan(*laser), Fan(*sonar)])
+        for alone, together, fan in zip(single, both, (laser, sonar)):
+            assert np.array_equal(alone, together)
+            reference = brute_force_cast(sim.scene, *fan)
+            assert np.array_equal(np.isinf(alone), np.isinf(reference))
+            assert np.allclose(alone[np.isfinite(alone)], reference[np.isfinite(reference)], atol=1e-9)
+
+
+def test_far_moving_obstacles_keep_stale_geoms_without_changing_the_run():
+    """A moving obstacle's ODE geom is only moved when it could reach the robot; the run equals one
+    that moves every geom every tick (an infinite robot speed bound makes every geom due)."""
+    lazy, eager = (Simulator("dynamic_2", seed=4) for _ in range(2))
+    eager._robot_speed_bound = math.inf
+    for i in range(3000):
+        for sim in (lazy, eager):
+            sim.set_command(0.5, 0.8 * math.sin(i / 60))
+            sim.step()
+        assert lazy.pose == eager.pose
+    assert lazy.collisions == eager.collisions and len(lazy.collisions) > 0

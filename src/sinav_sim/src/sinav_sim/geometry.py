@@ -1,22 +1,25 @@
 """Vectorized 2D geometry of a world's obstacles: ray casting (laser, sonar) and clearance.
 
-The laser needs ~667 rays at 10 Hz and the simulator must run at >= 100x real time, so rays are not
-tested against every edge: each edge or circle only covers the beams inside the angle it subtends
-from the sensor, and only those (beam, shape) pairs are intersected (a few thousand instead of
-beams x edges).
+The laser needs 667 rays at 10 Hz and the simulator must run at >= 300x real time with it, so rays
+are not tested against every edge: each edge or circle only covers the beams inside the angle it
+subtends from the sensor, and only those (beam, shape) pairs are intersected (about a thousand
+instead of beams x edges). At these sizes numpy's cost is its per-call overhead, not the element
+count, so the cast is written for few calls: the per-shape constants are made once per scene
+instant, the segment pairs come before the circle pairs (slices, not masks), and shapes out of
+range are dropped first (the sonars' 1.25 m fan usually sees none).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-from sinav_sim.se2 import wrap_angle
 from sinav_sim.world import Box, Circle, World
 
-__all__ = ["Scene"]
+__all__ = ["Fan", "Scene"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -33,6 +36,86 @@ class _Shapes:
     box_half: np.ndarray      # (B, 2)
     box_rot: np.ndarray       # (B, 2): cos(yaw), sin(yaw)
     box_owner: np.ndarray     # (B,)
+
+
+
+class Fan(NamedTuple):
+    """Rays from one point: ``count`` of them at world angles ``angle_min + i * angle_increment``."""
+
+    origin: tuple[float, float]
+    angle_min: float
+    angle_increment: float
+    count: int
+    max_range: float
+
+
+class _Rays(NamedTuple):
+    """The obstacles as the ray cast reads them: segments, then circles."""
+
+    start: np.ndarray    # (2, M): x0, y0 of each segment
+    edge: np.ndarray     # (2, M): x1 - x0, y1 - y0
+    circles: np.ndarray  # (3, K): x, y, r
+    bounds: np.ndarray   # (3, M + K): a bounding circle of each shape (x, y, r), to drop far ones
+    owners: np.ndarray   # (M + K,): index into Scene.names
+
+    @staticmethod
+    def of(shapes: _Shapes) -> _Rays:
+        seg = shapes.segments
+        edge = (seg[:, 2:] - seg[:, :2]).T
+        half = np.hypot(edge[0], edge[1]) / 2
+        bounds = np.concatenate([np.stack([seg[:, 0] + edge[0] / 2, seg[:, 1] + edge[1] / 2, half + 1e-9]),
+                                 shapes.circles.T], axis=1)
+        return _Rays(seg[:, :2].T, edge, shapes.circles.T, bounds,
+                     np.concatenate([shapes.segment_owner, shapes.circle_owner]))
+
+
+class _Placed:
+    """Moving shapes placed at new centres without re-deriving them: a box's corners are its corners
+    about the origin plus the centre, the same sums :meth:`Box.corners` makes, so the arrays are
+    bit-identical to building them anew."""
+
+    def __init__(self, shapes: list[Box | Circle], offset: int, static: _Rays) -> None:
+        self.boxes = np.array([i for i, s in enumerate(shapes) if isinstance(s, Box)], dtype=int)
+        self.circles = np.array([i for i, s in enumerate(shapes) if isinstance(s, Circle)], dtype=int)
+        # corners() adds the centre to local @ R; a zero centre leaves local @ R exactly.
+        self.template = _shapes([(shapes[i], (0.0, 0.0)) for i in self.boxes],
+                                [(shapes[i], (0.0, 0.0)) for i in self.circles],
+                                list(offset + self.boxes), list(offset + self.circles))
+        self._static = static
+        m = static.start.shape[1]
+        self._owners = np.concatenate([static.owners[:m], self.template.segment_owner, static.owners[m:],
+                                       self.template.circle_owner])
+        # Every edge of a box lies inside the box's circumscribed circle: its bound in the cast.
+        self.box_of_edge = np.repeat(self.boxes, 4)
+        self._edge_bounds = np.zeros((3, len(self.box_of_edge)))
+        self._edge_bounds[2] = np.repeat([math.hypot(*shapes[i].size) / 2 + 1e-9 for i in self.boxes], 4)
+        self._circle_rows = self.template.circles.T.copy()
+
+    def rays_at(self, centers: np.ndarray) -> _Rays:
+        """The static obstacles' rays and these shapes' at ``centers`` (one row per shape)."""
+        static, m = self._static, self._static.start.shape[1]
+        corner_center = centers[self.box_of_edge]
+        # (edge, end, xy): both ends of every edge moved by its box's centre (numpy's small-array
+        # helpers such as tile and vstack cost more than the sums here).
+        ends = self.template.segments.reshape(-1, 2, 2) + corner_center[:, None, :]
+        circles = self._circle_rows.copy()
+        circles[:2] = centers[self.circles].T
+        edge_bounds = self._edge_bounds.copy()
+        edge_bounds[:2] = corner_center.T
+        bounds = np.concatenate([static.bounds[:, :m], edge_bounds, static.bounds[:, m:], circles], axis=1)
+        return _Rays(np.concatenate([static.start, ends[:, 0].T], axis=1),
+                     np.concatenate([static.edge, (ends[:, 1] - ends[:, 0]).T], axis=1),
+                     np.concatenate([static.circles, circles], axis=1), bounds, self._owners)
+
+    def at(self, centers: np.ndarray) -> _Shapes:
+        t = self.template
+        box_centers = centers[self.boxes]
+        per_corner = np.repeat(box_centers, 4, axis=0)
+        circles = t.circles.copy()
+        circles[:, :2] = centers[self.circles]
+        return _Shapes(segments=t.segments + np.hstack([per_corner, per_corner]), segment_owner=t.segment_owner,
+                       circles=circles, circle_owner=t.circle_owner, box_center=box_centers, box_half=t.box_half,
+                       box_rot=t.box_rot, box_owner=t.box_owner)
 
 
 def _shapes(boxes: list[tuple[Box, tuple[float, float]]], circles: list[tuple[Circle, tuple[float, float]]],
@@ -54,6 +137,13 @@ def _shapes(boxes: list[tuple[Box, tuple[float, float]]], circles: list[tuple[Ci
     )
 
 
+def _wrap_turn(turn: np.ndarray) -> np.ndarray:
+    """:func:`wrap_angle` for differences of two angles in [-pi, pi] (so within one turn of the
+    range), without its range checks: the same arithmetic, bit for bit."""
+    shifted = turn + math.pi
+    return np.where(shifted >= _TWO_PI, shifted - _TWO_PI, np.where(shifted < 0, shifted + _TWO_PI, shifted)) - math.pi
+
+
 class Scene:
     """The world's obstacles at one instant: static ones fixed, moving ones placed by :meth:`set_time`."""
 
@@ -62,7 +152,8 @@ class Scene:
         statics: list[Box | Circle] = [*world.boxes, *world.circles]
         self.names: list[str] = [s.name for s in statics] + [m.name for m in world.moving]
         self._static = self._collect([(s, s.center) for s in statics], offset=0)
-        self._moving_offset = len(statics)
+        self._static_rays = _Rays.of(self._static)
+        self._moving = _Placed([m.shape for m in world.moving], len(statics), self._static_rays)
         self.set_time(0.0)
 
     @staticmethod
@@ -75,86 +166,140 @@ class Scene:
     def set_time(self, t: float) -> None:
         """Place the moving obstacles where they are ``t`` seconds after the world's start."""
         self.time = t
-        self.moving_positions = [m.position(t) for m in self.world.moving]
+        self._positions: list[tuple[float, float]] | None = None
+        self._moving_now: _Shapes | None = None
         self._shapes_now: _Shapes | None = None if self.world.moving else self._static
+        self._rays_now: _Rays | None = None if self.world.moving else self._static_rays
+
+    @property
+    def moving_positions(self) -> list[tuple[float, float]]:
+        """Centre of each moving obstacle now (computed when first asked for)."""
+        if self._positions is None:
+            self._positions = [m.position(self.time) for m in self.world.moving]
+        return self._positions
+
+    def _moving_shapes(self) -> _Shapes:
+        if self._moving_now is None:
+            self._moving_now = self._moving.at(np.array(self.moving_positions, dtype=float))
+        return self._moving_now
 
     @property
     def shapes(self) -> _Shapes:
         """All obstacles as arrays at the current time (built on demand: physics ticks do not need them)."""
         if self._shapes_now is None:
-            moving = self._collect([(m.shape, p) for m, p in zip(self.world.moving, self.moving_positions)],
-                                   offset=self._moving_offset)
+            moving = self._moving_shapes()
             self._shapes_now = _Shapes(*(np.concatenate([getattr(self._static, f), getattr(moving, f)])
                                          for f in _Shapes.__dataclass_fields__))
         return self._shapes_now
 
+    @property
+    def rays(self) -> _Rays:
+        """The obstacles at the current time as the ray cast reads them."""
+        if self._rays_now is None:
+            self._rays_now = self._moving.rays_at(np.array(self.moving_positions, dtype=float))
+        return self._rays_now
+
     # --- ray casting ----------------------------------------------------------------------------------
 
     def cast(self, origin: tuple[float, float], angle_min: float, angle_increment: float, count: int,
-             max_range: float) -> tuple[np.ndarray, np.ndarray]:
-        """Ranges of ``count`` rays from ``origin`` at world angles ``angle_min + i * angle_increment``.
+             max_range: float) -> np.ndarray:
+        """Ranges of ``count`` rays from ``origin`` at world angles ``angle_min + i * angle_increment``,
+        ``inf`` where a ray hits nothing within ``max_range``."""
+        return self.cast_fans([Fan(origin, angle_min, angle_increment, count, max_range)])[0]
 
-        Returns (ranges, owner) with ``inf`` / -1 where a ray hits nothing within ``max_range``."""
-        ox, oy = origin
-        shapes = self.shapes
-        seg, circ = shapes.segments, shapes.circles
+    def cast_fans(self, fans: list[Fan]) -> list[np.ndarray]:
+        """:meth:`cast` for several fans at once (the laser and the sonars of one tick): one pass over
+        the obstacles, so the fixed cost of the numpy calls is paid once."""
+        ranges, _ = self._cast(fans, want_owners=False)
+        return np.split(ranges, np.cumsum([f.count for f in fans])[:-1])
+
+    def cast_owners(self, origin: tuple[float, float], angle_min: float, angle_increment: float, count: int,
+                    max_range: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`cast` and the index (into :attr:`names`) of the obstacle each ray hit, -1 for none."""
+        return self._cast([Fan(origin, angle_min, angle_increment, count, max_range)], want_owners=True)
+
+    def _cast(self, fans: list[Fan], want_owners: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """The rays of all fans, one after the other. Works on (fan, shape) pairs whose shape is within
+        the fan's reach: segment pairs first, then circle pairs, each in fan order."""
+        rays = self.rays
+        # One row per fan: origin x, origin y, angle_min, angle_increment, count, max_range, offset.
+        table = np.array([(*f.origin, f.angle_min, f.angle_increment, f.count, f.max_range, 0) for f in fans])
+        table[1:, 6] = np.cumsum(table[:-1, 4])
+        counts = [f.count for f in fans]
+        ranges = np.full(sum(counts), np.inf)
+        owners = np.full(len(ranges), -1) if want_owners else None
+        (x0, y0), (ex, ey), (cx, cy, r) = rays.start, rays.edge, rays.circles
+        m = len(x0)
+        reach = (np.hypot(rays.bounds[0] - table[:, :1], rays.bounds[1] - table[:, 1:2])
+                 - rays.bounds[2] <= table[:, 5:6])
+        seg_fan, seg = np.nonzero(reach[:, :m])
+        circ_fan, circ = np.nonzero(reach[:, m:])
         m = len(seg)
+        fan = np.concatenate([seg_fan, circ_fan])
+        if not len(fan):
+            return ranges, owners
+        ox, oy, angle_min = table[fan, :3].T
 
         # Each shape's angular interval seen from the origin, as [start, start + width] with the start
         # measured from angle_min in [0, 2 pi); culled shapes get an empty interval.
-        px, py = seg[:, 0] - ox, seg[:, 1] - oy
-        ex, ey = seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1]
-        u_near = np.clip(-(px * ex + py * ey) / np.maximum(ex * ex + ey * ey, 1e-12), 0.0, 1.0)
-        # Box corners run counter-clockwise, so an edge whose outward normal (ey, -ex) points away from
-        # the origin is a back face: the box's front edges are always hit first.
-        seg_far = (np.hypot(px + u_near * ex, py + u_near * ey) > max_range) | (px * ey - py * ex >= 0)
+        ex, ey = ex[seg], ey[seg]
+        px, py = x0[seg] - ox[:m], y0[seg] - oy[:m]
+        cross = px * ey - py * ex
         a0 = np.arctan2(py, px)
-        turn = wrap_angle(np.arctan2(py + ey, px + ex) - a0)
-        cx, cy, r = circ[:, 0] - ox, circ[:, 1] - oy, circ[:, 2]
+        turn = _wrap_turn(np.arctan2(py + ey, px + ex) - a0)
+        cx, cy, r = cx[circ] - ox[m:], cy[circ] - oy[m:], r[circ]
         d = np.hypot(cx, cy)
         inside = d <= r
         half = np.where(inside, math.pi, np.arcsin(np.minimum(r / np.maximum(d, 1e-12), 1.0)))
         start = np.concatenate([a0 + np.minimum(turn, 0.0), np.arctan2(cy, cx) - half])
         width = np.concatenate([np.abs(turn), 2 * half])
-        width[np.concatenate([seg_far, d - r > max_range])] = -1.0
+        # Box corners run counter-clockwise, so an edge whose outward normal (ey, -ex) points away from
+        # the origin is a back face: the box's front edges are always hit first. Shapes beyond
+        # max_range were dropped above (by bounding circle; hits past max_range are dropped below).
+        width[:m][cross >= 0] = -1.0
         start = (start - angle_min) % _TWO_PI
-        # An interval may wrap past 2 pi: its second piece starts at start - 2 pi.
-        start = np.concatenate([start, start - _TWO_PI])
-        width = np.concatenate([width, width])
-        i0 = np.maximum(np.ceil(start / angle_increment).astype(int) - 1, 0)
-        i1 = np.minimum(np.floor((start + width) / angle_increment).astype(int) + 1, count - 1)
+        # An interval may wrap past 2 pi: its second piece starts at start - 2 pi. Pieces are ordered
+        # segments (both pieces), then circles, so each kind's pairs are one slice.
+        shape_id = np.arange(len(fan))
+        shape_id = np.concatenate([shape_id[:m], shape_id[:m], shape_id[m:], shape_id[m:]])
+        start = np.concatenate([start[:m], start[:m] - _TWO_PI, start[m:], start[m:] - _TWO_PI])
+        piece = table[fan[shape_id]]
+        width, increment = width[shape_id], piece[:, 3]
+        i0 = np.maximum(np.ceil(start / increment) - 1, 0)
+        i1 = np.minimum(np.floor((start + width) / increment) + 1, piece[:, 4] - 1)
         i1[width < 0] = -1
-        spans = np.maximum(i1 - i0 + 1, 0)
-        total = int(spans.sum())
-        ranges = np.full(count, np.inf)
-        owners = np.full(count, -1)
+        spans = np.maximum(i1 - i0 + 1, 0).astype(int)
+        ends = np.cumsum(spans)
+        total = int(ends[-1])
         if total == 0:
             return ranges, owners
-        sid = np.repeat(np.arange(spans.size) % (m + len(circ)), spans)
-        beam = np.repeat(i0 - np.cumsum(spans) + spans, spans) + np.arange(total)
-        theta = angle_min + beam * angle_increment
-        dx, dy = np.cos(theta), np.sin(theta)
+        sid = np.repeat(shape_id, spans)
+        beam = np.repeat((i0 + piece[:, 6]).astype(int) - ends + spans, spans) + np.arange(total)
+        # Directions per beam, then per pair: the same angles as angle_min + beam * angle_increment.
+        theta = np.concatenate([f.angle_min + np.arange(f.count) * f.angle_increment for f in fans])
+        dx, dy = np.cos(theta)[beam], np.sin(theta)[beam]
+        n_seg = int(ends[2 * m - 1]) if m else 0
 
-        is_seg = sid < m
-        s_id, s_dx, s_dy = sid[is_seg], dx[is_seg], dy[is_seg]
+        s_id, s_dx, s_dy = sid[:n_seg], dx[:n_seg], dy[:n_seg]
         denom = s_dx * ey[s_id] - s_dy * ex[s_id]
+        # A ray parallel to an edge gives NaN here, which fails the u test below.
         denom[np.abs(denom) < 1e-12] = np.nan
-        t_seg = (px[s_id] * ey[s_id] - py[s_id] * ex[s_id]) / denom
+        t_seg = cross[s_id] / denom
         u = (px[s_id] * s_dy - py[s_id] * s_dx) / denom
         t_seg[~((u >= -1e-9) & (u <= 1 + 1e-9) & (t_seg >= 0))] = np.inf
 
-        c_id, c_dx, c_dy = sid[~is_seg] - m, dx[~is_seg], dy[~is_seg]
+        c_id, c_dx, c_dy = sid[n_seg:] - m, dx[n_seg:], dy[n_seg:]
         b = cx[c_id] * c_dx + cy[c_id] * c_dy
-        disc = b * b - (d[c_id] ** 2 - r[c_id] ** 2)
+        disc = b * b - (d ** 2 - r ** 2)[c_id]
         t_circ = np.where(inside[c_id], 0.0, b - np.sqrt(np.maximum(disc, 0.0)))
         t_circ[(disc < 0) | (t_circ < 0)] = np.inf
 
-        t = np.empty(total)
-        t[is_seg], t[~is_seg] = t_seg, t_circ
-        t[np.isnan(t) | (t > max_range)] = np.inf
+        t = np.concatenate([t_seg, t_circ])
         np.minimum.at(ranges, beam, t)
-        nearest = np.isfinite(t) & (t == ranges[beam])
-        owners[beam[nearest]] = np.concatenate([shapes.segment_owner, shapes.circle_owner])[sid[nearest]]
+        ranges[ranges > np.repeat(table[:, 5], counts)] = np.inf
+        if want_owners:
+            nearest = np.isfinite(t) & (t == ranges[beam])
+            owners[beam[nearest]] = rays.owners[np.concatenate([seg, circ + len(x0)])][sid[nearest]]
         return ranges, owners
 
     # --- clearance -------------------------------------------------------------------------------------

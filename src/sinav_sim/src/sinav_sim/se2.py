@@ -25,7 +25,10 @@ def wrap_angle(angle):
 
     Arrays within one turn of [-pi, pi) (differences of two wrapped angles: the common case) skip
     numpy's float remainder, which costs ~10x a subtraction; the two branches are the remainder's
-    own arithmetic, so results are bit-identical."""
+    own arithmetic, so results are bit-identical. A Python float takes Python's float remainder,
+    which is numpy's algorithm (fmod, then a sign fix) at a tenth of the cost."""
+    if type(angle) is float:
+        return (angle + math.pi) % _TWO_PI - math.pi
     shifted = np.asarray(angle) + math.pi
     if shifted.ndim and shifted.size and -_TWO_PI <= shifted.min() and shifted.max() < 2 * _TWO_PI:
         turned = np.where(shifted >= _TWO_PI, shifted - _TWO_PI, np.where(shifted < 0, shifted + _TWO_PI, shifted))

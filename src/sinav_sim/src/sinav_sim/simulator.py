@@ -6,19 +6,24 @@ The base is one rigid cylinder held in the floor plane by an ODE ``Plane2DJoint`
 force, so that ODE resolves contacts and a wall really stops the robot. Obstacles are static ODE
 geoms; moving obstacles are kinematic geoms moved along their paths each tick.
 
-Time advances in fixed ticks (``SimConfig.dt``); the same seed gives the same run bit for bit.
+Time advances in fixed ticks (``SimConfig.dt``); the same seed gives the same run bit for bit, whatever
+else the process simulated before or alongside (ODE's generator state is kept per simulator). Simulators
+must not step concurrently in two threads (that generator is process-wide).
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import ode
 
-from sinav_sim.geometry import Scene
-from sinav_sim.robot import Pose2D, SimConfig
+from sinav_sim.geometry import Fan, Scene
+from sinav_sim.robot import Pose2D, SimConfig, SonarParams
+from sinav_sim.seeding import physics_seed
 from sinav_sim.se2 import compose, relative, wrap_angle, yaw_to_quaternion
 from sinav_sim.world import Box, Circle, World, load_world
 
@@ -29,6 +34,14 @@ __all__ = ["CollisionEvent", "LaserScan", "SonarScan", "Tick", "Simulator", "Sim
 _PARAM_VEL = ode.ParamVel
 _PARAM_FMAX = 5
 _OBSTACLE_HEIGHT = 1.0
+# ODE's quickstep shuffles its constraint rows with one process-wide generator (dRand), which pyode
+# does not expose: a contact's outcome would depend on every simulation the process ran before.
+# Each Simulator keeps its own generator state and installs it for its quickStep, through the
+# libode pyode itself is linked against.
+_LIBODE = ctypes.CDLL(ctypes.util.find_library("ode") or "libode.so.8")
+_LIBODE.dRandGetSeed.restype = ctypes.c_ulong
+_LIBODE.dRandSetSeed.argtypes = [ctypes.c_ulong]
+_GEOM_MARGIN = 0.1   # [m] a moving obstacle's geom is kept current once it is this close to the robot
 
 
 class SimulatorError(RuntimeError):
@@ -78,6 +91,29 @@ def _ode_quaternion(yaw: float) -> tuple[float, float, float, float]:
     return w, x, y, z
 
 
+@dataclass(frozen=True)
+class _SonarFan:
+    """The sonars' rays as one fan: its start angle in the base frame, step, ray count, and the rays
+    of each cone (a row of indices per sonar)."""
+
+    start: float
+    step: float
+    count: int
+    cones: np.ndarray
+
+    @staticmethod
+    def of(sonar: SonarParams) -> _SonarFan:
+        step = sonar.fov / (sonar.rays_per_cone - 1)
+        lowest = min(sonar.yaws) - sonar.fov / 2
+        yaws = [(m - lowest) % (2 * math.pi) for m in sonar.yaws]   # cone centres from the fan start
+        count = int(math.ceil((max(yaws) + sonar.fov / 2) / step)) + 1
+        angles = np.arange(count) * step
+        cones = [np.flatnonzero(np.abs(angles - c) <= sonar.fov / 2 + 1e-9) for c in yaws]
+        width = max(len(c) for c in cones)
+        # Pad a shorter cone with its own first ray (a repeat does not change the minimum).
+        return _SonarFan(lowest, step, count, np.array([np.concatenate([c, c[:1].repeat(width - len(c))]) for c in cones]))
+
+
 class Simulator:
     """A world, a TIAGo base, its laser, sonars and odometry; steps deterministically for a seed."""
 
@@ -87,6 +123,7 @@ class Simulator:
         self.scene = Scene(self.world)
         self._ticks_per_scan = max(1, round(1.0 / (self.config.laser.rate * self.config.dt)))
         self._ticks_per_sonar = max(1, round(1.0 / (self.config.sonar.rate * self.config.dt)))
+        self._sonar_fan = _SonarFan.of(self.config.sonar)
         self._build_ode()
         self.reset(seed=seed)
 
@@ -118,6 +155,10 @@ class Simulator:
         # pyode drops a geom from its space when the Python object dies: keep every one referenced.
         self._static_geoms = [self._add_obstacle(s, s.center) for s in (*self.world.boxes, *self.world.circles)]
         self._moving_geoms = [self._add_obstacle(m.shape, m.path[0]) for m in self.world.moving]
+        self._moving_bounds = [math.hypot(*m.shape.size) / 2 if isinstance(m.shape, Box) else m.shape.radius
+                               for m in self.world.moving]
+        # The robot's speed is capped by its commands, a contact's push adds little: twice the cap.
+        self._robot_speed_bound = 2.0 * max(robot.v_max, -robot.v_min) + 1.0
         self._contacts = ode.JointGroup()
 
     def _add_obstacle(self, shape: Box | Circle, center: tuple[float, float]) -> ode.Geom:
@@ -138,9 +179,11 @@ class Simulator:
         sampled in the world's start region. ``seed`` re-seeds every random source."""
         if seed is not None:
             self.rng = np.random.default_rng(seed)
+            self._ode_random = physics_seed(seed)
         self.time = 0.0
         self._tick = 0
-        self._move_obstacles()
+        self._pose = self._read_pose()
+        self._place_all_obstacles()
         self._command = (0.0, 0.0)
         self._command_time = -math.inf
         self._velocity = (0.0, 0.0)    # ramped command actually given to the motors
@@ -178,11 +221,18 @@ class Simulator:
         self._body.setQuaternion(_ode_quaternion(pose.yaw))
         self._body.setLinearVel((0.0, 0.0, 0.0))
         self._body.setAngularVel((0.0, 0.0, 0.0))
+        self._pose = self._read_pose()
         self._velocity = (0.0, 0.0)
         self._command = (0.0, 0.0)
         self.odom_pose = Pose2D(0.0, 0.0, 0.0)
         self.odom_velocity = (0.0, 0.0)
         self._odom_origin = pose
+        self._place_all_obstacles()
+
+    def _place_all_obstacles(self) -> None:
+        self._geom_due = [-math.inf] * len(self._moving_geoms)
+        self._next_geom_due = -math.inf
+        self._move_obstacles()
 
     def set_command(self, linear: float, angular: float) -> None:
         """A cmd_vel: forward speed [m/s] and turn rate [rad/s], clipped to the base's limits."""
@@ -196,7 +246,10 @@ class Simulator:
 
     @property
     def pose(self) -> Pose2D:
-        """Ground-truth pose in the world (map) frame."""
+        """Ground-truth pose in the world (map) frame (read from ODE once per tick)."""
+        return self._pose
+
+    def _read_pose(self) -> Pose2D:
         x, y, _ = self._body.getPosition()
         r = self._body.getRotation()
         return Pose2D(x, y, math.atan2(r[3], r[0]))
@@ -237,17 +290,18 @@ class Simulator:
         self._move_obstacles()
         touching: dict[str, tuple[float, float]] = {}
         ode.collide2(self._robot_geom, self._obstacle_space, touching, self._near_callback)
+        _LIBODE.dRandSetSeed(self._ode_random)
         self._ode_world.quickStep(dt)
+        self._ode_random = _LIBODE.dRandGetSeed()
         self._contacts.empty()
-        self._keep_planar()
+        self._pose = self._keep_planar()
         self._integrate_odometry(previous, dt)
 
         tick = Tick(self.time, self._collision_events(touching))
         if self.config.sensors:
-            if self._tick % self._ticks_per_scan == 0:
-                tick = Tick(tick.time, tick.collisions, self.laser_scan(), tick.sonar)
-            if self._tick % self._ticks_per_sonar == 0:
-                tick = Tick(tick.time, tick.collisions, tick.scan, self.sonar_scan())
+            laser_due, sonar_due = self._tick % self._ticks_per_scan == 0, self._tick % self._ticks_per_sonar == 0
+            if laser_due or sonar_due:
+                tick = Tick(tick.time, tick.collisions, *self._sense(laser_due, sonar_due))
         return tick
 
     def advance(self, duration: float) -> list[Tick]:
@@ -260,9 +314,25 @@ class Simulator:
         return ticks
 
     def _move_obstacles(self) -> None:
+        """Move the scene's obstacles to now, and the ODE geoms of those that could touch the robot.
+
+        A geom only matters to ODE when it overlaps the robot's, so a moving obstacle far from the
+        robot keeps its stale geom until it could have closed the gap: the gap over the fastest
+        closing speed (its speed plus a bound on the robot's). Contacts are the same as with every
+        geom moved every tick, and the ticks of a world with many moving obstacles cost less."""
         self.scene.set_time(self.time)
-        for geom, (x, y) in zip(self._moving_geoms, self.scene.moving_positions):
-            geom.setPosition((x, y, _OBSTACLE_HEIGHT / 2))
+        if self.time < self._next_geom_due:
+            return
+        x, y = self._pose.x, self._pose.y
+        reach = self.config.robot.radius + _GEOM_MARGIN
+        for i, (obstacle, geom) in enumerate(zip(self.world.moving, self._moving_geoms)):
+            if self.time < self._geom_due[i]:
+                continue
+            ox, oy = obstacle.position(self.time)
+            geom.setPosition((ox, oy, _OBSTACLE_HEIGHT / 2))
+            gap = math.hypot(ox - x, oy - y) - self._moving_bounds[i] - reach
+            self._geom_due[i] = self.time + gap / (obstacle.speed + self._robot_speed_bound) if gap > 0 else -math.inf
+        self._next_geom_due = min(self._geom_due, default=math.inf)
 
     def _near_callback(self, touching: dict, robot_geom: ode.Geom, other: ode.Geom) -> None:
         contacts = ode.collide(robot_geom, other)
@@ -277,15 +347,21 @@ class Simulator:
             joint = ode.ContactJoint(self._ode_world, self._contacts, contact)
             joint.attach(self._body, None)
 
-    def _keep_planar(self) -> None:
-        # Plane2DJoint does not stop numerical drift of the roll/pitch axes: re-project every tick.
-        yaw = self.pose.yaw
-        self._body.setQuaternion(_ode_quaternion(yaw))
-        self._body.setAngularVel((0.0, 0.0, self._body.getAngularVel()[2]))
-        x, y, _ = self._body.getPosition()
-        self._body.setPosition((x, y, self.config.robot.height / 2))
+    def _keep_planar(self) -> Pose2D:
+        """Plane2DJoint does not stop numerical drift of the roll/pitch axes: re-project every tick.
+        Returns the pose after it (the yaw read back from the rotation ODE makes of the quaternion)."""
+        body = self._body
+        x, y, _ = body.getPosition()
+        r = body.getRotation()
+        body.setQuaternion(_ode_quaternion(math.atan2(r[3], r[0])))
+        body.setAngularVel((0.0, 0.0, body.getAngularVel()[2]))
+        body.setPosition((x, y, self.config.robot.height / 2))
+        r = body.getRotation()
+        return Pose2D(x, y, math.atan2(r[3], r[0]))
 
     def _collision_events(self, touching: dict[str, tuple[float, float]]) -> list[CollisionEvent]:
+        if not touching and not self._touching:
+            return []
         events = []
         pose = self.pose
         for name in sorted(set(touching) - self._touching):
@@ -317,34 +393,38 @@ class Simulator:
 
     def laser_scan(self) -> LaserScan:
         """The laser's scan now, from the world geometry (moving obstacles included), with noise."""
-        laser = self.config.laser
-        x, y, yaw = self.pose
-        origin = (x + laser.mount_x * math.cos(yaw), y + laser.mount_x * math.sin(yaw))
-        ranges, _ = self.scene.cast(origin, yaw + laser.angle_min, laser.angle_increment, laser.beams,
-                                    laser.range_max)
-        ranges = self._noisy(ranges, laser.noise_std, laser.range_min, laser.range_max)
-        return LaserScan(self.time, laser.angle_min, laser.angle_increment, laser.range_min, laser.range_max,
-                         ranges.astype(np.float32))
+        return self._sense(laser=True, sonar=False)[0]
 
     def sonar_scan(self) -> SonarScan:
-        """The rear sonars: nearest echo in each cone. The sonars sit on the rim facing outwards, so
+        """The rear sonars now: the nearest echo in each cone, with noise."""
+        return self._sense(laser=False, sonar=True)[1]
+
+    def _sense(self, laser: bool, sonar: bool) -> tuple[LaserScan | None, SonarScan | None]:
+        """The due sensors' readings from one cast. The sonars sit on the rim facing outwards, so
         their rays are cast as one fan from the base centre, less the mount radius."""
-        sonar = self.config.sonar
         x, y, yaw = self.pose
-        step = sonar.fov / (sonar.rays_per_cone - 1)
-        lowest = min(sonar.yaws) - sonar.fov / 2
-        yaws = [(m - lowest) % (2 * math.pi) for m in sonar.yaws]   # cone centres from the fan start
-        span = max(yaws) + sonar.fov / 2
-        count = int(math.ceil(span / step)) + 1
-        fan, _ = self.scene.cast((x, y), yaw + lowest, step, count, sonar.range_max + sonar.mount_radius)
-        fan = fan - sonar.mount_radius
-        angles = np.arange(count) * step
-        ranges = np.array([fan[np.abs(angles - c) <= sonar.fov / 2 + 1e-9].min() for c in yaws])
-        return SonarScan(self.time, self._noisy(ranges, sonar.noise_std, sonar.range_min, sonar.range_max))
+        lp, sp, fan = self.config.laser, self.config.sonar, self._sonar_fan
+        fans = []
+        if laser:
+            origin = (x + lp.mount_x * math.cos(yaw), y + lp.mount_x * math.sin(yaw))
+            fans.append(Fan(origin, yaw + lp.angle_min, lp.angle_increment, lp.beams, lp.range_max))
+        if sonar:
+            fans.append(Fan((x, y), yaw + fan.start, fan.step, fan.count, sp.range_max + sp.mount_radius))
+        ranges = self.scene.cast_fans(fans)
+        scan = echoes = None
+        if laser:
+            noisy = self._noisy(ranges.pop(0), lp.noise_std, lp.range_min, lp.range_max)
+            scan = LaserScan(self.time, lp.angle_min, lp.angle_increment, lp.range_min, lp.range_max,
+                             noisy.astype(np.float32))
+        if sonar:
+            nearest = (ranges.pop(0) - sp.mount_radius)[fan.cones].min(axis=1)
+            echoes = SonarScan(self.time, self._noisy(nearest, sp.noise_std, sp.range_min, sp.range_max))
+        return scan, echoes
 
     def _noisy(self, ranges: np.ndarray, std: float, range_min: float, range_max: float) -> np.ndarray:
-        hit = np.isfinite(ranges)
+        """Gaussian range noise on the hits (a miss stays inf), clamped to [range_min, range_max]."""
         if std:
-            ranges = ranges + np.where(hit, std * self.rng.standard_normal(ranges.shape), 0.0)
-        ranges = np.where(hit, np.maximum(ranges, range_min), np.inf)
-        return np.where(ranges > range_max, np.inf, ranges)
+            ranges = ranges + std * self.rng.standard_normal(ranges.shape)
+        ranges = np.maximum(ranges, range_min)
+        ranges[ranges > range_max] = np.inf
+        return ranges
