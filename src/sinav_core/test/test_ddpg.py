@@ -265,6 +265,36 @@ def test_same_seed_same_training_and_resume_matches(tmp_path):
     assert len(_rows(straight / "evaluations.csv")) == 4
 
 
+def test_learner_process_updates_the_shared_weights_and_reports_its_death():
+    from sinav_core.ddpg.train import _Learner
+
+    agent, buffer = DDPG(TINY, seed=1), ReplayBuffer(TINY.buffer_size, TINY.state_size, 2, seed=1)
+    reference, reference_buffer = DDPG(TINY, seed=1), ReplayBuffer(TINY.buffer_size, TINY.state_size, 2, seed=1)
+    learner = _Learner(agent, buffer, TINY)
+    rng = np.random.default_rng(0)
+    for _ in range(TINY.warmup_steps + 3):
+        transition = (rng.normal(size=TINY.state_size), rng.normal(size=2), float(rng.normal()),
+                      rng.normal(size=TINY.state_size), False)
+        for b in (buffer, reference_buffer):
+            b.add(*transition)
+        learner.start()
+        learner.join()
+        if len(reference_buffer) >= TINY.warmup_steps:
+            for _ in range(TINY.updates_per_step):
+                reference.update(reference_buffer.sample(TINY.batch_size))
+    learner.sync()
+    assert agent.updates == reference.updates > 0
+    for mine, theirs in zip(agent.networks(), reference.networks()):
+        for a, b in zip(mine.state_dict().values(), theirs.state_dict().values()):
+            assert torch.equal(a, b)
+    assert buffer.rng.bit_generator.state == reference_buffer.rng.bit_generator.state
+    learner._process.kill()
+    learner._process.join()
+    with pytest.raises(RuntimeError, match="learner process exited"):
+        learner.start()
+    learner.close()
+
+
 def test_background_evaluations_equal_inline_ones_and_pending_ones_survive_a_resume(tmp_path):
     from sinav_core.ddpg.train import load_checkpoint, save_checkpoint
 

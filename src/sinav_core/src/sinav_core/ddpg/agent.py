@@ -94,7 +94,7 @@ class DDPG:
         self.updates = 0
         self._last_actor_loss = 0.0
 
-    def _networks(self) -> list[nn.Module]:
+    def networks(self) -> list[nn.Module]:
         return [n for n in (self.actor, self.critic, self.critic_twin, self.actor_target, self.critic_target,
                             self.critic_twin_target) if n is not None]
 
@@ -107,7 +107,7 @@ class DDPG:
         std = torch.as_tensor(np.asarray(std), dtype=torch.float32)
         if not bool((std > 0).all()):
             raise ValueError("state normalization: every std must be > 0")
-        for network in self._networks():
+        for network in self.networks():
             network.features.state_mean.copy_(mean)
             network.features.state_std.copy_(std)
 
@@ -199,6 +199,18 @@ class DDPG:
     def state_dict(self) -> dict:
         return {name: getattr(self, name).state_dict() for name in self._STATEFUL if getattr(self, name) is not None} \
             | {"updates": self.updates, "last_actor_loss": self._last_actor_loss, "torch_rng": torch.get_rng_state()}
+
+    def learner_state(self) -> dict:
+        """What an update changes besides the weights: optimizer states, the update counter and the
+        torch RNG (the training's learner process sends it for checkpoints)."""
+        return {"actor_optimizer": self.actor_optimizer.state_dict(), "critic_optimizer": self.critic_optimizer.state_dict(),
+                "updates": self.updates, "last_actor_loss": self._last_actor_loss, "torch_rng": torch.get_rng_state()}
+
+    def load_learner_state(self, state: dict) -> None:
+        self.actor_optimizer.load_state_dict(state["actor_optimizer"])
+        self.critic_optimizer.load_state_dict(state["critic_optimizer"])
+        self.updates, self._last_actor_loss = state["updates"], state["last_actor_loss"]
+        torch.set_rng_state(state["torch_rng"])
 
     def load_state_dict(self, state: dict) -> None:
         for name in self._STATEFUL:

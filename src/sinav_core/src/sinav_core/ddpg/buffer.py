@@ -6,6 +6,7 @@ Truncations (the 70-action limit) are stored as non-terminal, so they bootstrap 
 
 from __future__ import annotations
 
+import mmap
 from typing import NamedTuple
 
 import numpy as np
@@ -51,6 +52,17 @@ class ReplayBuffer:
         return Batch(torch.from_numpy(self.states[index]), torch.from_numpy(self.actions[index]),
                      torch.from_numpy(self.rewards[index]), torch.from_numpy(self.next_states[index]),
                      torch.from_numpy(1.0 - self.terminated[index]))
+
+    def share_memory(self) -> None:
+        """Move the arrays into shared memory: a process forked afterwards (the training's learner)
+        reads every transition stored from then on. Anonymous shared mappings, so untouched
+        capacity costs no memory."""
+        for name in self._ARRAYS:
+            array = getattr(self, name)
+            shared = np.frombuffer(mmap.mmap(-1, max(array.nbytes, 1)), dtype=array.dtype,
+                                   count=array.size).reshape(array.shape)
+            shared[:self.size] = array[:self.size]
+            setattr(self, name, shared)
 
     def state_dict(self) -> dict:
         n = self.size

@@ -2,13 +2,14 @@
 
 Per episode: reset the environment with a seed derived from (seed, episode) — so a resumed run sees
 the same episodes — act with exploration noise, store transitions, and after the warm-up make
-``updates_per_step`` gradient updates per step. The updates of a step run in a learner thread
-while the environment executes the step's action (:class:`_Learner`): they sample the transitions
-stored before that step, so the result does not depend on which of the two finishes first (it is
-the same for the same seed), and a step costs the longer of the two instead of their sum (torch
-releases the GIL in its kernels; the learner gets one core, the environment the other).
-``synchronous_updates`` makes them after the step instead, on its transition too, in this thread:
-the algorithm the shipped policy was trained with (docs/training.md), slower, and reproducing it. Logs one CSV row and TensorBoard scalars per episode; checkpoints (networks, optimizers,
+``updates_per_step`` gradient updates per step. The updates of a step run in a learner process
+while the environment executes the step's action (:class:`_Learner`; networks and replay buffer in
+shared memory): they sample the transitions stored before that step, so the result does not depend
+on which of the two finishes first (it is the same for the same seed), and a step costs the longer
+of the two instead of their sum (the learner has one core, the environment the other).
+``synchronous_updates`` makes them after the step instead, on its transition too, while the
+environment waits: the algorithm the shipped policy was trained with (docs/training.md), slower,
+and reproducing it. Logs one CSV row and TensorBoard scalars per episode; checkpoints (networks, optimizers,
 noise, replay buffer, counters, RNG) are written atomically every ``checkpoint_every`` episodes, at
 the end, and on Ctrl-C; ``resume`` continues from the checkpoint in ``out``.
 
@@ -30,10 +31,14 @@ With ``bag_dir`` every training episode is also recorded as ``bag_dir/episode_NN
 from __future__ import annotations
 
 import csv
+import ctypes
 import json
 import logging
-import threading
+import multiprocessing
+import os
+import signal
 import time
+import traceback
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -96,39 +101,113 @@ def load_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer) -> tuple[int,
     return int(state["episode"]), state.get("best"), state.get("pending_evaluations", [])
 
 
+_PR_SET_PDEATHSIG = 1
+
+
 class _Learner:
-    """A step's gradient updates in a thread, on the transitions stored before the step."""
+    """A step's gradient updates in a forked process, on the transitions stored before the step.
+
+    The networks and the replay buffer are in shared memory, so the process updates the weights
+    the training acts with and reads each transition once it is stored; only the command (update
+    on the first n transitions), the losses and, for checkpoints, the optimizer and RNG states
+    cross the pipe. A process, not a thread: the environment's Python holds the GIL most of the
+    time, and a learner thread beside it ran at half its rate alone (33.8 against 67.8 updates/s
+    for sinav_agent4 on one core, measured). The process starts from a copy of this one's agent,
+    so it makes exactly the updates the training would make in place."""
 
     def __init__(self, agent: DDPG, buffer: ReplayBuffer, config: AgentConfig) -> None:
         self.agent, self.buffer, self.config = agent, buffer, config
         self.losses: list = []
-        self.seconds = 0.0        # wall time spent in updates
-        self._thread: threading.Thread | None = None
-        self._error: BaseException | None = None
+        self.seconds = 0.0        # wall time spent in updates (in the learner process)
+        for network in agent.networks():
+            network.share_memory()
+        buffer.share_memory()
+        context = multiprocessing.get_context("fork")
+        self._pipe, child = context.Pipe()
+        self._process = context.Process(target=_learn, args=(agent, buffer, config, child, self._pipe, os.getpid()),
+                                        name="sinav-learner", daemon=True)
+        self._process.start()
+        child.close()
+        self._busy = False
 
     def start(self) -> None:
         config = self.config
         if len(self.buffer) >= max(config.warmup_steps, config.batch_size):
-            self._thread = threading.Thread(target=self._run, name="learner", daemon=True)
-            self._thread.start()
-
-    def _run(self) -> None:
-        start = time.perf_counter()
-        try:
-            for _ in range(self.config.updates_per_step):
-                self.losses.append(self.agent.update(self.buffer.sample(self.config.batch_size)))
-        except BaseException as exc:   # noqa: BLE001 - re-raised in the training thread by join()
-            self._error = exc
-        self.seconds += time.perf_counter() - start
+            self._send("update", len(self.buffer))
+            self._busy = True
 
     def join(self) -> None:
         """Wait for the updates; an error in them is raised here."""
-        if self._thread is not None:
-            self._thread.join()
-            self._thread = None
-        if self._error is not None:
-            error, self._error = self._error, None
-            raise error
+        if self._busy:
+            self._busy = False
+            kind, *payload = self._receive()
+            if kind == "error":
+                raise RuntimeError(f"the learner process failed:\n{payload[0]}")
+            losses, seconds = payload
+            self.losses.extend(losses)
+            self.seconds += seconds
+
+    def sync(self) -> None:
+        """Bring the learner's optimizer, counter and RNG states into ``agent`` and ``buffer`` (its
+        weights are shared already), e.g. for a checkpoint."""
+        self.join()
+        self._send("state")
+        _, state = self._receive()
+        self.agent.load_learner_state(state["agent"])
+        self.buffer.rng.bit_generator.state = state["buffer_rng"]
+
+    def close(self) -> None:
+        if self._process.is_alive():
+            self._pipe.send(("stop",))
+            self._process.join(timeout=10)
+        self._busy = False
+        self._pipe.close()
+
+    def _send(self, *message) -> None:
+        try:
+            self._pipe.send(message)
+        except (BrokenPipeError, ConnectionResetError):
+            raise self._exited() from None
+
+    def _receive(self) -> tuple:
+        try:
+            return self._pipe.recv()
+        except (EOFError, ConnectionResetError):
+            raise self._exited() from None
+
+    def _exited(self) -> RuntimeError:
+        self._process.join(timeout=1)
+        return RuntimeError(f"the learner process exited (exit code {self._process.exitcode})")
+
+
+def _learn(agent: DDPG, buffer: ReplayBuffer, config: AgentConfig, pipe, training_end, parent: int) -> None:
+    """The learner process: updates on command until told to stop or the training process is gone
+    (Ctrl-C is the training's to handle)."""
+    training_end.close()     # the fork's copy: without it, the pipe would not close when the training dies
+    # And die with it even if another process (a later fork) keeps that end open (Linux's PDEATHSIG).
+    ctypes.CDLL(None).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent:
+        return
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    torch.set_num_threads(1)
+    while True:
+        try:
+            kind, *payload = pipe.recv()
+        except EOFError:
+            return
+        if kind == "stop":
+            return
+        if kind == "state":
+            pipe.send(("state", {"agent": agent.learner_state(), "buffer_rng": buffer.rng.bit_generator.state}))
+            continue
+        buffer.size = payload[0]
+        started = time.perf_counter()
+        try:
+            losses = [agent.update(buffer.sample(config.batch_size)) for _ in range(config.updates_per_step)]
+        except Exception:   # noqa: BLE001 - reported to the training process, which raises it
+            pipe.send(("error", traceback.format_exc()))
+            continue
+        pipe.send(("done", losses, time.perf_counter() - started))
 
 
 def _truncate_csv(path: Path, fields: list[str], start: int) -> None:
@@ -180,6 +259,8 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
     if args.resume and checkpoint.is_file():
         start, best, pending = load_checkpoint(checkpoint, agent, buffer)
         log.info("resumed %s at episode %d", checkpoint, start)
+    # Forked first, before the evaluator's pool starts a thread (a fork copies only the forking thread).
+    learner = _Learner(agent, buffer, config)
     evaluator: Evaluator | None = None
     if args.eval_every > 0:
         if eval_env is None and args.background_eval:
@@ -219,9 +300,9 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
                 log.info("episode %d: new best policy %s", evaluated, stats.as_dict())
 
     def checkpoint_at(episode: int) -> None:
+        learner.sync()
         save_checkpoint(checkpoint, agent, buffer, episode, best, evaluator.pending() if evaluator else None)
 
-    learner = _Learner(agent, buffer, config)
     timing: Counter[str] = Counter()
     started, rss_early = time.perf_counter(), None
     episode = start
@@ -292,6 +373,7 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
             log.warning("interrupted: checkpoint at episode %d saved to %s (resume with --resume)", episode, checkpoint)
             raise
         finally:
+            learner.close()
             if evaluator is not None:
                 evaluator.close()
             if writer_tb is not None:
