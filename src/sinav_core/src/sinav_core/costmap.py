@@ -131,9 +131,13 @@ class Costmap:
         self.obstacles = np.full((n, n), UNKNOWN, dtype=np.uint8)   # UNKNOWN / FREE / LETHAL only
         self.origin_cell = (0, 0)   # world cell index of cell (0, 0) (x, y)
         self.grid = CostGrid.unknown(n, self.resolution, self.origin)
-        centres = (np.arange(n) + 0.5) * self.resolution
-        self._cx, self._cy = (grid.astype(np.float32) for grid in np.meshgrid(centres, centres))  # relative to the origin
+        #: Cell centres along either axis relative to the origin, in float32 (see _clear).
+        self._centres = ((np.arange(n) + 0.5) * self.resolution).astype(np.float32)
         self._kernel = self._inflation_table()
+        self._cell_indices = np.indices((n, n), dtype=np.int32)
+        squared = np.arange(2 * n * n + 1)
+        self._cost_of_squared_distance = self._kernel[np.minimum(np.rint(np.sqrt(squared) * 8).astype(int),
+                                                                 len(self._kernel) - 1)]
 
     @property
     def origin(self) -> tuple[float, float]:
@@ -202,15 +206,24 @@ class Costmap:
         p = self.params
         clear_max = min(p.raytrace_range, obs.range_max)
         # Only the cells within clear_max of the sensor can be cleared: work on that sub-window.
-        (c0, c1), (r0, r1) = ((int(np.clip(np.floor((o - clear_max - w0) / self.resolution), 0, self.size)),
-                               int(np.clip(np.ceil((o + clear_max - w0) / self.resolution) + 1, 0, self.size)))
-                              for o, w0 in zip(obs.origin, self.origin))
+        ox, oy = self.origin
+        n, res = self.size, self.resolution
+        (c0, c1), (r0, r1) = ((min(max(math.floor((o - clear_max - w0) / res), 0), n),
+                               min(max(math.ceil((o + clear_max - w0) / res) + 1, 0), n))
+                              for o, w0 in ((obs.origin[0], ox), (obs.origin[1], oy)))
         if c1 <= c0 or r1 <= r0:
             return
-        ox, oy = self.origin
+        # A free cell stays free: only the others (unknown, lethal) need the per-cell geometry,
+        # after the first updates a minority of the window.
+        window = self.obstacles[r0:r1, c0:c1]
+        cells = np.flatnonzero(window != FREE)     # (2-D nonzero and divmod cost 10x these)
+        if not len(cells):
+            return
+        rows = cells // (c1 - c0)
+        cols = cells - rows * (c1 - c0)
         # float32 halves the cost of the per-cell trigonometry; cell geometry needs no more precision.
-        rel_x = self._cx[r0:r1, c0:c1] + np.float32(ox - obs.origin[0])
-        rel_y = self._cy[r0:r1, c0:c1] + np.float32(oy - obs.origin[1])
+        rel_x = self._centres[c0 + cols] + np.float32(ox - obs.origin[0])
+        rel_y = self._centres[r0 + rows] + np.float32(oy - obs.origin[1])
         distance = np.hypot(rel_x, rel_y)
         count = len(obs.ranges)
         beam = np.rint(wrap_angle(np.arctan2(rel_y, rel_x) - obs.angle_min)
@@ -221,12 +234,15 @@ class Costmap:
         # A cell takes the shortest reach of its beam and the neighbours on either side: a beam that
         # grazes past an obstacle's corner must not clear the corner's cell (it would erode edges
         # seen at shallow angles, and the robot would cut corners).
-        padded = np.pad(reach, CLEARING_NEIGHBOURS, mode="edge")
-        reach = np.min(np.stack([padded[i:i + count] for i in range(2 * CLEARING_NEIGHBOURS + 1)]), axis=0)
-        limit = np.where(in_fan, reach[np.clip(beam, 0, count - 1)], 0.0)
-        # Stop a cell short of the hit so the hit's own cell is never cleared.
-        free = in_fan & (distance < limit - self.resolution)
-        self.obstacles[r0:r1, c0:c1][free] = FREE
+        k = CLEARING_NEIGHBOURS
+        padded = np.concatenate([np.repeat(reach[:1], k), reach, np.repeat(reach[-1:], k)])
+        reach = padded[:count].copy()
+        for i in range(1, 2 * k + 1):
+            np.minimum(reach, padded[i:i + count], out=reach)
+        # Stop a cell short of the hit so the hit's own cell is never cleared (cells outside the
+        # fan read a clipped beam's reach, and in_fan drops them).
+        free = in_fan & (distance < reach.take(beam, mode="clip") - self.resolution)
+        window[rows[free], cols[free]] = FREE
 
     def _mark(self, obs: Observation) -> None:
         ranges = np.asarray(obs.ranges, dtype=float)
@@ -255,9 +271,12 @@ class Costmap:
         if not lethal.any():
             costs = np.where(unknown, UNKNOWN, FREE)
         else:
-            distance = ndimage.distance_transform_edt(~lethal)      # in cells, to the nearest lethal cell
-            index = np.minimum(np.rint(distance * 8).astype(int), len(self._kernel) - 1)
-            inflated = self._kernel[index]
+            # The nearest lethal cell of every cell (scipy's exact Euclidean feature transform), then
+            # the cost straight from the squared distance in cells, an integer: one table lookup
+            # instead of the square root, scaling and rounding per cell.
+            nearest = ndimage.distance_transform_edt(~lethal, return_distances=False, return_indices=True)
+            offset = nearest - self._cell_indices
+            inflated = self._cost_of_squared_distance[offset[0] * offset[0] + offset[1] * offset[1]]
             # costmap_2d keeps unknown cells unknown unless inflation makes them (at least) inscribed.
             costs = np.where(unknown & (inflated < INSCRIBED), UNKNOWN, inflated)
         self.grid = CostGrid(costs, self.resolution, self.origin)
