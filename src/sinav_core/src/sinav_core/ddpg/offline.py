@@ -42,7 +42,7 @@ from sinav_core.ddpg.agent import DDPG
 from sinav_core.ddpg.buffer import ReplayBuffer
 from sinav_core.ddpg.config import AgentConfig, save_config
 from sinav_core.ddpg.policy import atomic_save, save_policy
-from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, run_episodes
+from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, improves_on, run_episodes
 from sinav_core.interrupts import signals_interrupt
 from sinav_sim.seeding import evaluation_env_seed
 
@@ -226,7 +226,7 @@ def train_offline(config: AgentConfig, args: OfflineArgs) -> Path:
                         writer_tb.add_scalar("eval/collision_free_rate", stats.collision_free_rate, update)
                     actor = agent.actor.state_dict()
                     save_policy(out / "actors" / f"episode_{update:05d}.pt", actor, config, update, stats.as_dict())
-                    if best is None or stats.score > tuple(best["score"]):
+                    if improves_on(stats, best):
                         best = {"episode": update, "score": list(stats.score), "stats": stats.as_dict()}
                         save_policy(out / "best_actor.pt", actor, config, update, stats.as_dict())
                         log.info("update %d: new best policy %s", update, stats.as_dict())

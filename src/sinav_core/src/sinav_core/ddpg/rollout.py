@@ -18,7 +18,7 @@ from sinav_sim.seeding import held_out_seed, selection_seed
 if TYPE_CHECKING:
     from sinav_core.bags.episodes import EpisodeBags
 
-__all__ = ["EpisodeStats", "Policy", "RandomPolicy", "evaluation_env", "held_out_episodes", "run_episode",
+__all__ = ["EpisodeStats", "Policy", "RandomPolicy", "evaluation_env", "held_out_episodes", "improves_on", "run_episode",
            "run_episodes"]
 
 
@@ -57,6 +57,15 @@ class EpisodeStats(NamedTuple):
 
     def as_dict(self) -> dict:
         return {k: round(v, 4) if isinstance(v, float) else v for k, v in self._asdict().items()}
+
+
+def improves_on(stats: EpisodeStats, best: dict | None) -> bool:
+    """Whether an evaluated actor becomes the best so far (``best``: the current best's record with
+    its ``score``): a higher score, or the same one later in training. A short evaluation saturates
+    at 100 % / 100 % early; among actors it cannot tell apart the one trained longest is kept (on
+    100 held-out office episodes the first 20-episode-perfect actor of a sinav_agent4 run reached
+    87 % / 90 %, the later ones with the same score 96-97 % / 98-99 %; docs/training.md)."""
+    return best is None or stats.score >= tuple(best["score"])
 
 
 def run_episode(agent: Policy, env: SubgoalEnv, seed: int, **options) -> tuple[float, dict]:

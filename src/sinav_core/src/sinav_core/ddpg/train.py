@@ -22,7 +22,8 @@ held-out evaluation can pick among them afterwards (`sinav eval-policy`).
 
 At the end, ``timing.json`` says where the wall time went (environment steps, updates, time the
 environment waited for the learner, evaluations and the wait for the last ones) and gives the
-process's resident memory after the first tenth of the episodes, at the end and at its peak.
+process's resident memory after the first tenth of the episodes, at the end and at its peak (and the
+learner process's peak).
 
 With ``bag_dir`` every training episode is also recorded as ``bag_dir/episode_NNNNN.bag``
 (sinav_core.bags.episodes; the recorder only reads, so the run is the same with or without it).
@@ -55,7 +56,7 @@ from sinav_core.ddpg.config import AgentConfig, save_config
 from sinav_core.ddpg.env import SubgoalEnv
 from sinav_core.ddpg.evaluator import BackgroundEvaluator, Evaluator, InlineEvaluator
 from sinav_core.ddpg.policy import atomic_save, save_policy
-from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env
+from sinav_core.ddpg.rollout import EpisodeStats, evaluation_env, improves_on
 from sinav_core.interrupts import signals_interrupt
 from sinav_core.resources import peak_rss_mb, rss_mb
 from sinav_sim.seeding import episode_seed, evaluation_env_seed
@@ -84,6 +85,8 @@ class TrainArgs:
     bag_bz2: bool = False          # BZ2-compress those bags
     background_eval: bool = True   # evaluations in a worker process (fast mode) while training goes on
     synchronous_updates: bool = False  # a step's updates after it, on its transition too (no overlap)
+    learner_process: bool = True   # updates in a learner process beside the environment (False: in this
+    #                                process before each step; the same run on one core)
 
 
 def save_checkpoint(path: Path, agent: DDPG, buffer: ReplayBuffer, episode: int,
@@ -113,12 +116,19 @@ class _Learner:
     cross the pipe. A process, not a thread: the environment's Python holds the GIL most of the
     time, and a learner thread beside it ran at half its rate alone (33.8 against 67.8 updates/s
     for sinav_agent4 on one core, measured). The process starts from a copy of this one's agent,
-    so it makes exactly the updates the training would make in place."""
+    so it makes exactly the updates the training would make in place. ``in_process``: no process;
+    :meth:`start` makes the updates at once (the same run on one core, e.g. a sweep trial with one
+    CPU)."""
 
-    def __init__(self, agent: DDPG, buffer: ReplayBuffer, config: AgentConfig) -> None:
+    def __init__(self, agent: DDPG, buffer: ReplayBuffer, config: AgentConfig, in_process: bool = False) -> None:
         self.agent, self.buffer, self.config = agent, buffer, config
         self.losses: list = []
-        self.seconds = 0.0        # wall time spent in updates (in the learner process)
+        self.seconds = 0.0        # wall time spent in updates
+        self.peak_rss_mb: float | None = None   # the learner process's, as of the last sync
+        self._busy = False
+        self._pipe = None
+        if in_process:
+            return
         for network in agent.networks():
             network.share_memory()
         buffer.share_memory()
@@ -128,11 +138,16 @@ class _Learner:
                                         name="sinav-learner", daemon=True)
         self._process.start()
         child.close()
-        self._busy = False
 
     def start(self) -> None:
         config = self.config
-        if len(self.buffer) >= max(config.warmup_steps, config.batch_size):
+        if len(self.buffer) < max(config.warmup_steps, config.batch_size):
+            return
+        if self._pipe is None:
+            losses, seconds = _updates(self.agent, self.buffer, config)
+            self.losses.extend(losses)
+            self.seconds += seconds
+        else:
             self._send("update", len(self.buffer))
             self._busy = True
 
@@ -151,12 +166,17 @@ class _Learner:
         """Bring the learner's optimizer, counter and RNG states into ``agent`` and ``buffer`` (its
         weights are shared already), e.g. for a checkpoint."""
         self.join()
+        if self._pipe is None:
+            return
         self._send("state")
         _, state = self._receive()
         self.agent.load_learner_state(state["agent"])
         self.buffer.rng.bit_generator.state = state["buffer_rng"]
+        self.peak_rss_mb = state["rss_mb_peak"]
 
     def close(self) -> None:
+        if self._pipe is None:
+            return
         if self._process.is_alive():
             self._pipe.send(("stop",))
             self._process.join(timeout=10)
@@ -198,16 +218,23 @@ def _learn(agent: DDPG, buffer: ReplayBuffer, config: AgentConfig, pipe, trainin
         if kind == "stop":
             return
         if kind == "state":
-            pipe.send(("state", {"agent": agent.learner_state(), "buffer_rng": buffer.rng.bit_generator.state}))
+            pipe.send(("state", {"agent": agent.learner_state(), "buffer_rng": buffer.rng.bit_generator.state,
+                                 "rss_mb_peak": max(peak_rss_mb(), rss_mb())}))
             continue
         buffer.size = payload[0]
-        started = time.perf_counter()
         try:
-            losses = [agent.update(buffer.sample(config.batch_size)) for _ in range(config.updates_per_step)]
+            losses, seconds = _updates(agent, buffer, config)
         except Exception:   # noqa: BLE001 - reported to the training process, which raises it
             pipe.send(("error", traceback.format_exc()))
             continue
-        pipe.send(("done", losses, time.perf_counter() - started))
+        pipe.send(("done", losses, seconds))
+
+
+def _updates(agent: DDPG, buffer: ReplayBuffer, config: AgentConfig) -> tuple[list, float]:
+    """One step's ``updates_per_step`` updates: their losses and wall seconds."""
+    started = time.perf_counter()
+    losses = [agent.update(buffer.sample(config.batch_size)) for _ in range(config.updates_per_step)]
+    return losses, time.perf_counter() - started
 
 
 def _truncate_csv(path: Path, fields: list[str], start: int) -> None:
@@ -224,15 +251,16 @@ def _append_csv(path: Path, fields: list[str], row: dict) -> None:
         csv.DictWriter(handle, fieldnames=fields).writerow(row)
 
 
-def _write_timing(path: Path, timing: Counter, update_s: float, wall_s: float, episodes: int,
+def _write_timing(path: Path, timing: Counter, learner: _Learner, wall_s: float, episodes: int,
                   rss_early: float | None) -> None:
     """Where the run's wall time went, and its memory: timing.json (written whole, then renamed)."""
     figures = {"episodes": episodes, "wall_s": round(wall_s, 1), "environment_s": round(timing["environment_s"], 1),
-               "updates_s": round(update_s, 1), "learner_wait_s": round(timing["learner_wait_s"], 1),
+               "updates_s": round(learner.seconds, 1), "learner_wait_s": round(timing["learner_wait_s"], 1),
                "evaluation_s": round(timing["evaluation_s"], 1),
                "evaluation_wait_s": round(timing["evaluation_wait_s"], 1),
                "rss_mb_after_first_tenth": round(rss_early, 1) if rss_early else None,
-               "rss_mb_end": round(rss_mb(), 1), "rss_mb_peak": round(max(peak_rss_mb(), rss_mb()), 1)}
+               "rss_mb_end": round(rss_mb(), 1), "rss_mb_peak": round(max(peak_rss_mb(), rss_mb()), 1),
+               "learner_rss_mb_peak": None if learner.peak_rss_mb is None else round(learner.peak_rss_mb, 1)}
     partial = path.with_name(path.name + ".partial")
     partial.write_text(json.dumps(figures, indent=2) + "\n")
     partial.replace(path)
@@ -260,7 +288,7 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
         start, best, pending = load_checkpoint(checkpoint, agent, buffer)
         log.info("resumed %s at episode %d", checkpoint, start)
     # Forked first, before the evaluator's pool starts a thread (a fork copies only the forking thread).
-    learner = _Learner(agent, buffer, config)
+    learner = _Learner(agent, buffer, config, in_process=not args.learner_process)
     evaluator: Evaluator | None = None
     if args.eval_every > 0:
         if eval_env is None and args.background_eval:
@@ -294,7 +322,7 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
                 writer_tb.add_scalar("eval/goal_rate", stats.goal_rate, evaluated)
                 writer_tb.add_scalar("eval/collision_free_rate", stats.collision_free_rate, evaluated)
             save_policy(out / "actors" / f"episode_{evaluated:05d}.pt", actor, config, evaluated, stats.as_dict())
-            if best is None or stats.score > tuple(best["score"]):
+            if improves_on(stats, best):
                 best = {"episode": evaluated, "score": list(stats.score), "stats": stats.as_dict()}
                 save_policy(out / "best_actor.pt", actor, config, evaluated, stats.as_dict())
                 log.info("episode %d: new best policy %s", evaluated, stats.as_dict())
@@ -363,7 +391,7 @@ def train(config: AgentConfig, args: TrainArgs, env: gym.Env | None = None,
             record_evaluations(wait=True)
             timing["evaluation_wait_s"] = time.perf_counter() - waiting
             checkpoint_at(episodes)
-            _write_timing(out / "timing.json", timing, learner.seconds, time.perf_counter() - started,
+            _write_timing(out / "timing.json", timing, learner, time.perf_counter() - started,
                           episodes - start, rss_early)
         except KeyboardInterrupt:
             # The episode in progress is dropped; everything before it is kept.

@@ -142,10 +142,12 @@ def run_trial(job: TrialJob) -> dict:
     run = folder / "train"
     resumed_from = _checkpoint_episode(run)
     # Evaluations inline: a forked evaluation worker would take a core Ray did not give the trial, and
-    # fork a process full of Ray's threads (the results are the same either way).
+    # fork a process full of Ray's threads. The updates in a learner process only when Ray gave the
+    # trial a second CPU for it. The results are the same either way.
     train(config, TrainArgs(out=run, seed=trial.seed, episodes=trial.episodes, resume=True,
                             checkpoint_every=settings.checkpoint_every, eval_every=settings.eval_every,
-                            eval_episodes=settings.eval_episodes, progress=False, background_eval=False))
+                            eval_episodes=settings.eval_episodes, progress=False, background_eval=False,
+                            learner_process=settings.cpus_per_trial >= 2))
     best = run / "best_actor.pt"
     policy_path = folder / "policy.json"
     if not policy_path.is_file():
