@@ -59,7 +59,35 @@ def test_a_missed_detection_coasts_and_a_vanished_object_is_deleted():
     assert [t.id for t in confirmed] == [track.id] and track.misses == 0
     for i in range(14, 14 + params.max_misses + 1):
         tracker.update(0.1 * i, [])
+    assert tracker.confirmed == [] and tracker.tracks == [track]     # lost: kept, not reported
+    tracker.update(1.3 + params.lost_time + 0.05, [])
     assert tracker.tracks == []
+
+
+def test_an_object_back_from_an_occlusion_keeps_its_track_and_velocity():
+    params = TrackerParams()
+    tracker = Tracker(params)
+    for i in range(20):                        # 0.4 m/s along x
+        tracker.update(0.1 * i, [_detection(0.4 * 0.1 * i, 0.0)])
+    (track,) = tracker.confirmed
+    for i in range(20, 35):                    # 1.5 s behind an occluder: 0.6 m travelled unseen
+        tracker.update(0.1 * i, [])
+    assert tracker.confirmed == []
+    # Back 0.1 m off the constant-velocity prediction: within the lost track's grown covariance.
+    confirmed = tracker.update(3.5, [_detection(0.4 * 3.5 + 0.1, 0.0)])
+    assert [t.id for t in confirmed] == [track.id]
+    assert math.dist(track.velocity, (0.4, 0.0)) < 0.1
+
+
+def test_a_lost_track_does_not_take_an_object_far_from_its_prediction():
+    tracker = Tracker()
+    for i in range(20):
+        tracker.update(0.1 * i, [_detection(0.4 * 0.1 * i, 0.0)])
+    (track,) = tracker.confirmed
+    for i in range(20, 30):
+        tracker.update(0.1 * i, [])
+    tracker.update(3.0, [_detection(0.4 * 3.0, 1.5)])      # 1.5 m to the side of the prediction
+    assert track.misses > 0 and len(tracker.tracks) == 2
 
 
 def test_a_new_object_gets_a_new_track_and_clutter_dies():

@@ -52,13 +52,15 @@ class TrackerParams:
     acceleration_std: float = param(0.3, "white-noise acceleration of the motion model [m/s^2]")
     initial_velocity_std: float = param(0.8, "velocity uncertainty of a new track [m/s]")
     confirm_hits: int = param(3, "detections before a track is confirmed (reported)")
-    max_misses: int = param(5, "scans without a detection before a track is deleted")
+    max_misses: int = param(5, "scans without a detection a confirmed track is still reported (coasting)")
+    lost_time: float = param(2.0, "a confirmed track unseen this long is deleted; until then it is kept unreported, "
+                                  "to take up its object again after an occlusion [s]")
     moving_speed: float = param(0.15, "a track becomes moving above this speed [m/s]")
     static_speed: float = param(0.07, "a moving track becomes static below this speed [m/s]")
 
     def __post_init__(self) -> None:
-        if min(self.gate, self.measurement_std, self.acceleration_std, self.initial_velocity_std) <= 0:
-            raise ValueError("gate, measurement_std, acceleration_std and initial_velocity_std must be > 0")
+        if min(self.gate, self.measurement_std, self.acceleration_std, self.initial_velocity_std, self.lost_time) <= 0:
+            raise ValueError("gate, measurement_std, acceleration_std, initial_velocity_std and lost_time must be > 0")
         if self.confirm_hits < 1 or self.max_misses < 0:
             raise ValueError("need confirm_hits >= 1 and max_misses >= 0")
         if not 0 <= self.static_speed <= self.moving_speed:
@@ -77,6 +79,7 @@ class Track:
     boost: float = field(default=1.0, repr=False)   # process-noise factor for the next step
     box: tuple[float, tuple[float, float]] | None = None   # a rectangle's yaw and the largest extents seen
     born: float = 0.0                                       # time of the first detection [s]
+    seen: float = 0.0                                       # time of the last detection [s]
 
     @property
     def position(self) -> tuple[float, float]:
@@ -116,7 +119,9 @@ class Tracker:
 
     @property
     def confirmed(self) -> list[Track]:
-        return [t for t in self.tracks if t.hits >= self.params.confirm_hits]
+        """Confirmed tracks seen within the last ``max_misses`` scans (lost ones are not reported)."""
+        p = self.params
+        return [t for t in self.tracks if t.hits >= p.confirm_hits and t.misses <= p.max_misses]
 
     def _new_track(self, detection: Detection, time: float) -> Track:
         p = self.params
@@ -125,7 +130,7 @@ class Tracker:
         kf.P = np.diag([p.measurement_std ** 2, p.initial_velocity_std ** 2] * 2)
         kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
         kf.R = np.eye(2) * p.measurement_std ** 2
-        track = Track(self._next_id, kf, time, detection.radius, born=time)
+        track = Track(self._next_id, kf, time, detection.radius, born=time, seen=time)
         kf.x[0, 0], kf.x[2, 0] = self._measured_centre(track, detection)
         self._next_id += 1
         return track
@@ -161,6 +166,36 @@ class Tracker:
         kf.predict()
         track.time, track.boost = time, 1.0
 
+    @staticmethod
+    def _distances(tracks: list[Track], positions: np.ndarray) -> np.ndarray:
+        predicted = np.array([t.position for t in tracks])
+        return np.hypot(*(predicted[:, None, :] - positions[None, :, :]).transpose(2, 0, 1))
+
+    @staticmethod
+    def _mahalanobis2(tracks: list[Track], positions: np.ndarray) -> np.ndarray:
+        """Squared Mahalanobis distances of ``positions`` under each track's predicted position
+        covariance plus the measurement noise."""
+        rows = []
+        for track in tracks:
+            offset = positions - np.array(track.position)
+            inverse = np.linalg.inv(track.position_covariance + track.filter.R)
+            rows.append(np.einsum("ni,ij,nj->n", offset, inverse, offset))
+        return np.array(rows)
+
+    def _associate(self, rows: list[int], detections: list[Detection], taken: set[int], cost_of, gate: float
+                   ) -> list[tuple[int, int]]:
+        """(track index, detection index) pairs of least total cost within ``gate`` among the
+        tracks ``rows`` and the detections not ``taken`` (which it extends)."""
+        cols = [j for j in range(len(detections)) if j not in taken]
+        if not rows or not cols:
+            return []
+        measured = np.array([detections[j].position for j in cols])
+        cost = cost_of([self.tracks[i] for i in rows], measured)
+        pairs = [(rows[r], cols[c]) for r, c in zip(*linear_sum_assignment(np.where(cost <= gate, cost, 1e6)))
+                 if cost[r, c] <= gate]
+        taken.update(c for _, c in pairs)
+        return pairs
+
     def update(self, time: float, detections: list[Detection]) -> list[Track]:
         """Predict every track to ``time``, associate, correct, start and end tracks; returns the
         confirmed tracks. Raises ValueError for a time before the last update (reset first)."""
@@ -170,32 +205,31 @@ class Tracker:
                              f"(reset the tracker after a time jump)")
         for track in self.tracks:
             self._predict(track, time)
+        # Tracks seen lately take their detections first (nearest within the gate); a lost track
+        # then takes a detection left over within its predicted covariance, which has grown with
+        # the time it was unseen: the object back from behind an occluder keeps its id and velocity.
+        active = [i for i, t in enumerate(self.tracks) if t.misses <= p.max_misses]
+        lost = [i for i, t in enumerate(self.tracks) if t.misses > p.max_misses]
         matched_tracks, matched_detections = set(), set()
-        if self.tracks and detections:
-            predicted = np.array([t.position for t in self.tracks])
-            measured = np.array([d.position for d in detections])
-            cost = np.hypot(*(predicted[:, None, :] - measured[None, :, :]).transpose(2, 0, 1))
-            rows, cols = linear_sum_assignment(np.where(cost <= p.gate, cost, 1e6))
-            for row, col in zip(rows, cols):
-                if cost[row, col] > p.gate:
-                    continue
-                track, detection = self.tracks[row], detections[col]
-                kf = track.filter
-                kf.update(np.array(self._measured_centre(track, detection)).reshape(2, 1))
-                nis = (kf.y.T @ kf.SI @ kf.y).item()
-                if nis > _MANOEUVRE_NIS:
-                    track.boost = 10.0
-                track.radius = 0.8 * track.radius + 0.2 * detection.radius
-                track.hits += 1
-                track.misses = 0
-                matched_tracks.add(row)
-                matched_detections.add(col)
+        for row, col in self._associate(active, detections, matched_detections, self._distances, p.gate) + \
+                self._associate(lost, detections, matched_detections, self._mahalanobis2, _MANOEUVRE_NIS):
+            track, detection = self.tracks[row], detections[col]
+            kf = track.filter
+            kf.update(np.array(self._measured_centre(track, detection)).reshape(2, 1))
+            nis = (kf.y.T @ kf.SI @ kf.y).item()
+            if nis > _MANOEUVRE_NIS:
+                track.boost = 10.0
+            track.radius = 0.8 * track.radius + 0.2 * detection.radius
+            track.hits += 1
+            track.misses = 0
+            track.seen = time
+            matched_tracks.add(row)
         survivors = []
         for i, track in enumerate(self.tracks):
             if i not in matched_tracks:
                 track.misses += 1
-            # A tentative track that missed once is clutter; a confirmed one coasts max_misses scans.
-            if track.misses > (p.max_misses if track.hits >= p.confirm_hits else 0):
+            # A tentative track that missed once is clutter; a confirmed one is kept lost_time.
+            if track.misses > 0 and (track.hits < p.confirm_hits or time - track.seen > p.lost_time):
                 continue
             speed = math.hypot(*track.velocity)
             track.moving = speed > p.moving_speed or (track.moving and speed >= p.static_speed)
