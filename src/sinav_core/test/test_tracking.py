@@ -160,3 +160,32 @@ def test_the_simulators_moving_people_are_tracked_with_their_velocities():
     assert world["position_rmse_converged_m"] < 0.15, world
     assert world["velocity_rmse_converged_mps"] < 0.25, world
     assert result["tracker_update_ms_median_10_tracks"] < 5.0
+
+
+def test_a_box_seen_by_one_face_or_in_part_keeps_its_centre():
+    tracker = Tracker()
+    box = dict(radius=0.7, points=40, sensor=(0.0, 0.0), yaw=0.0)
+    for i in range(5):               # seen whole (two faces): 0.8 m along x, 1.4 m along y, centre (3, 0)
+        tracker.update(0.1 * i, [Detection((3.0, 0.0), extent=(0.8, 1.4), **box)])
+    (track,) = tracker.confirmed
+    # only its near face (x = 2.6): the far side is hidden, the centre lies half the depth behind
+    one_face = Detection((2.6, 0.0), extent=(0.0, 1.4), open_ends=((False, True), (False, False)), **box)
+    # the near face's upper 0.6 m hidden behind a nearer object: the rest lies on that side
+    in_part = Detection((2.6, -0.3), extent=(0.0, 0.8), open_ends=((False, True), (False, True)), **box)
+    for i, detection in enumerate([one_face] * 5 + [in_part] * 5, start=5):
+        tracker.update(0.1 * i, [detection])
+        assert math.dist(track.position, (3.0, 0.0)) < 0.03
+
+
+def test_a_box_faces_hidden_ends_are_found():
+    angles = np.linspace(-1.2, 1.2, 400)
+    scan = (0.0, 0.0), float(angles[0]), float(angles[1] - angles[0])
+    face = np.where(np.abs(2.0 * np.tan(angles)) <= 0.4, 2.0 / np.cos(angles), np.inf)   # 0.8 m face at x = 2 m
+    (whole,) = scan_detections(*scan, face)
+    occluded = np.where(2.0 * np.tan(angles) > 0.1, np.minimum(face, 1.0), face)   # a nearer object at y > 0.1 m
+    (part,) = [d for d in scan_detections(*scan, occluded) if d.position[0] > 1.5]
+    for detection, face_ends_hidden in ((whole, 0), (part, 1)):
+        # the face's axis is the detection's longer extent (its yaw may come near 0 or near pi/2)
+        face_axis = int(detection.extent[1] > detection.extent[0])
+        assert sum(detection.open_ends[1 - face_axis]) == 1          # the far side is hidden
+        assert sum(detection.open_ends[face_axis]) == face_ends_hidden

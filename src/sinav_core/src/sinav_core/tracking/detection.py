@@ -5,8 +5,10 @@ A segment that lies on a circle (a person, a round table) is fitted as one, seen
 laser sees only the near half, whose points' mean lies ~0.6 r in front of the centre, so the mean
 is not the centre. Any other segment is fitted with a rectangle (L-shape fitting by the closeness
 criterion, Zhang et al. 2017, "Efficient L-shape fitting for vehicle detection using laser
-scanners"): its orientation and the extents seen along both sides; the tracker remembers the
-largest extents a track has shown, to place the centre of a box of which only one face is seen.
+scanners"): its orientation, the extents seen along both sides and which ends of them may hide
+more of the box (an end of the segment next to a nearer object or at the edge of the field of view,
+and the far side of a box seen by one face); the tracker remembers the largest extents a track has
+shown, to place the centre of a box seen in part.
 
 Segments longer than ``max_extent`` are walls, not objects, and are dropped.
 """
@@ -50,6 +52,14 @@ class Detection:
     sensor: tuple[float, float] = (0.0, 0.0)          # where the scan was taken from
     yaw: float | None = None                          # a rectangle's orientation in [0, pi/2); None: a circle
     extent: tuple[float, float] = (0.0, 0.0)          # a rectangle's seen extents along yaw and yaw + pi/2
+    # per axis (yaw, yaw + pi/2): whether the box may reach beyond the seen points at its (lower, upper) end
+    open_ends: tuple[tuple[bool, bool], tuple[bool, bool]] = ((False, False), (False, False))
+
+
+#: a segment's end point within this of a side of its rectangle lies on that side [m]
+_ON_SIDE = 0.05
+#: a rectangle seen thinner than this along an axis is one face: its far side is hidden [m]
+_ONE_FACE = 0.1
 
 
 def _circle(points: np.ndarray, sensor: np.ndarray, params: DetectionParams) -> tuple[np.ndarray, float] | None:
@@ -98,6 +108,23 @@ def _rectangle(points: np.ndarray) -> tuple[np.ndarray, float, tuple[float, floa
     return centre, float(_YAWS[k]), extent
 
 
+def _open_ends(segment: np.ndarray, hidden: tuple[bool, bool], sensor: np.ndarray, centre: np.ndarray,
+               yaw: float, extent: tuple[float, float]) -> tuple[tuple[bool, bool], tuple[bool, bool]]:
+    """Per axis of a rectangle, whether its (lower, upper) side may lie beyond the seen points: a
+    side at a segment end point that is ``hidden`` (occluded or at the field of view's edge), or,
+    for a box seen by one face, the side away from the sensor."""
+    ends = []
+    for axis, seen in zip((np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)])), extent):
+        along = (segment[[0, -1]] - centre) @ axis
+        if seen < _ONE_FACE:
+            far_upper = float((centre - sensor) @ axis) >= 0
+            ends.append((not far_upper, far_upper))
+            continue
+        ends.append(tuple(any(h and abs(a - bound) <= _ON_SIDE for a, h in zip(along, hidden))
+                          for bound in (-seen / 2, seen / 2)))
+    return ends[0], ends[1]
+
+
 def scan_detections(origin: tuple[float, float], angle_min: float, angle_increment: float, ranges: np.ndarray,
                     params: DetectionParams | None = None) -> list[Detection]:
     """Objects in a scan whose first beam points at world angle ``angle_min`` from ``origin``."""
@@ -120,6 +147,12 @@ def scan_detections(origin: tuple[float, float], angle_min: float, angle_increme
     jumps = (np.hypot(*np.diff(points, axis=0).T) > params.gap) | (np.diff(index) > 1)
     starts = np.concatenate([[0], np.flatnonzero(jumps) + 1])
     ends = np.concatenate([starts[1:], [index.size]])
+
+    def hidden(beam: int, beside: int) -> bool:
+        """A segment's end may hide more of the object: the field of view ends there, or the beam
+        beside it sees something nearer."""
+        return not 0 <= beside < ranges.size or bool(valid[beside] and ranges[beside] < ranges[beam])
+
     detections = []
     for start, end in zip(starts, ends):
         segment = points[start:end]
@@ -132,6 +165,9 @@ def scan_detections(origin: tuple[float, float], angle_min: float, angle_increme
                                         (float(sensor[0]), float(sensor[1]))))
             continue
         centre, yaw, extent = _rectangle(segment)
+        first, last = int(index[start]), int(index[end - 1])
         detections.append(Detection((float(centre[0]), float(centre[1])), max(extent) / 2, len(segment),
-                                    (float(sensor[0]), float(sensor[1])), yaw, extent))
+                                    (float(sensor[0]), float(sensor[1])), yaw, extent,
+                                    _open_ends(segment, (hidden(first, first - 1), hidden(last, last + 1)),
+                                               sensor, centre, yaw, extent)))
     return detections

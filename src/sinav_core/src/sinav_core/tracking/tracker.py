@@ -131,31 +131,40 @@ class Tracker:
         kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
         kf.R = np.eye(2) * p.measurement_std ** 2
         track = Track(self._next_id, kf, time, detection.radius, born=time, seen=time)
-        kf.x[0, 0], kf.x[2, 0] = self._measured_centre(track, detection)
+        centre, covariance = self._measured_centre(track, detection)
+        kf.x[[0, 2]] = centre
+        kf.P[np.ix_((0, 2), (0, 2))] = covariance
         self._next_id += 1
         return track
 
-    @staticmethod
-    def _measured_centre(track: Track, detection: Detection) -> tuple[float, float]:
-        """The detection's centre; for a rectangle, moved away from the sensor along each side seen
-        shorter than the track has shown it (one face of a box seen: its centre lies half the
-        box's depth behind that face). Remembers the largest extents per orientation."""
+    def _measured_centre(self, track: Track, detection: Detection) -> tuple[np.ndarray, np.ndarray]:
+        """The detection's centre (2 x 1) and its covariance. A rectangle's centre moves along each
+        axis where the track has shown the box longer than seen now, towards the side that may
+        hide the rest (behind a nearer object, out of view, the far side of a box seen by one
+        face); with both sides hidden it stays, uncertain by half the unseen length. Remembers
+        the largest extents per orientation."""
+        std = self.params.measurement_std
         if detection.yaw is None:
-            return detection.position
+            return np.array(detection.position).reshape(2, 1), np.eye(2) * std ** 2
         if track.box is None or abs((detection.yaw - track.box[0] + math.pi / 4) % (math.pi / 2) - math.pi / 4) \
                 > _SAME_ORIENTATION:
             track.box = (detection.yaw, detection.extent)
         yaw, size = track.box
         # the same box may come with its axes named the other way round (yaw near 0 vs near pi/2)
-        seen = detection.extent[::-1] if abs(detection.yaw - yaw) > math.pi / 4 else detection.extent
+        swapped = abs(detection.yaw - yaw) > math.pi / 4
+        seen = detection.extent[::-1] if swapped else detection.extent
         size = (min(max(size[0], seen[0]), _LARGEST_SIDE), min(max(size[1], seen[1]), _LARGEST_SIDE))
         track.box = (yaw, size)
-        centre = np.array(detection.position)
-        for axis, full, part in zip(((math.cos(yaw), math.sin(yaw)), (-math.sin(yaw), math.cos(yaw))), size, seen):
-            direction = np.array(axis)
-            side = 1.0 if float(np.dot(centre - np.array(detection.sensor), direction)) >= 0 else -1.0
-            centre = centre + side * max(full - part, 0.0) / 2 * direction
-        return float(centre[0]), float(centre[1])
+        full = size[::-1] if swapped else size           # along the detection's axes
+        c, s = math.cos(detection.yaw), math.sin(detection.yaw)
+        axes = np.array([[c, -s], [s, c]])               # columns: the detection's axes
+        shifts, variances = [], []
+        for whole, part, (lower_open, upper_open) in zip(full, detection.extent, detection.open_ends):
+            unseen = max(whole - part, 0.0)
+            shifts.append(0.0 if lower_open == upper_open else (unseen if upper_open else -unseen) / 2)
+            variances.append(std ** 2 + ((whole / 2) ** 2 if lower_open and upper_open else 0.0))
+        centre = np.array(detection.position) + axes @ np.array(shifts)
+        return centre.reshape(2, 1), axes @ np.diag(variances) @ axes.T
 
     def _predict(self, track: Track, time: float) -> None:
         dt = time - track.time
@@ -215,7 +224,7 @@ class Tracker:
                 self._associate(lost, detections, matched_detections, self._mahalanobis2, _MANOEUVRE_NIS):
             track, detection = self.tracks[row], detections[col]
             kf = track.filter
-            kf.update(np.array(self._measured_centre(track, detection)).reshape(2, 1))
+            kf.update(*self._measured_centre(track, detection))
             nis = (kf.y.T @ kf.SI @ kf.y).item()
             if nis > _MANOEUVRE_NIS:
                 track.boost = 10.0
