@@ -24,7 +24,7 @@ def test_constant_velocity_is_estimated_and_confirmed_after_three_hits():
         t = 0.1 * i
         noisy = _detection(1.0 + 0.3 * t + rng.normal(0, 0.03), -0.2 * t + rng.normal(0, 0.03))
         confirmed = tracker.update(t, [noisy])
-        assert (len(confirmed) == 1) == (i >= 2)
+        assert (len(confirmed) == 1) == (i >= TrackerParams().confirm_hits - 1)
     track = confirmed[0]
     assert math.dist(track.velocity, (0.3, -0.2)) < 0.08
     assert math.dist(track.position, (1.0 + 0.3 * 3.9, -0.2 * 3.9)) < 0.05

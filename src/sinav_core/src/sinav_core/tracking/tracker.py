@@ -1,9 +1,10 @@
 """Multi-object tracking of obstacle detections: one constant-velocity Kalman filter per track
 (``filterpy.kalman.KalmanFilter``, state x, vx, y, vy), association by the Hungarian method
 (``scipy.optimize.linear_sum_assignment``) on the predicted positions within a gate, tracks born
-tentative, confirmed after ``confirm_hits`` detections and deleted after ``max_misses`` scans
-without one, and a moving / static decision with hysteresis. The model is costmap_converter's
-CostmapToDynamicObstacles (Kalman-tracked blobs with velocities) and the constant-velocity
+tentative, confirmed after ``confirm_hits`` detections, reported while unseen for up to
+``max_misses`` scans, then lost (kept ``lost_time`` to take up its object again after an occlusion,
+within its grown predicted covariance) and deleted, and a moving / static decision with
+hysteresis. The model is costmap_converter's CostmapToDynamicObstacles (Kalman-tracked blobs with velocities) and the constant-velocity
 prediction teb_local_planner makes of them (:meth:`Track.predict_position`).
 
 The process noise is white acceleration of ``acceleration_std``; a detection far outside the
@@ -51,7 +52,8 @@ class TrackerParams:
     measurement_std: float = param(0.04, "standard deviation of a detection's position [m]")
     acceleration_std: float = param(0.3, "white-noise acceleration of the motion model [m/s^2]")
     initial_velocity_std: float = param(0.8, "velocity uncertainty of a new track [m/s]")
-    confirm_hits: int = param(3, "detections before a track is confirmed (reported)")
+    confirm_hits: int = param(5, "detections before a track is confirmed (reported); the velocity from 3 "
+                                     "detections of an object coming into view is often 0.5-1 m/s off")
     max_misses: int = param(5, "scans without a detection a confirmed track is still reported (coasting)")
     lost_time: float = param(2.0, "a confirmed track unseen this long is deleted; until then it is kept unreported, "
                                   "to take up its object again after an occlusion [s]")
