@@ -4,8 +4,8 @@
 tentative, confirmed after ``confirm_hits`` detections, reported while unseen for up to
 ``max_misses`` scans, then lost (kept ``lost_time`` to take up its object again after an occlusion,
 within its grown predicted covariance) and deleted, and a moving / static decision with
-hysteresis. The model is costmap_converter's CostmapToDynamicObstacles (Kalman-tracked blobs with velocities) and the constant-velocity
-prediction teb_local_planner makes of them (:meth:`Track.predict_position`).
+hysteresis. The model is costmap_converter's CostmapToDynamicObstacles (Kalman-tracked blobs
+with velocities) and the constant-velocity prediction teb_local_planner makes of them (:meth:`Track.predict_position`).
 
 The process noise is white acceleration of ``acceleration_std``; a detection far outside the
 predicted covariance (normalised innovation squared above the 99 % chi-square bound for 2 degrees
