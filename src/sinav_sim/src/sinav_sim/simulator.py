@@ -37,8 +37,9 @@ _OBSTACLE_HEIGHT = 1.0
 # ODE's quickstep shuffles its constraint rows with one process-wide generator (dRand), which pyode
 # does not expose: a contact's outcome would depend on every simulation the process ran before.
 # Each Simulator keeps its own generator state and installs it for its quickStep, through the
-# libode pyode itself is linked against.
-_LIBODE = ctypes.CDLL(ctypes.util.find_library("ode") or "libode.so.8")
+# libode pyode itself is linked against. PyDLL, not CDLL: a call keeps the GIL (CDLL releases it,
+# and processes that did so crashed at exit under load; the calls take nanoseconds anyway).
+_LIBODE = ctypes.PyDLL(ctypes.util.find_library("ode") or "libode.so.8")
 _LIBODE.dRandGetSeed.restype = ctypes.c_ulong
 _LIBODE.dRandSetSeed.argtypes = [ctypes.c_ulong]
 _GEOM_MARGIN = 0.1   # [m] a moving obstacle's geom is kept current once it is this close to the robot
