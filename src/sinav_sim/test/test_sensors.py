@@ -146,14 +146,28 @@ def test_cast_matches_brute_force_and_fans_match_single_casts(world):
             assert np.allclose(alone[np.isfinite(alone)], reference[np.isfinite(reference)], atol=1e-9)
 
 
+def _drive_dynamic_2(every_geom_every_tick: bool):
+    sim = Simulator("dynamic_2", seed=4)
+    if every_geom_every_tick:
+        sim._robot_speed_bound = math.inf   # every geom is due every tick
+    poses = []
+    for i in range(3000):
+        sim.set_command(0.5, 0.8 * math.sin(i / 60))
+        sim.step()
+        poses.append(sim.pose)
+    return poses, sim.collisions
+
+
 def test_far_moving_obstacles_keep_stale_geoms_without_changing_the_run():
     """A moving obstacle's ODE geom is only moved when it could reach the robot; the run equals one
-    that moves every geom every tick (an infinite robot speed bound makes every geom due)."""
-    lazy, eager = (Simulator("dynamic_2", seed=4) for _ in range(2))
-    eager._robot_speed_bound = math.inf
-    for i in range(3000):
-        for sim in (lazy, eager):
-            sim.set_command(0.5, 0.8 * math.sin(i / 60))
-            sim.step()
-        assert lazy.pose == eager.pose
-    assert lazy.collisions == eager.collisions and len(lazy.collisions) > 0
+    that moves every geom every tick. Each run in a process forked from this one: ODE's contact
+    solver draws from a process-wide generator, which both then start from the same state."""
+    import multiprocessing
+
+    runs = []
+    for eager in (False, True):
+        with multiprocessing.get_context("fork").Pool(1) as pool:
+            runs.append(pool.apply(_drive_dynamic_2, (eager,)))
+    (lazy_poses, lazy_hits), (eager_poses, eager_hits) = runs
+    assert lazy_poses == eager_poses
+    assert lazy_hits == eager_hits and len(lazy_hits) > 0
