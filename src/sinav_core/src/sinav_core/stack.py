@@ -23,6 +23,7 @@ import numpy as np
 from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import Costmap, CostmapParams, Observation, global_costmap_params, sonar_reading
 from sinav_core.planner import NavParams, NavStatus, Navigator
+from sinav_core.tracking import ScanView, Tracker, moving_obstacles, scan_detections
 from sinav_sim.robot import Pose2D
 from sinav_sim.se2 import path_length, relative
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan
@@ -80,6 +81,8 @@ class NavStack:
         #: The global costmap's latest grid (None without one): what the navigator plans on.
         self.global_grid: CostGrid | None = None if self.global_costmap is None else self.global_costmap.grid
         self.navigator = Navigator(nav_params, self.clear_costmaps)
+        #: The obstacle tracker on every laser scan, when the navigator gives way to moving obstacles.
+        self.tracker = Tracker() if nav_params.moving_obstacles else None
         dt = sim.config.dt
         self._costmap_every = max(1, round(1.0 / (self.costmap.params.update_rate * dt)))
         if self.global_costmap is not None:
@@ -94,6 +97,9 @@ class NavStack:
     def reset_perception(self) -> None:
         """Forget the costmap and sensor buffers (after the simulator was reset or teleported)."""
         self.costmap.reset()
+        if self.tracker is not None:
+            self.tracker.reset()
+            self.navigator.observe_moving_obstacles(None)
         if self.global_costmap is not None:
             self.global_costmap.reset()
         self.navigator.cancel()
@@ -114,6 +120,12 @@ class NavStack:
         odom, config = self.sim.odom_pose, self.sim.config
         if scan is not None:
             self._laser = laser_observation(scan, odom, config.laser.mount_x)
+            if self.tracker is not None:
+                seen = self._laser
+                detections = scan_detections(seen.origin, seen.angle_min, seen.angle_increment, seen.ranges)
+                view = ScanView(seen.origin, seen.angle_min, seen.angle_increment, seen.ranges, seen.range_max)
+                self._timed("tracking", self.tracker.update, self.sim.time, detections, view)
+                self.navigator.observe_moving_obstacles(moving_obstacles(self.tracker.known, self.sim.time))
         if sonar is not None:
             s = config.sonar
             self._sonars = sonar_observations(sonar, odom, s.yaws, s.mount_radius, s.fov, s.range_min, s.range_max)

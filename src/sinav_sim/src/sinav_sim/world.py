@@ -98,6 +98,17 @@ class MovingObstacle:
             cumulative.append(cumulative[-1] + math.hypot(x1 - x0, y1 - y0))
         return vertices, cumulative
 
+    def distance(self, point: tuple[float, float], times: np.ndarray) -> np.ndarray:
+        """The distance from ``point`` to the obstacle's outline at each of ``times`` (0 inside)."""
+        centres = np.array([self.position(float(t)) for t in np.atleast_1d(times)])
+        offset = np.asarray(point, dtype=float) - centres
+        if isinstance(self.shape, Circle):
+            return np.maximum(np.hypot(offset[:, 0], offset[:, 1]) - self.shape.radius, 0.0)
+        c, s = math.cos(self.shape.yaw), math.sin(self.shape.yaw)
+        along = np.maximum(np.abs(c * offset[:, 0] + s * offset[:, 1]) - self.shape.size[0] / 2, 0.0)
+        across = np.maximum(np.abs(c * offset[:, 1] - s * offset[:, 0]) - self.shape.size[1] / 2, 0.0)
+        return np.hypot(along, across)
+
     def position(self, t: float) -> tuple[float, float]:
         """Centre at time ``t`` seconds after the start (the path's first point at t = 0)."""
         vertices, cumulative = self._track

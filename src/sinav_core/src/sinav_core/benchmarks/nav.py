@@ -5,6 +5,13 @@ goal in the goal region that is reachable by ground truth (static geometry, foot
 least 1 m away, and lets the navigator drive there (no RL, no fusion), with a 60 s limit. Each far
 trip starts anywhere in the world's free space and goes to a goal 5-8 m away with an obstacle on
 the straight line (``sample_far_trip``): beyond the local window, found by the global planner.
+
+In a world with moving obstacles a goal counts as *feasible* when, within the trial's time limit,
+it stays clear of every moving obstacle (by the robot's radius and ``_CLEAR_MARGIN``) for
+``_FREE_WINDOW`` seconds on end: in dynamic_1 and dynamic_2 every goal lies in some obstacle's
+path, and some lie where a slow trolley or table covers them nearly all the time. Success is
+reported over all goals and over the feasible ones; contacts over all trials, and separately those
+where a moving obstacle ran into the robot while it stood.
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ import numpy as np
 from tqdm import tqdm
 
 from sinav_core.stack import NavStack
+from sinav_sim.robot import RobotParams
 from sinav_sim.reachability import sample_far_trip, sample_reachable_goal
 from sinav_sim.seeding import far_trip_seed, nav_benchmark_seed
 from sinav_sim.simulator import Simulator, SimulatorError
@@ -23,6 +31,28 @@ __all__ = ["STATIC_WORLDS", "DYNAMIC_WORLDS", "bench_nav"]
 
 STATIC_WORLDS = ("static_1", "static_2", "static_3")
 DYNAMIC_WORLDS = ("dynamic_1", "dynamic_2")
+
+
+#: [m] room beyond the robot's radius a free goal keeps from every moving obstacle
+_CLEAR_MARGIN = 0.05
+#: [s] how long a feasible goal stays free on end (a robot waiting nearby has time to get there)
+_FREE_WINDOW = 5.0
+
+
+def goal_feasible(sim: Simulator, goal, timeout: float) -> bool:
+    """Whether ``goal`` (map frame) stays free for ``_FREE_WINDOW`` s on end within ``timeout`` s
+    from now (see above); always true without moving obstacles."""
+    if not sim.world.moving:
+        return True
+    times = sim.time + np.arange(0.0, timeout, 0.1)
+    free = np.all([o.distance((goal[0], goal[1]), times) >= RobotParams.radius + _CLEAR_MARGIN
+                   for o in sim.world.moving], axis=0)
+    run, needed = 0, int(round(_FREE_WINDOW / 0.1))
+    for ok in free:
+        run = run + 1 if ok else 0
+        if run >= needed:
+            return True
+    return False
 
 
 def _ms(values: list[float], q: float) -> float:
@@ -43,11 +73,15 @@ def _hit_while_standing(outcome) -> bool:
     return float(np.hypot(*(path[-1] - path[0]))) / max(float(np.ptp(t[before])), 1e-9) < 0.05
 
 
-def _summary(outcomes: list, recoveries: list[int]) -> dict:
+def _summary(outcomes: list, recoveries: list[int], feasible: list[bool]) -> dict:
     successes = [o for o in outcomes if o.succeeded]
+    feasible_outcomes = [o for o, ok in zip(outcomes, feasible) if ok]
     return {
         "trials": len(outcomes),
         "success_rate": round(len(successes) / len(outcomes), 4),
+        "feasible_trials": len(feasible_outcomes),
+        "feasible_success_rate": round(sum(o.succeeded for o in feasible_outcomes) / len(feasible_outcomes), 4)
+        if feasible_outcomes else None,
         "trials_with_collision": sum(bool(o.collisions) for o in outcomes),
         "trials_hit_while_standing": sum(_hit_while_standing(o) for o in outcomes),
         "trials_with_recovery": sum(count > 0 for count in recoveries),
@@ -59,7 +93,7 @@ def _summary(outcomes: list, recoveries: list[int]) -> dict:
 
 def _far_trips(sim: Simulator, stack: NavStack, seed: int, world_index: int, trials: int, timeout: float, bar) -> dict:
     """``trials`` far trips (5-8 m behind an obstacle) in ``sim``'s world."""
-    outcomes, recoveries = [], []
+    outcomes, recoveries, feasible = [], [], []
     for trial in range(trials):
         rng = np.random.default_rng(far_trip_seed(seed, world_index, trial))
         while True:
@@ -70,31 +104,33 @@ def _far_trips(sim: Simulator, stack: NavStack, seed: int, world_index: int, tri
             except SimulatorError:   # a moving obstacle stands on the start: draw another trip
                 continue
         stack.reset_perception()
+        feasible.append(goal_feasible(sim, goal, timeout))
         outcomes.append(stack.navigate(goal, timeout=timeout))
         recoveries.append(len(stack.navigator.recovery_log))
         bar.update()
-    return _summary(outcomes, recoveries)
+    return _summary(outcomes, recoveries, feasible)
 
 
 def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: int = 20, seed: int = 0,
               timeout: float = 60.0, progress: bool = True, far_trials: int = 0, far_timeout: float = 90.0) -> dict:
-    timings: dict[str, list[float]] = {"costmap_update": [], "global_costmap_update": [], "plan": []}
+    timings: dict[str, list[float]] = {"costmap_update": [], "global_costmap_update": [], "plan": [], "tracking": []}
     per_world: dict[str, dict] = {}
     far: dict[str, dict] = {}
     bar = tqdm(total=len(worlds) * (trials + far_trials), desc="bench nav", unit="trial", disable=not progress)
     for world_index, name in enumerate(worlds):
         sim = Simulator(name, seed=seed)
         stack = NavStack(sim, profile=True)
-        outcomes, recoveries = [], []
+        outcomes, recoveries, feasible = [], [], []
         for trial in range(trials):
             start = sim.reset(seed=nav_benchmark_seed(seed, world_index, trial))
             stack.reset_perception()
             goal = sample_reachable_goal(sim.world, start, sim.rng, min_distance=1.0)
+            feasible.append(goal_feasible(sim, goal, timeout))
             outcomes.append(stack.navigate(goal, timeout=timeout))
             recoveries.append(len(stack.navigator.recovery_log))
             bar.update()
         if trials:
-            per_world[name] = _summary(outcomes, recoveries)
+            per_world[name] = _summary(outcomes, recoveries, feasible)
         if far_trials:
             far[name] = _far_trips(sim, stack, seed, world_index, far_trials, far_timeout, bar)
         for key in timings:
@@ -109,6 +145,12 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
         rate = sum(results[w]["success_rate"] * results[w]["trials"] for w in names) / count
         return round(rate, 4), sum(results[w]["trials_with_collision"] for w in names), count
 
+    def pooled_feasible(group: tuple[str, ...], results: dict) -> float | None:
+        names = [w for w in worlds if w in group and w in results and results[w]["feasible_trials"]]
+        count = sum(results[w]["feasible_trials"] for w in names)
+        return round(sum(results[w]["feasible_success_rate"] * results[w]["feasible_trials"] for w in names)
+                     / count, 4) if count else None
+
     static_rate, static_collisions, static_trials = pooled(STATIC_WORLDS, per_world)
     dynamic_rate, dynamic_collisions, dynamic_trials = pooled(DYNAMIC_WORLDS, per_world)
     others = tuple(w for w in worlds if w not in STATIC_WORLDS + DYNAMIC_WORLDS)
@@ -122,11 +164,15 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
         "global_costmap_update_ms_p95": _ms(timings["global_costmap_update"], 95),
         "global_plan_ms_median": _ms(timings["plan"], 50),
         "global_plan_ms_p95": _ms(timings["plan"], 95),
+        "tracking_ms_median": _ms(timings["tracking"], 50),
         "success_rate": static_rate if static_trials else other_rate,
         "collisions": static_collisions if static_trials else other_collisions,
         "trials": static_trials if static_trials else other_trials,
         "success_rate_dynamic": dynamic_rate,
+        "feasible_success_rate_dynamic": pooled_feasible(DYNAMIC_WORLDS, per_world),
         "collisions_dynamic": dynamic_collisions,
+        "collisions_dynamic_hit_while_standing": sum(per_world[w]["trials_hit_while_standing"]
+                                                     for w in DYNAMIC_WORLDS if w in per_world),
         "trials_dynamic": dynamic_trials,
         "far_success_rate": far_static_rate,
         "far_collisions": far_static_collisions,

@@ -21,6 +21,7 @@ import numpy as np
 
 from sinav_core.costgrid import INSCRIBED, UNKNOWN, CostGrid
 from sinav_core.planner.global_planner import Plan
+from sinav_core.planner.moving import MovingObstacleGuard, MovingObstacles
 from sinav_core.planner.params import NavParams
 from sinav_sim.se2 import wrap_angle
 
@@ -193,16 +194,20 @@ def plan_heading_error(path_xy: np.ndarray, robot: tuple[float, float, float], l
 class DwaController:
     """The dynamic window controller for one goal at a time (:meth:`reset` on a new goal)."""
 
-    def __init__(self, params: NavParams) -> None:
+    def __init__(self, params: NavParams, guard: MovingObstacleGuard | None = None) -> None:
         self.params = params
+        self.guard = guard or MovingObstacleGuard(params)
         self.stuck_since: float | None = None   # when the best arc last became standing still (or none)
 
     def reset(self) -> None:
         self.stuck_since = None
 
     def command(self, grid: CostGrid, now: float, robot: tuple[float, float, float], velocity: tuple[float, float],
-                plan: Plan, goal: tuple[float, float], distance: float) -> tuple[float, float]:
-        """The best admissible (v, w) on ``grid`` towards ``goal`` (``distance`` away) along ``plan``."""
+                plan: Plan, goal: tuple[float, float], distance: float,
+                movers: MovingObstacles | None = None) -> tuple[float, float]:
+        """The best admissible (v, w) on ``grid`` towards ``goal`` (``distance`` away) along ``plan``;
+        with ``movers``, only arcs that keep clear of their predictions (driven, then stood at
+        their end until the guard's horizon: the robot waits rather than stops in a person's path)."""
         p = self.params
         v_cap = min(p.max_vel_x, max(0.1, p.approach_gain * distance))
         start_cost = grid.cost_at(robot[0], robot[1])
@@ -217,6 +222,11 @@ class DwaController:
         costs[costs == UNKNOWN] = 0
         safe_steps, valid = admissible(costs, arcs.v, INSCRIBED if escaping else INSCRIBED - 1, p)
         end_x, end_y, end_yaw = arc_ends(arcs, safe_steps)
+        counted = np.arange(arcs.x.shape[1])[None] < safe_steps[:, None]
+        clear = self.guard.clear_of(now, robot, movers, np.where(counted, arcs.x, end_x[:, None]),
+                                    np.where(counted, arcs.y, end_y[:, None]))
+        if clear is not None:
+            valid &= clear
         # Near the goal the look-ahead point would overshoot it: shorten it, to each arc end's
         # distance (the robot's distance puts it behind the goal for arcs that get closer, and a
         # goal in an obstacle's inflation, where the potential rises steeply behind it, then looks

@@ -29,6 +29,7 @@ from sinav_core.costgrid import INSCRIBED, CostGrid
 from sinav_core.planner.global_planner import BLOCKED, NO_PATH, OUTSIDE, CostmapPlanner, Plan
 from sinav_core.planner.local_controller import (DwaController, go_to_point, plan_heading_error, rotate_in_place,
                                                  segment_free)
+from sinav_core.planner.moving import MovingObstacleGuard, MovingObstacles, without_movers
 from sinav_core.planner.params import NavParams
 from sinav_core.planner.recovery import ROTATE_RECOVERY, InPlaceRotation, recovery_behaviours
 from sinav_sim.se2 import wrap_angle
@@ -39,6 +40,13 @@ __all__ = ["NavParams", "NavStatus", "Navigator"]
 def _check_finite(what: str, values: tuple[float, ...]) -> None:
     if not all(math.isfinite(v) for v in values):
         raise ValueError(f"{what} not finite: {tuple(values)}")
+
+
+#: [s] moving obstacles observed longer ago than this are not given way to (the tracker stopped)
+STALE_MOVERS = 1.0
+#: [m] the global planner plans through moving obstacles: the cells within the robot's radius and
+#: this of one's outline are free for it (planner.moving.without_movers)
+MOVER_PLANNING_MARGIN = 0.15
 
 
 class NavStatus(enum.Enum):
@@ -59,7 +67,8 @@ class Navigator:
     def __init__(self, params: NavParams | None = None, clear_costmaps: Callable[[float], None] | None = None) -> None:
         self.params = params or NavParams()
         self.planner = CostmapPlanner(self.params)
-        self.controller = DwaController(self.params)
+        self.guard = MovingObstacleGuard(self.params)
+        self.controller = DwaController(self.params, self.guard)
         self.clear_costmaps = clear_costmaps
         self.recoveries = recovery_behaviours(self.params)
         self.status = NavStatus.IDLE
@@ -71,6 +80,19 @@ class Navigator:
         self.recovery_log: list[tuple[float, str, str]] = []
         self._rotation: InPlaceRotation | None = None
         self._plan_grid: CostGrid | None = None   # the last grid planned on
+        #: The tracked moving obstacles (odom frame) the navigator gives way to; None: none known.
+        self.movers: MovingObstacles | None = None
+
+    def observe_moving_obstacles(self, movers: MovingObstacles | None) -> None:
+        """The tracker's latest moving obstacles (ignored unless ``moving_obstacles`` is on)."""
+        self.movers = movers if self.params.moving_obstacles else None
+
+    def _mover_on_goal(self, now: float) -> bool:
+        """Whether a tracked moving obstacle stands on the goal now (it will move on)."""
+        if self.movers is None or not len(self.movers):
+            return False
+        gap = self.movers.distance(now, np.zeros(1), np.array([[self.goal[0]]]), np.array([[self.goal[1]]]))
+        return float(gap.min()) < self.params.robot_radius + self.params.moving_obstacle_clearance
 
     # --- goals -----------------------------------------------------------------------------------------
 
@@ -143,6 +165,8 @@ class Navigator:
         if self.status is not NavStatus.ACTIVE:
             return
         _check_finite("robot pose", robot)
+        if self.movers is not None and now - self.movers.time <= STALE_MOVERS:
+            grid = without_movers(grid, self.movers, now, self.params.robot_radius + MOVER_PLANNING_MARGIN)
         self.planner.prepare(grid)
         if math.hypot(self.goal[0] - robot[0], self.goal[1] - robot[1]) <= self.params.direct_range \
                 and segment_free(grid, robot, self.goal):
@@ -157,8 +181,11 @@ class Navigator:
                                                 f"{self.params.planner_patience:.1f} s; no plan")
             return
         if attempt.failure == BLOCKED:
-            # A moving obstacle may only pass over the goal: give it a moment before giving up.
+            # A moving obstacle may only pass over the goal: give it a moment before giving up, and
+            # while a tracked one stands on it, up to moving_goal_patience.
             self.plan = None
+            if self._mover_on_goal(now) and now - self._goal_time < self.params.moving_goal_patience:
+                self._goal_free_time = now
             if now - self._goal_free_time >= self.params.goal_blocked_patience:
                 what = "an obstacle" if attempt.goal_cost > INSCRIBED else "the inscribed radius of an obstacle"
                 self._fail(now, robot, f"goal in {what} (cost {attempt.goal_cost}) for "
@@ -183,12 +210,22 @@ class Navigator:
 
     def control(self, now: float, robot: tuple[float, float, float], velocity: tuple[float, float],
                 grid: CostGrid) -> tuple[float, float]:
-        """The velocity command for this control period on ``grid`` (0, 0 when idle or finished)."""
-        p = self.params
+        """The velocity command for this control period on ``grid`` (0, 0 when idle or finished),
+        giving way to the moving obstacles last observed (when ``moving_obstacles`` is on)."""
         if self.status is not NavStatus.ACTIVE:
             return 0.0, 0.0
         _check_finite("robot pose", robot)
         _check_finite("robot velocity", velocity)
+        movers = self.movers if self.movers is not None and now - self.movers.time <= STALE_MOVERS else None
+        command = self._command(now, robot, velocity, grid, movers)
+        if movers is None or self.status is not NavStatus.ACTIVE:
+            return command
+        return self.guard.filter(now, robot, velocity, command, grid, movers)
+
+    def _command(self, now: float, robot: tuple[float, float, float], velocity: tuple[float, float],
+                 grid: CostGrid, movers: MovingObstacles | None) -> tuple[float, float]:
+        """The navigation's own command (see control)."""
+        p = self.params
         gx, gy, gyaw = self.goal
         distance = math.hypot(gx - robot[0], gy - robot[1])
         if p.goal_timeout and now - self._goal_time > p.goal_timeout:
@@ -221,4 +258,4 @@ class Navigator:
         heading_error = plan_heading_error(self.path_xy, robot, p.lookahead)
         if abs(heading_error) > p.rotate_to_plan_angle and velocity[0] < 0.15:
             return rotate_in_place(p, heading_error, velocity)
-        return self.controller.command(grid, now, robot, velocity, self.plan, (gx, gy), distance)
+        return self.controller.command(grid, now, robot, velocity, self.plan, (gx, gy), distance, movers)

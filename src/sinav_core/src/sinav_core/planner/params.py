@@ -6,6 +6,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sinav_sim.robot import RobotParams
+
 __all__ = ["LOCAL_NAV", "NAV_PROFILES", "NavParams", "SUBGOAL_NAV"]
 
 
@@ -47,6 +49,12 @@ class NavParams:
     clearing_rotation_allowed: bool = True   # ... including the in-place rotations
     conservative_reset_dist: float = 3.0     # [m] conservative_reset keeps the obstacles this close
     aggressive_reset_dist: float = 1.1       # [m] aggressive_reset keeps these (move_base: 4 x circumscribed radius)
+    robot_radius: float = RobotParams.radius  # [m] the round footprint
+    moving_obstacles: bool = True            # give way to tracked moving obstacles (planner.moving)
+    moving_obstacle_horizon: float = 3.0     # [s] how far ahead moving obstacles are predicted
+    moving_obstacle_clearance: float = 0.15  # [m] room kept between the footprint and a predicted obstacle
+    evade_vel_x: float = -0.3                # [m/s] the slowest (reversing) speed when getting out of the way
+    moving_goal_patience: float = 30.0       # [s] into a goal, a tracked moving obstacle on it is waited for
 
 
 #: Navigator settings for the DDPG agent's subgoals 2..35 cm away (fast-mode training environment
@@ -59,7 +67,7 @@ class NavParams:
 SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, progress_timeout=3.0, direct_range=0.45,
                         max_vel_theta=2.0, approach_gain=2.5, direct_min_vel=0.1,
                         goal_blocked_patience=0.5, planner_patience=1.0, global_planning=False,
-                        recovery_behavior_enabled=False, lookahead_to_goal=False)
+                        recovery_behavior_enabled=False, lookahead_to_goal=False, moving_obstacles=False)
 
 #: Navigator settings for goals inside the local window that a new one soon replaces (the
 #: shared-intelligence subgoals, 5 per second) and for the evaluation's planner baseline: planned
@@ -67,7 +75,8 @@ SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, prog
 #: the user steers), the look-ahead bounded by the robot's distance to the goal. These and
 #: SUBGOAL_NAV's are the settings the published experiment, evaluation and training results were
 #: made with (docs/shared_intelligence.md, docs/evaluation.md, docs/training.md).
-LOCAL_NAV = NavParams(global_planning=False, recovery_behavior_enabled=False, lookahead_to_goal=False)
+LOCAL_NAV = NavParams(global_planning=False, recovery_behavior_enabled=False, lookahead_to_goal=False,
+                      moving_obstacles=False)
 
 #: The named settings ``move_base``'s ``~profile`` selects (its other ~parameters override them).
 NAV_PROFILES = {"default": NavParams(), "local": LOCAL_NAV, "subgoal": SUBGOAL_NAV}

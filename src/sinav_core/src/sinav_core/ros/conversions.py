@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import numpy as np
 from geometry_msgs.msg import Pose, Quaternion, Transform
 from nav_msgs.msg import OccupancyGrid
 
 from sinav_core.costgrid import CostGrid
+from sinav_core.planner import MovingObstacles
+from sinav_core.tracking import predicted_shape
 from sinav_sim.se2 import quaternion_to_yaw, yaw_to_quaternion
 
-__all__ = ["yaw_of", "quaternion_of", "pose_xyyaw", "transform_xyyaw", "costgrid_to_msg", "costgrid_from_msg"]
+__all__ = ["yaw_of", "quaternion_of", "pose_xyyaw", "transform_xyyaw", "costgrid_to_msg", "costgrid_from_msg",
+           "moving_obstacles_from_msg"]
 
 
 def yaw_of(q: Quaternion) -> float:
@@ -44,3 +48,15 @@ def costgrid_from_msg(msg: OccupancyGrid) -> CostGrid:
     info = msg.info
     return CostGrid.from_occupancy(msg.data, info.width, info.height, info.resolution,
                                    (info.origin.position.x, info.origin.position.y))
+
+
+def moving_obstacles_from_msg(msg) -> MovingObstacles:
+    """The moving obstacles of a sinav_msgs/TrackedObstacles message (in its header's frame) as the
+    navigator predicts them, as fast mode builds them from the tracker's tracks."""
+    moving = [o for o in msg.obstacles if o.moving]
+    columns = np.zeros((8, len(moving)))
+    for i, o in enumerate(moving):
+        box = (o.box_yaw, (o.box_length, o.box_width)) if o.box_length > 0 else None
+        shape = predicted_shape(o.radius, box, np.asarray(o.position_covariance, dtype=float).reshape(2, 2))
+        columns[:, i] = (o.position.x, o.position.y, o.velocity.x, o.velocity.y, *shape)
+    return MovingObstacles(msg.header.stamp.to_sec(), *columns)

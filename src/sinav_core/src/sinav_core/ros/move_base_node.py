@@ -3,7 +3,8 @@ and /move_base_simple/goal, planning on /move_base/global_costmap/costmap (the l
 /move_base/local_costmap/costmap until a global costmap arrives, and always with
 ``global_planning: false``), controlling on the local costmap, commanding
 /mobile_base_controller/cmd_vel, publishing /move_base/plan; the service /move_base/make_plan
-(nav_msgs/GetPlan) plans without moving the robot.
+(nav_msgs/GetPlan) plans without moving the robot. With ``moving_obstacles`` (on in the default
+profile) it gives way to the moving obstacles on /sinav/tracks (the tracker node; sinav_core.planner.moving).
 
 Parameters (private, the typed NavParams, sinav_core.planner): ~profile ("default" | "local" |
 "subgoal": the base settings, NAV_PROFILES; "local" plans the shared intelligence's subgoals on the
@@ -46,12 +47,14 @@ from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseGoal, M
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from nav_msgs.srv import GetPlan, GetPlanResponse
 from rospy.numpy_msg import numpy_msg
+from sinav_msgs.msg import TrackedObstacles
 from sinav_msgs.srv import ClearCostmaps
 
 from sinav_core.costgrid import CostGrid
 from sinav_core.planner import NAV_PROFILES, NavParams, NavStatus, Navigator
 from sinav_core.planner.global_planner import BLOCKED, CostmapPlanner
-from sinav_core.ros.conversions import costgrid_from_msg, pose_xyyaw, quaternion_of, transform_xyyaw
+from sinav_core.ros.conversions import (costgrid_from_msg, moving_obstacles_from_msg, pose_xyyaw, quaternion_of,
+                                        transform_xyyaw)
 from sinav_core.ros.params import private_params
 from sinav_sim.ros.guard import Guard
 from sinav_sim.se2 import compose, quaternion_to_yaw
@@ -99,6 +102,8 @@ class MoveBaseNode:
         self.clear_beyond = rospy.ServiceProxy("/move_base/clear_costmaps_beyond", ClearCostmaps)
         self.guard.subscribe("/mobile_base_controller/odom", Odometry, self._on_odom, check_odometry)
         self.guard.subscribe("/move_base_simple/goal", PoseStamped, self._on_simple_goal)
+        if self.params.moving_obstacles:
+            self.guard.subscribe("/sinav/tracks", TrackedObstacles, self._on_tracks)
         self.guard.on_time_jump(self._on_time_jump)
         self.server = actionlib.SimpleActionServer("move_base", MoveBaseAction, auto_start=False)
         self.server.register_goal_callback(lambda: self.guard.call("move_base/goal", self._on_goal))
@@ -154,11 +159,21 @@ class MoveBaseNode:
             self.velocity = (msg.twist.twist.linear.x, msg.twist.twist.angular.z)
             self.odom_time = rospy.Time.now()
 
+    def _on_tracks(self, msg: TrackedObstacles) -> None:
+        """The tracker's obstacles: the moving ones are given way to (in the odom frame only)."""
+        if msg.header.frame_id != self.frame:
+            rospy.logwarn_throttle(10.0, f"move_base: tracks in frame {msg.header.frame_id!r}, not {self.frame!r}: ignored")
+            return
+        movers = moving_obstacles_from_msg(msg)
+        with self.lock:
+            self.navigator.observe_moving_obstacles(movers)
+
     def _on_time_jump(self, before: rospy.Time, after: rospy.Time) -> None:
         """Like move_base on a backward jump: the goal is given up, the inputs from before are
         forgotten (their stamps lie in the future now), the robot stops."""
         with self.lock:
             self.odom, self.costmap_time, self.odom_time, self.global_grid = None, None, None, None
+            self.navigator.observe_moving_obstacles(None)
         self.tf_buffer.clear()
         self._abort(f"ROS time moved backwards from {before.to_sec():.3f} to {after.to_sec():.3f} s; "
                     f"goal given up, inputs reset")

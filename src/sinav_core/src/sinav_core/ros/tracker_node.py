@@ -1,5 +1,7 @@
 """Obstacle tracker node: /scan (posed through tf in the odom frame) -> /sinav/tracks
-(sinav_msgs/TrackedObstacles: id, position, velocity, covariances, radius, moving) and
+(sinav_msgs/TrackedObstacles: id, position, velocity, covariances, radius, box, moving, and how
+long unseen: the confirmed tracks, and the lost ones still kept, where their prediction puts them;
+move_base gives way to the moving ones) and
 /sinav/tracks/markers (visualization_msgs/MarkerArray for RViz: a cylinder per track, an arrow
 for its velocity, red when moving).
 
@@ -26,7 +28,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from sinav_core.params import ParamsError
 from sinav_core.ros.conversions import transform_xyyaw
 from sinav_core.ros.params import private_params
-from sinav_core.tracking import DetectionParams, Track, Tracker, TrackerParams, scan_detections
+from sinav_core.tracking import DetectionParams, ScanView, Track, Tracker, TrackerParams, scan_detections
 from sinav_sim.ros.guard import Guard
 from sinav_sim.validation import check_scan
 
@@ -75,10 +77,12 @@ class TrackerNode:
         stamp = msg.header.stamp.to_sec()
         # A ValueError (a scan the detection cannot use, a stamp older than the tracks) is a drop the
         # guard counts; time moving backwards as a whole resets the tracker (on_time_jump).
-        detections = scan_detections((x, y), yaw + msg.angle_min, msg.angle_increment,
-                                     np.asarray(msg.ranges, dtype=float), self.detection)
+        ranges = np.asarray(msg.ranges, dtype=float)
+        detections = scan_detections((x, y), yaw + msg.angle_min, msg.angle_increment, ranges, self.detection)
+        view = ScanView((x, y), yaw + msg.angle_min, msg.angle_increment, ranges, msg.range_max)
         with self.lock:
-            tracks = self.tracker.update(stamp, detections)
+            self.tracker.update(stamp, detections, view)
+            tracks = self.tracker.known
         self._publish(tracks, msg.header.stamp)
 
     def _publish(self, tracks: list[Track], stamp: rospy.Time) -> None:
@@ -97,10 +101,12 @@ class TrackerNode:
     @staticmethod
     def _obstacle(track: Track) -> TrackedObstacle:
         (x, y), (vx, vy) = track.position, track.velocity
+        yaw, (length, width) = track.box if track.box is not None else (0.0, (0.0, 0.0))
         return TrackedObstacle(id=track.id, position=Point(x=x, y=y), velocity=Vector3(x=vx, y=vy),
                                position_covariance=track.position_covariance.ravel().tolist(),
                                velocity_covariance=track.velocity_covariance.ravel().tolist(),
-                               radius=track.radius, moving=track.moving, hits=track.hits)
+                               radius=track.radius, moving=track.moving, hits=track.hits,
+                               box_yaw=yaw, box_length=length, box_width=width, unseen=track.time - track.seen)
 
     def _markers(self, track: Track, stamp: rospy.Time) -> list[Marker]:
         (x, y), (vx, vy) = track.position, track.velocity

@@ -1,7 +1,8 @@
 """Moving-obstacle tracking: laser-scan detections and a multi-object constant-velocity Kalman
 tracker (docs/design.md, "Tracking")."""
 
-from sinav_core.tracking.detection import Detection, DetectionParams, scan_detections
-from sinav_core.tracking.tracker import Track, Tracker, TrackerParams
+from sinav_core.tracking.detection import Detection, DetectionParams, ScanView, scan_detections
+from sinav_core.tracking.tracker import Track, Tracker, TrackerParams, moving_obstacles, predicted_shape
 
-__all__ = ["Detection", "DetectionParams", "Track", "Tracker", "TrackerParams", "scan_detections"]
+__all__ = ["Detection", "DetectionParams", "ScanView", "Track", "Tracker", "TrackerParams", "moving_obstacles",
+           "predicted_shape", "scan_detections"]

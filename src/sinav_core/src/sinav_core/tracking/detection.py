@@ -11,18 +11,27 @@ and the far side of a box seen by one face); the tracker remembers the largest e
 shown, to place the centre of a box seen in part.
 
 Segments longer than ``max_extent`` are walls, not objects, and are dropped.
+
+A :class:`ScanView` keeps a scan's geometry, to ask later whether it saw *through* a place
+(:meth:`ScanView.seen_through`): the laser's beam towards it went on beyond it. Points of an object
+where an earlier scan saw free space are the free-space violation evidence of motion (Wang, Thorpe
+and Thrun 2003): a static surface's points always lie on or behind what earlier scans saw.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from sinav_core.params import param
 
-__all__ = ["Detection", "DetectionParams", "scan_detections"]
+__all__ = ["Detection", "DetectionParams", "ScanView", "scan_detections"]
+
+#: [m] a beam must reach this far beyond a place to have seen through it (5 x the range noise)
+_SEEN_THROUGH_MARGIN = 0.05
 
 
 @dataclass(frozen=True)
@@ -54,6 +63,35 @@ class Detection:
     extent: tuple[float, float] = (0.0, 0.0)          # a rectangle's seen extents along yaw and yaw + pi/2
     # per axis (yaw, yaw + pi/2): whether the box may reach beyond the seen points at its (lower, upper) end
     open_ends: tuple[tuple[bool, bool], tuple[bool, bool]] = ((False, False), (False, False))
+    outline: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), compare=False, repr=False)   # the points
+
+
+class ScanView(NamedTuple):
+    """One scan's geometry in the odom frame: beam i points at ``angle_min + i * angle_increment``
+    from ``origin``; a range that is not finite, not positive or beyond ``max_range`` saw nothing
+    up to ``max_range``."""
+
+    origin: tuple[float, float]
+    angle_min: float
+    angle_increment: float
+    ranges: np.ndarray
+    max_range: float
+
+    def seen_through(self, points: np.ndarray) -> np.ndarray:
+        """For points (K, 2): whether each lies inside the field of view, within range, where the
+        beams nearest its bearing (it and its two neighbours) all reached beyond it by
+        ``_SEEN_THROUGH_MARGIN``."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        offset = points - np.asarray(self.origin)
+        distance = np.hypot(offset[:, 0], offset[:, 1])
+        bearing = np.arctan2(offset[:, 1], offset[:, 0]) - self.angle_min
+        beam = np.rint(np.mod(bearing, 2 * math.pi) / self.angle_increment).astype(int)
+        count = len(self.ranges)
+        inside = (beam >= 1) & (beam < count - 1) & (distance + _SEEN_THROUGH_MARGIN < self.max_range)
+        ranges = np.where(np.isfinite(self.ranges) & (self.ranges > 0), self.ranges, np.inf)
+        ranges = np.minimum(ranges, self.max_range)
+        near = np.clip(beam[:, None] + np.arange(-1, 2)[None], 0, count - 1)
+        return inside & (ranges[near].min(axis=1) > distance + _SEEN_THROUGH_MARGIN)
 
 
 #: a segment's end point within this of a side of its rectangle lies on that side [m]
@@ -162,12 +200,12 @@ def scan_detections(origin: tuple[float, float], angle_min: float, angle_increme
         if circle is not None:
             centre, radius = circle
             detections.append(Detection((float(centre[0]), float(centre[1])), radius, len(segment),
-                                        (float(sensor[0]), float(sensor[1]))))
+                                        (float(sensor[0]), float(sensor[1])), outline=segment))
             continue
         centre, yaw, extent = _rectangle(segment)
         first, last = int(index[start]), int(index[end - 1])
         detections.append(Detection((float(centre[0]), float(centre[1])), max(extent) / 2, len(segment),
                                     (float(sensor[0]), float(sensor[1])), yaw, extent,
                                     _open_ends(segment, (hidden(first, first - 1), hidden(last, last + 1)),
-                                               sensor, centre, yaw, extent)))
+                                               sensor, centre, yaw, extent), segment))
     return detections

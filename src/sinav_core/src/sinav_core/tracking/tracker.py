@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,9 +26,10 @@ from filterpy.kalman import KalmanFilter
 from scipy.optimize import linear_sum_assignment
 
 from sinav_core.params import param
-from sinav_core.tracking.detection import Detection
+from sinav_core.planner.moving import MovingObstacles
+from sinav_core.tracking.detection import Detection, ScanView
 
-__all__ = ["Track", "Tracker", "TrackerParams"]
+__all__ = ["Track", "Tracker", "TrackerParams", "moving_obstacles", "predicted_shape"]
 
 #: chi-square 99 % bound with 2 degrees of freedom
 _MANOEUVRE_NIS = 9.21
@@ -35,6 +37,11 @@ _MANOEUVRE_NIS = 9.21
 _SAME_ORIENTATION = math.radians(12.0)
 #: extents a track remembers are capped here (a box merged with a wall for a scan must not grow forever) [m]
 _LARGEST_SIDE = 2.5
+#: a box track's sides count as at least twice this (a person merged with a nearby object, or seen
+#: edge-on, can come out as a thin rectangle) [m]
+_SMALLEST_HALF_SIDE = 0.2
+#: the most a predicted obstacle is grown by its position's uncertainty [m]
+_LARGEST_PADDING = 0.25
 
 
 @functools.lru_cache(maxsize=64)
@@ -57,7 +64,14 @@ class TrackerParams:
     max_misses: int = param(5, "scans without a detection a confirmed track is still reported (coasting)")
     lost_time: float = param(2.0, "a confirmed track unseen this long is deleted; until then it is kept unreported, "
                                   "to take up its object again after an occlusion [s]")
-    moving_speed: float = param(0.15, "a track becomes moving above this speed [m/s]")
+    moving_speed: float = param(0.15, "a track becomes moving above this speed [m/s] ...")
+    moving_evidence: int = param(2, "... once this many of its detections lay in free space an earlier scan saw "
+                                    "through (a static box seen from a moving robot shows a drifting centre, "
+                                    "but its points stay where earlier scans ended) ...")
+    moving_distance: float = param(1.0, "... or, fed detections without their scans, once it is this far from "
+                                        "where it was born [m]")
+    evidence_lag: float = param(0.3, "the earlier scan for the free-space evidence is at least this old [s]")
+    evidence_fraction: float = param(0.3, "a detection is evidence when this share of its points lies in free space")
     static_speed: float = param(0.07, "a moving track becomes static below this speed [m/s]")
 
     def __post_init__(self) -> None:
@@ -81,6 +95,8 @@ class Track:
     boost: float = field(default=1.0, repr=False)   # process-noise factor for the next step
     box: tuple[float, tuple[float, float]] | None = None   # a rectangle's yaw and the largest extents seen
     born: float = 0.0                                       # time of the first detection [s]
+    origin: tuple[float, float] = (0.0, 0.0)                # position of the first detection [m]
+    evidence: int = 0                                       # detections that lay in earlier free space
     seen: float = 0.0                                       # time of the last detection [s]
 
     @property
@@ -114,16 +130,35 @@ class Tracker:
         self.params = params or TrackerParams()
         self.tracks: list[Track] = []
         self._next_id = 1
+        self._views: deque[tuple[float, ScanView]] = deque()   # recent scans, for the free-space evidence
 
     def reset(self) -> None:
-        """Forget every track (after a time jump or a reset of the robot's odometry)."""
+        """Forget every track and scan (after a time jump or a reset of the robot's odometry)."""
         self.tracks = []
+        self._views.clear()
+
+    def _earlier_view(self, time: float, view: ScanView | None) -> ScanView | None:
+        """The newest kept scan at least ``evidence_lag`` older than ``time``; keeps ``view``."""
+        lag = self.params.evidence_lag
+        while len(self._views) > 1 and time - self._views[1][0] >= lag:
+            self._views.popleft()
+        earlier = self._views[0][1] if self._views and time - self._views[0][0] >= lag else None
+        if view is not None:
+            self._views.append((time, view))
+        return earlier
 
     @property
     def confirmed(self) -> list[Track]:
         """Confirmed tracks seen within the last ``max_misses`` scans (lost ones are not reported)."""
         p = self.params
         return [t for t in self.tracks if t.hits >= p.confirm_hits and t.misses <= p.max_misses]
+
+    @property
+    def known(self) -> list[Track]:
+        """Confirmed tracks including the lost ones (unseen for more than ``max_misses`` scans,
+        kept ``lost_time``): an object that went out of view, behind the robot or an occluder, is
+        still where its prediction puts it."""
+        return [t for t in self.tracks if t.hits >= self.params.confirm_hits]
 
     def _new_track(self, detection: Detection, time: float) -> Track:
         p = self.params
@@ -132,7 +167,8 @@ class Tracker:
         kf.P = np.diag([p.measurement_std ** 2, p.initial_velocity_std ** 2] * 2)
         kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
         kf.R = np.eye(2) * p.measurement_std ** 2
-        track = Track(self._next_id, kf, time, detection.radius, born=time, seen=time)
+        track = Track(self._next_id, kf, time, detection.radius, born=time, seen=time,
+                      origin=detection.position)
         centre, covariance = self._measured_centre(track, detection)
         kf.x[[0, 2]] = centre
         kf.P[np.ix_((0, 2), (0, 2))] = covariance
@@ -207,13 +243,16 @@ class Tracker:
         taken.update(c for _, c in pairs)
         return pairs
 
-    def update(self, time: float, detections: list[Detection]) -> list[Track]:
+    def update(self, time: float, detections: list[Detection], view: ScanView | None = None) -> list[Track]:
         """Predict every track to ``time``, associate, correct, start and end tracks; returns the
-        confirmed tracks. Raises ValueError for a time before the last update (reset first)."""
+        confirmed tracks. ``view``, the scan the detections came from, gives the free-space
+        evidence of motion and ends the unmatched tracks it sees through (nothing is where they
+        were predicted). Raises ValueError for a time before the last update (reset first)."""
         p = self.params
         if self.tracks and time < max(t.time for t in self.tracks):
             raise ValueError(f"tracker time went back from {max(t.time for t in self.tracks):.3f} to {time:.3f} s "
                              f"(reset the tracker after a time jump)")
+        earlier = self._earlier_view(time, view)
         for track in self.tracks:
             self._predict(track, time)
         # Tracks seen lately take their detections first (nearest within the gate); a lost track
@@ -234,17 +273,51 @@ class Tracker:
             track.hits += 1
             track.misses = 0
             track.seen = time
+            if earlier is not None and len(detection.outline) and \
+                    earlier.seen_through(detection.outline).mean() >= p.evidence_fraction:
+                track.evidence += 1
             matched_tracks.add(row)
         survivors = []
         for i, track in enumerate(self.tracks):
             if i not in matched_tracks:
                 track.misses += 1
-            # A tentative track that missed once is clutter; a confirmed one is kept lost_time.
-            if track.misses > 0 and (track.hits < p.confirm_hits or time - track.seen > p.lost_time):
+            # A tentative track that missed once is clutter; a confirmed one is kept lost_time,
+            # unless the scan sees through where it should be.
+            if track.misses > 0 and (track.hits < p.confirm_hits or time - track.seen > p.lost_time or
+                                     view is not None and view.seen_through(np.array([track.position]))[0]):
                 continue
-            speed = math.hypot(*track.velocity)
-            track.moving = speed > p.moving_speed or (track.moving and speed >= p.static_speed)
+            if i in matched_tracks:     # (an unseen track's prediction is no evidence of its motion)
+                speed = math.hypot(*track.velocity)
+                travelled = math.hypot(track.position[0] - track.origin[0], track.position[1] - track.origin[1])
+                evident = track.evidence >= p.moving_evidence if view is not None else travelled >= p.moving_distance
+                track.moving = speed >= p.static_speed if track.moving else speed > p.moving_speed and evident
             survivors.append(track)
         self.tracks = survivors + [self._new_track(d, time) for j, d in enumerate(detections)
                                    if j not in matched_detections]
         return self.confirmed
+
+
+def predicted_shape(radius: float, box: tuple[float, tuple[float, float]] | None,
+                    position_covariance: np.ndarray) -> tuple[float, float, float, float]:
+    """How the navigator predicts a track's outline (see :class:`~sinav_core.planner.MovingObstacles`):
+    (yaw, half length, half width, radius) — a box track as its rectangle of the largest extents
+    seen, its sides at least ``_SMALLEST_HALF_SIDE``, any other as its circle; grown by the
+    position's standard deviation up to ``_LARGEST_PADDING`` (a track unseen for a while is less sure)."""
+    padding = min(math.sqrt(max(float(np.trace(position_covariance)) / 2, 0.0)), _LARGEST_PADDING)
+    if box is None:
+        return 0.0, 0.0, 0.0, radius + padding
+    yaw, (length, width) = box
+    return yaw, max(length / 2, _SMALLEST_HALF_SIDE), max(width / 2, _SMALLEST_HALF_SIDE), padding
+
+
+def moving_obstacles(tracks: list[Track], time: float) -> MovingObstacles:
+    """The moving ones among ``tracks`` as the navigator predicts them (:func:`predicted_shape`),
+    all moved on to ``time``."""
+    moving = [t for t in tracks if t.moving]
+    columns = np.zeros((8, len(moving)))
+    for i, track in enumerate(moving):
+        (x, y), (vx, vy) = track.position, track.velocity
+        ahead = time - track.time
+        columns[:, i] = (x + vx * ahead, y + vy * ahead, vx, vy,
+                         *predicted_shape(track.radius, track.box, track.position_covariance))
+    return MovingObstacles(time, *columns)

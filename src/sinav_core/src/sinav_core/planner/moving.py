@@ -1,0 +1,238 @@
+"""Giving way to moving obstacles: a guard on the navigator's velocity command.
+
+The costmap shows where an obstacle *is*; a person crossing the robot's path, or walking at a
+robot that waits, is somewhere else a second later. The tracker (:mod:`sinav_core.tracking`) gives
+each moving obstacle a position and a velocity; here they are predicted at constant velocity, as
+teb_local_planner predicts costmap_converter's dynamic obstacles, and every command the navigator
+gives (a DWA arc, a turn in place, a recovery rotation, a stop) is checked against them before it
+goes out:
+
+- The command is rolled out for ``moving_obstacle_horizon`` seconds: held for the controller's
+  ``sim_time``, then the robot stands where it ended (or where the costmap stops it first). It is
+  *safe* when the footprint keeps ``moving_obstacle_clearance`` from every predicted obstacle all
+  that time. A safe command goes out unchanged, so without moving obstacles nearby the navigation is
+  the plain one.
+- Otherwise the guard rolls out a fan of target velocities over the whole velocity range
+  (including reversing down to ``evade_vel_x``), each reached within the acceleration limits and
+  then held, stopped by the costmap like the controller's arcs. Of the safe ones it takes the target
+  nearest the navigator's command (slowing down to let a person pass is nearer than turning away);
+  when none is safe, the one whose first contact comes latest, then the one that keeps the most
+  room: the robot gets out of the way of what would run into it.
+
+The command sent is the first control period's step towards the chosen target.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sinav_core.costgrid import FREE, INSCRIBED, UNKNOWN, CostGrid
+from sinav_core.planner.params import NavParams
+
+__all__ = ["MovingObstacleGuard", "MovingObstacles", "without_movers"]
+
+#: target speeds and turn rates the guard tries (besides the command itself)
+_SPEED_SAMPLES = 9
+_TURN_SAMPLES = 11
+#: headings (relative to the robot's) the guard tries turning to before driving off [rad]
+_ESCAPE_HEADINGS = np.radians([45.0, 90.0, 135.0, 180.0, -45.0, -90.0, -135.0])
+#: a turn to a heading drives off once this close to it [rad]
+_HEADING_TOLERANCE = 0.3
+
+
+@dataclass(frozen=True)
+class MovingObstacles:
+    """Moving obstacles at ``time`` in the navigator's (odom) frame, to be predicted at constant
+    velocity: each is a rounded rectangle — half extents along ``yaw`` and across it, grown by
+    ``radius`` (a circle has half extents 0). Arrays of equal length N."""
+
+    time: float
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    yaw: np.ndarray
+    half_length: np.ndarray
+    half_width: np.ndarray
+    radius: np.ndarray
+
+    @classmethod
+    def none(cls, time: float = 0.0) -> "MovingObstacles":
+        empty = np.zeros(0)
+        return cls(time, *(empty,) * 8)
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+    def distance(self, at: float, t: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+        """The smallest distance from the points (px, py) [(S, T)] to any obstacle's outline,
+        each point at ``at`` + ``t`` [(T,)] seconds and every obstacle moved on to that time
+        (at most 0 inside one)."""
+        ahead = (at - self.time) + t                                         # (T,)
+        cx = self.x[:, None] + self.vx[:, None] * ahead[None]                # (N, T)
+        cy = self.y[:, None] + self.vy[:, None] * ahead[None]
+        dx, dy = px[None] - cx[:, None], py[None] - cy[:, None]             # (N, S, T)
+        c, s = np.cos(self.yaw)[:, None, None], np.sin(self.yaw)[:, None, None]
+        along = np.maximum(np.abs(c * dx + s * dy) - self.half_length[:, None, None], 0.0)
+        across = np.maximum(np.abs(c * dy - s * dx) - self.half_width[:, None, None], 0.0)
+        return (np.hypot(along, across) - self.radius[:, None, None]).min(axis=0)
+
+
+def without_movers(grid: CostGrid, movers: MovingObstacles, now: float, reach: float) -> CostGrid:
+    """``grid`` with the cells within ``reach`` of a moving obstacle's predicted outline at ``now``
+    set free: what the global planner plans on. A person in a corridor is a reason to wait (the
+    guard's and the controller's job), not to plan a detour around the place they will have left."""
+    if not len(movers):
+        return grid
+    costs = grid.costs.copy()
+    rows, cols = costs.shape
+    ahead = now - movers.time
+    for i in range(len(movers)):
+        x, y = movers.x[i] + movers.vx[i] * ahead, movers.y[i] + movers.vy[i] * ahead
+        extent = reach + movers.radius[i] + math.hypot(movers.half_length[i], movers.half_width[i])
+        (c0, c1), (r0, r1) = grid.world_to_cell(np.array([x - extent, x + extent]), np.array([y - extent, y + extent]))
+        c0, r0, c1, r1 = max(int(c0), 0), max(int(r0), 0), min(int(c1) + 1, cols), min(int(r1) + 1, rows)
+        if c0 >= c1 or r0 >= r1:
+            continue
+        cx, cy = grid.cell_to_world(*np.meshgrid(np.arange(c0, c1), np.arange(r0, r1)))
+        one = dataclasses.replace(movers, **{f.name: getattr(movers, f.name)[i:i + 1]
+                                            for f in dataclasses.fields(movers) if f.name != "time"})
+        near = one.distance(now, np.zeros(1), cx.reshape(-1, 1), cy.reshape(-1, 1)).reshape(cx.shape) <= reach
+        block = costs[r0:r1, c0:c1]
+        block[near & (block != UNKNOWN)] = FREE
+    return CostGrid(costs, grid.resolution, grid.origin)
+
+
+def _rollouts(robot: tuple[float, float, float], velocity: tuple[float, float], v: np.ndarray, w: np.ndarray,
+              heading: np.ndarray, params: NavParams, steps: int) -> tuple[np.ndarray, ...]:
+    """Unicycle rollouts (S, steps) from ``velocity`` within the acceleration limits. A sample with
+    a NaN ``heading`` drives towards its target velocity (v, w) and holds it; one with a heading
+    (relative to the robot's) turns in place to it first, then drives straight at ``v``. Also
+    returns the first step's (v, w) of each."""
+    p, dt = params, params.sim_step
+    x = np.empty((len(v), steps))
+    y = np.empty_like(x)
+    px, py, yaw = np.full(len(v), robot[0]), np.full(len(v), robot[1]), np.full(len(v), robot[2])
+    cur_v, cur_w = np.full(len(v), velocity[0]), np.full(len(v), velocity[1])
+    turning = ~np.isnan(heading)
+    goal_yaw = robot[2] + np.nan_to_num(heading)
+    first_v = first_w = cur_v
+    for k in range(steps):
+        error = np.arctan2(np.sin(goal_yaw - yaw), np.cos(goal_yaw - yaw))
+        want_w = np.where(turning, np.clip(2.5 * error, -p.max_vel_theta, p.max_vel_theta), w)
+        want_v = np.where(turning & (np.abs(error) > _HEADING_TOLERANCE), 0.0, v)
+        cur_v = np.clip(want_v, cur_v - p.acc_lim_x * dt, cur_v + p.acc_lim_x * dt)
+        cur_w = np.clip(want_w, cur_w - p.acc_lim_theta * dt, cur_w + p.acc_lim_theta * dt)
+        if k == 0:
+            first_v, first_w = cur_v, cur_w
+        yaw = yaw + cur_w * dt
+        px, py = px + cur_v * dt * np.cos(yaw), py + cur_v * dt * np.sin(yaw)
+        x[:, k], y[:, k] = px, py
+    return x, y, first_v, first_w
+
+
+class MovingObstacleGuard:
+    """Checks the navigator's commands against predicted moving obstacles (see the module)."""
+
+    def __init__(self, params: NavParams) -> None:
+        self.params = params
+        self._steps = max(1, int(round(params.moving_obstacle_horizon / params.sim_step)))
+        self._held = max(1, min(self._steps, int(round(params.sim_time / params.sim_step))))
+        self._t = params.sim_step * np.arange(1, self._steps + 1)
+        p = params
+        speeds = np.linspace(p.evade_vel_x, p.max_vel_x, _SPEED_SAMPLES)
+        turns = np.linspace(-p.max_vel_theta, p.max_vel_theta, _TURN_SAMPLES)
+        v, w = (a.ravel() for a in np.meshgrid(speeds, turns))
+        escape_v = np.repeat([p.max_vel_x / 2, p.max_vel_x], len(_ESCAPE_HEADINGS))
+        #: (v, w, heading) of each sample: a velocity to hold (heading NaN), or a turn, then straight on
+        self._targets = (np.concatenate([v, escape_v]), np.concatenate([w, np.zeros_like(escape_v)]),
+                         np.concatenate([np.full(len(v), np.nan), np.tile(_ESCAPE_HEADINGS, 2)]))
+        #: Whether the last command checked was replaced (a moving obstacle in its way).
+        self.evading = False
+
+    def _relevant(self, now: float, robot: tuple[float, float, float], movers: MovingObstacles) -> MovingObstacles | None:
+        """The obstacles that could come within reach over the horizon (None if there are none)."""
+        p = self.params
+        if not len(movers):
+            return None
+        ahead = now - movers.time
+        cx, cy = movers.x + movers.vx * ahead, movers.y + movers.vy * ahead
+        reach = (np.hypot(movers.vx, movers.vy) + p.max_vel_x) * p.moving_obstacle_horizon + p.robot_radius \
+            + p.moving_obstacle_clearance + movers.radius + np.hypot(movers.half_length, movers.half_width)
+        near = np.hypot(cx - robot[0], cy - robot[1]) <= reach
+        if not near.any():
+            return None
+        return dataclasses.replace(movers, **{f.name: getattr(movers, f.name)[near]
+                                              for f in dataclasses.fields(movers) if f.name != "time"})
+
+    def _stop_at_costmap(self, grid: CostGrid, x: np.ndarray, y: np.ndarray, robot: tuple[float, float, float],
+                         limit: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The rollouts with every step from the first one above ``limit`` cost on held at the step
+        before (the robot stops short of the obstacle), and how many steps each keeps."""
+        costs = grid.costs_at(x, y)
+        costs[costs == UNKNOWN] = 0
+        collide = costs > limit
+        safe_steps = np.where(collide.any(axis=1), np.argmax(collide, axis=1), x.shape[1])
+        held = np.arange(x.shape[1])[None] >= safe_steps[:, None]
+        last = np.maximum(safe_steps - 1, 0)[:, None]
+        rows = np.arange(len(x))[:, None]
+        stop_x = np.where(safe_steps[:, None] > 0, x[rows, last], robot[0])
+        stop_y = np.where(safe_steps[:, None] > 0, y[rows, last], robot[1])
+        return np.where(held, stop_x, x), np.where(held, stop_y, y), safe_steps
+
+    def clear_of(self, now: float, robot: tuple[float, float, float], movers: MovingObstacles | None,
+                 x: np.ndarray, y: np.ndarray) -> np.ndarray | None:
+        """For rollouts (S, T) of ``sim_step`` steps after which the robot stands at their last
+        point until the horizon: whether each keeps ``moving_obstacle_clearance`` from every
+        predicted obstacle. None when no moving obstacle is within reach (all are clear)."""
+        movers = None if movers is None else self._relevant(now, robot, movers)
+        if movers is None:
+            return None
+        x, y = x[:, :self._steps], y[:, :self._steps]
+        stand = self._steps - x.shape[1]
+        x = np.concatenate([x, np.repeat(x[:, -1:], stand, axis=1)], axis=1)
+        y = np.concatenate([y, np.repeat(y[:, -1:], stand, axis=1)], axis=1)
+        gap = movers.distance(now, self._t, x, y) - self.params.robot_radius
+        return (gap >= self.params.moving_obstacle_clearance).all(axis=1)
+
+    def filter(self, now: float, robot: tuple[float, float, float], velocity: tuple[float, float],
+               command: tuple[float, float], grid: CostGrid, movers: MovingObstacles) -> tuple[float, float]:
+        """``command`` if it keeps clear of ``movers`` over the horizon, else the evasive command."""
+        p = self.params
+        movers = self._relevant(now, robot, movers)
+        if movers is None:
+            self.evading = False
+            return command
+        v = np.concatenate([[command[0]], self._targets[0]])
+        w = np.concatenate([[command[1]], self._targets[1]])
+        heading = np.concatenate([[np.nan], self._targets[2]])
+        x, y, first_v, first_w = _rollouts(robot, velocity, v, w, heading, p, self._steps)
+        # The command is held for the controller's horizon, then the robot stands where it ended
+        # (the navigator decides again every period); an evasive target is held all the way.
+        x[0, self._held:], y[0, self._held:] = x[0, self._held - 1], y[0, self._held - 1]
+        start_cost = grid.cost_at(robot[0], robot[1])
+        limit = INSCRIBED if INSCRIBED <= start_cost < UNKNOWN else INSCRIBED - 1
+        x, y, safe_steps = self._stop_at_costmap(grid, x, y, robot, limit)
+        braking = np.ceil(np.abs(v) / p.acc_lim_x / p.sim_step).astype(int)
+        admissible = (safe_steps >= braking) | (np.abs(v) < 1e-9)
+        admissible[0] = True                     # the command passed the navigator's own checks
+        gap = movers.distance(now, self._t, x, y) - p.robot_radius                       # (S, T)
+        touching = gap < p.moving_obstacle_clearance
+        clear = ~touching.any(axis=1)
+        self.evading = not clear[0]
+        if clear[0]:
+            return command
+        safe = admissible & clear
+        if safe.any():
+            nearness = np.hypot((v - command[0]) / p.max_vel_x, (w - command[1]) / p.max_vel_theta)
+            best = int(np.argmin(np.where(safe, nearness, np.inf)))
+        else:
+            first_contact = np.where(clear, self._steps, np.argmax(touching, axis=1))
+            room = gap.min(axis=1)
+            order = np.lexsort((-room, -first_contact))        # latest contact first, then the most room
+            best = int(next(i for i in order if admissible[i]))
+        return float(first_v[best]), float(first_w[best])

@@ -1,0 +1,149 @@
+"""Giving way to moving obstacles: the predicted outlines, the free-space evidence of motion, the
+planning grid without the movers, the guard and the controller in a hand-made crossing, and a
+static world where nothing is taken for moving."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sinav_core.benchmarks.nav import goal_feasible
+from sinav_core.costgrid import FREE, LETHAL, CostGrid
+from sinav_core.planner import MovingObstacles, NavParams, NavStatus
+from sinav_core.planner.moving import without_movers
+from sinav_core.stack import NavStack
+from sinav_core.tracking import ScanView, Tracker, moving_obstacles, scan_detections
+from sinav_sim.simulator import Simulator
+from sinav_sim.world import parse_world
+
+
+def _movers(*rows, time=0.0) -> MovingObstacles:
+    """MovingObstacles from rows (x, y, vx, vy, yaw, half_length, half_width, radius)."""
+    return MovingObstacles(time, *(np.array(column, dtype=float) for column in zip(*rows)))
+
+
+def _scan(origin, circles=(), boxes=(), beams=667, fov=math.radians(220.0), heading=0.0) -> ScanView:
+    """A noiseless scan of circles ((x, y), r) and axis-aligned boxes ((x, y), (half_x, half_y))."""
+    angles = heading - fov / 2 + fov / (beams - 1) * np.arange(beams)
+    c, s = np.cos(angles), np.sin(angles)
+    ranges = np.full(beams, np.inf)
+    for (cx, cy), r in circles:
+        dx, dy = cx - origin[0], cy - origin[1]
+        along = dx * c + dy * s
+        across2 = dx * dx + dy * dy - along ** 2
+        hit = (across2 <= r * r) & (along > 0)
+        ranges = np.where(hit, np.minimum(ranges, along - np.sqrt(np.maximum(r * r - across2, 0))), ranges)
+    for (cx, cy), (hx, hy) in boxes:       # slab intersection
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tx = np.sort(np.stack([(cx - hx - origin[0]) / c, (cx + hx - origin[0]) / c]), axis=0)
+            ty = np.sort(np.stack([(cy - hy - origin[1]) / s, (cy + hy - origin[1]) / s]), axis=0)
+        near, far = np.maximum(tx[0], ty[0]), np.minimum(tx[1], ty[1])
+        ranges = np.where((near <= far) & (near > 0), np.minimum(ranges, near), ranges)
+    return ScanView(origin, float(angles[0]), float(angles[1] - angles[0]), ranges, 10.0)
+
+
+def _track(view: ScanView, tracker: Tracker, time: float):
+    detections = scan_detections(view.origin, view.angle_min, view.angle_increment, view.ranges)
+    tracker.update(time, detections, view)
+    return tracker.known
+
+
+def test_predicted_outlines_are_circles_and_rectangles_moved_on_in_time():
+    movers = _movers((0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.25),        # a person walking along x
+                     (5.0, 0.0, 0.0, 0.0, math.pi / 2, 1.0, 0.5, 0.0))  # a 2 x 1 m trolley along y
+    t = np.array([0.0, 1.0])
+    px, py = np.array([[2.0, 2.0]]), np.array([[0.0, 0.0]])
+    assert movers.distance(0.0, t, px, py)[0] == pytest.approx([1.75, 0.75])
+    # beside the trolley's long side (along y) and beyond its end
+    assert movers.distance(0.0, np.zeros(1), np.array([[5.8]]), np.array([[0.0]]))[0, 0] == pytest.approx(0.3)
+    assert movers.distance(0.0, np.zeros(1), np.array([[5.0]]), np.array([[1.5]]))[0, 0] == pytest.approx(0.5)
+    assert movers.distance(0.0, np.zeros(1), np.array([[5.0]]), np.array([[0.0]]))[0, 0] <= 0   # inside
+
+
+def test_a_scan_sees_through_free_space_but_not_behind_what_it_hits():
+    view = _scan((0.0, 0.0), circles=[((2.0, 0.0), 0.25)])
+    seen = view.seen_through(np.array([[1.0, 0.0], [3.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]))
+    # in front of the person: seen free; behind it: hidden; aside: free; behind the sensor: out of view
+    assert seen.tolist() == [True, False, True, False]
+
+
+def test_an_approaching_person_is_moving_and_a_static_box_seen_from_a_moving_robot_is_not():
+    tracker = Tracker()
+    for i in range(30):               # a person walks at 0.4 m/s towards a robot standing at the origin
+        t = 0.1 * i
+        tracks = _track(_scan((0.0, 0.0), circles=[((3.0 - 0.4 * t, 0.2), 0.25)]), tracker, t)
+    assert [track.moving for track in tracks] == [True]
+    assert tracks[0].evidence >= 2 and math.dist(tracks[0].position, (3.0 - 0.4 * 2.9, 0.2)) < 0.05
+    tracker = Tracker()
+    for i in range(40):               # the robot drives past a 1 x 0.6 m box: its seen part changes
+        t = 0.1 * i
+        tracks = _track(_scan((-1.0 + 0.5 * t, -1.5), boxes=[((1.0, 0.5), (0.5, 0.3))], heading=0.6), tracker, t)
+    assert tracks and not any(track.moving for track in tracks)
+    assert all(track.evidence == 0 for track in tracks)
+    assert not len(moving_obstacles(tracks, 4.0))
+
+
+def test_a_lost_track_the_scan_sees_through_is_ended():
+    tracker = Tracker()
+    for i in range(10):
+        _track(_scan((0.0, 0.0), circles=[((2.0, 0.1 * i), 0.25)]), tracker, 0.1 * i)
+    assert len(tracker.known) == 1
+    _track(_scan((0.0, 0.0)), tracker, 1.0)          # the person is gone: the laser sees the space free
+    assert tracker.tracks == []
+
+
+def test_the_planning_grid_frees_the_movers_cells_and_nothing_else():
+    costs = np.zeros((100, 100), dtype=np.uint8)
+    costs[45:55, 20:30] = LETHAL      # a person at (1.25, 2.5)
+    costs[45:55, 70:80] = LETHAL      # a static obstacle at (3.75, 2.5)
+    grid = CostGrid(costs, 0.05, (0.0, 0.0))
+    person = _movers((1.25, 2.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.25), time=0.0)
+    planned = without_movers(grid, person, 0.0, reach=0.1)
+    assert (planned.costs[45:55, 20:30] == FREE).all()
+    assert (planned.costs[45:55, 70:80] == LETHAL).all()
+    assert (without_movers(grid, MovingObstacles.none(), 0.0, 0.1).costs == grid.costs).all()
+
+
+def _crossing_world(start_y: float, speed: float):
+    """A 8 x 5 m room: the robot crosses it along y = 0; a person walks across its path at x = 0."""
+    walls = [{"from": [-4, -2.5], "to": [4, -2.5]}, {"from": [-4, 2.5], "to": [4, 2.5]},
+             {"from": [-4, -2.5], "to": [-4, 2.5]}, {"from": [4, -2.5], "to": [4, 2.5]}]
+    person = {"name": "person", "shape": "cylinder", "radius": 0.25, "path": [[0.0, start_y], [0.0, -start_y]],
+              "speed": speed, "mode": "pingpong"}
+    return parse_world({"walls": walls, "moving": [person], "start": {"center": [-2.5, 0.0]}}, "crossing")
+
+
+@pytest.mark.parametrize("start_y, speed", [(-2.0, 0.4), (2.0, 0.4), (-1.6, 0.3)])
+def test_the_robot_gives_way_to_a_person_crossing_its_path(start_y, speed):
+    outcomes = {}
+    for give_way in (False, True):
+        sim = Simulator(_crossing_world(start_y, speed), seed=0)
+        sim.reset(seed=0, pose=(-2.5, 0.0, 0.0))
+        stack = NavStack(sim, nav_params=NavParams(moving_obstacles=give_way))
+        outcomes[give_way] = stack.navigate((2.5, 0.0, 0.0), timeout=40.0)
+    assert outcomes[False].collisions, "the scene must put the person in the robot's way"
+    assert outcomes[True].status is NavStatus.SUCCEEDED and not outcomes[True].collisions
+    assert outcomes[True].duration < 20.0
+
+
+def test_nothing_in_a_static_world_is_given_way_to():
+    sim = Simulator("static_3", seed=0)
+    stack = NavStack(sim)
+    for trial in range(2):
+        sim.reset(seed=trial)
+        stack.reset_perception()
+        stack.navigator.set_goal(*stack.goal_in_odom((sim.pose.x + 1.5, sim.pose.y + 1.0, 0.0)), now=sim.time)
+        while stack.navigator.status is NavStatus.ACTIVE and sim.time < 30.0 * (trial + 1):
+            stack.step()
+            assert stack.navigator.movers is None or not len(stack.navigator.movers), sim.time
+            assert not stack.navigator.guard.evading
+
+
+def test_a_goal_a_slow_table_covers_all_the_time_is_not_feasible():
+    sim = Simulator("dynamic_2", seed=0)
+    sim.reset(seed=0)
+    assert not goal_feasible(sim, (-1.6, 0.1), 60.0)     # on the round table's short path
+    assert goal_feasible(sim, (3.0, 3.0), 60.0)          # a free corner
+    assert goal_feasible(Simulator("static_1", seed=0), (0.0, 0.0), 60.0)
