@@ -152,6 +152,23 @@ class Simulator:
         self._robot_speed_bound = 2.0 * max(robot.v_max, -robot.v_min) + 1.0
         self._contacts = ode.JointGroup()
 
+    #: The ODE objects, in the order they are freed: what holds a reference before what it holds.
+    _ODE_ATTRIBUTES = ("_contacts", "_robot_geom", "_static_geoms", "_moving_geoms", "_robot_space",
+                       "_obstacle_space", "_plane", "_body", "_ode_world")
+
+    def close(self) -> None:
+        """Free the ODE objects now, each body before its world; the simulator cannot step after.
+        Left to the garbage collector, a simulator in a reference cycle (a NavStack's navigator
+        holds a method of the stack) has pyode's objects cleared in any order: a World freed first
+        destroys its bodies in libode, and the Body freed next destroys its own again — a SIGSEGV,
+        now and then, mostly in the interpreter's teardown."""
+        for name in self._ODE_ATTRIBUTES:
+            self.__dict__.pop(name, None)
+
+    def __del__(self) -> None:
+        # Runs before the collector clears a cycle's objects (PEP 442), so the order above holds.
+        self.close()
+
     def _add_obstacle(self, shape: Box | Circle, center: tuple[float, float]) -> ode.Geom:
         if isinstance(shape, Box):
             geom = ode.GeomBox(self._obstacle_space, (shape.size[0], shape.size[1], _OBSTACLE_HEIGHT))

@@ -19,8 +19,9 @@ import time
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from sinav_core.planner import NavParams
 from sinav_core.stack import NavStack, laser_observation
-from sinav_core.tracking import Detection, Tracker, scan_detections
+from sinav_core.tracking import Detection, ScanView, Tracker, scan_detections
 from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.se2 import relative
 from sinav_sim.simulator import Simulator
@@ -51,7 +52,7 @@ def _truth(sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
 def _world_run(world: str, seed: int, duration: float) -> dict:
     sim = Simulator(world, seed=seed)
     start = sim.reset(seed=seed)
-    stack = NavStack(sim)
+    stack = NavStack(sim, nav_params=NavParams(moving_obstacles=False))   # its own tracker is measured
     tracker = Tracker()
     laser = sim.config.laser
     position_errors, velocity_errors, times, converged_position, converged_velocity = [], [], [], [], []
@@ -69,7 +70,8 @@ def _world_run(world: str, seed: int, duration: float) -> dict:
         begin = time.perf_counter()
         seen = laser_observation(tick.scan, odom, laser.mount_x)
         detections = scan_detections(seen.origin, seen.angle_min, seen.angle_increment, seen.ranges)
-        tracks = tracker.update(sim.time, detections)
+        view = ScanView(seen.origin, seen.angle_min, seen.angle_increment, seen.ranges, seen.range_max)
+        tracks = tracker.update(sim.time, detections, view)
         times.append(time.perf_counter() - begin)
         centres, velocities = _truth(sim)
         near = np.hypot(*(centres - np.array(odom[:2])).T) <= 4.0

@@ -64,7 +64,7 @@ class TrackerParams:
     max_misses: int = param(5, "scans without a detection a confirmed track is still reported (coasting)")
     lost_time: float = param(2.0, "a confirmed track unseen this long is deleted; until then it is kept unreported, "
                                   "to take up its object again after an occlusion [s]")
-    moving_speed: float = param(0.15, "a track becomes moving above this speed [m/s] ...")
+    moving_speed: float = param(0.1, "a track becomes moving above this speed [m/s] ...")
     moving_evidence: int = param(2, "... once this many of its detections lay in free space an earlier scan saw "
                                     "through (a static box seen from a moving robot shows a drifting centre, "
                                     "but its points stay where earlier scans ended) ...")
@@ -72,7 +72,7 @@ class TrackerParams:
                                         "where it was born [m]")
     evidence_lag: float = param(0.3, "the earlier scan for the free-space evidence is at least this old [s]")
     evidence_fraction: float = param(0.3, "a detection is evidence when this share of its points lies in free space")
-    static_speed: float = param(0.07, "a moving track becomes static below this speed [m/s]")
+    static_speed: float = param(0.05, "a moving track becomes static below this speed [m/s]")
 
     def __post_init__(self) -> None:
         if min(self.gate, self.measurement_std, self.acceleration_std, self.initial_velocity_std, self.lost_time) <= 0:
