@@ -1,5 +1,6 @@
 """The obstacle tracker node on a real roscore: in dynamic_1 (people walking around the robot) it
-publishes confirmed moving tracks with velocities near the people's speeds, and RViz markers."""
+publishes confirmed moving tracks with velocities near the people's speeds, and RViz markers; the
+messages convert to the moving obstacles move_base gives way to."""
 
 from __future__ import annotations
 
@@ -40,3 +41,9 @@ def test_tracker_node_publishes_moving_tracks(rospy_node, roscore, tmp_path):
     assert all(0.1 < s < 0.8 for s in speeds), speeds     # the people and carts move at 0.2-0.4 m/s
     assert len({o.id for o in latest.obstacles}) == len(latest.obstacles)
     assert markers and any(m.type == m.CYLINDER for array in markers for m in array.markers)
+    assert all(o.unseen >= 0 and o.box_length >= 0 and o.box_width >= 0 for o in latest.obstacles)
+    from sinav_core.ros.conversions import moving_obstacles_from_msg
+    movers = moving_obstacles_from_msg(latest)
+    assert len(movers) == sum(o.moving for o in latest.obstacles)
+    assert movers.time == pytest.approx(latest.header.stamp.to_sec())
+    assert ((movers.radius > 0) | (movers.half_length >= 0.2)).all()     # a circle, or a box of 0.4 m at least

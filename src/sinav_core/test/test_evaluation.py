@@ -53,3 +53,16 @@ def test_cli_evaluates_the_shipped_policy_next_to_a_baseline(tmp_path, capsys):
 
     with pytest.raises(SystemExit, match="missing.pt not found"):
         main(["eval", "--checkpoint", str(tmp_path / "missing.pt"), "--out", str(out)])
+
+
+def test_the_move_base_baseline_plans_globally_and_an_unknown_baseline_is_a_usage_error(tmp_path, capsys):
+    from sinav_core.cli import main
+
+    specs = [TrialSpec(AgentSpec(kind, kind), "static_1", t, seed=3) for kind in ("planner", "move_base") for t in (0, 2)]
+    records = run_trials(specs, tmp_path / "trials.jsonl", workers=1, progress=False)
+    # trial 2: planning on the local window alone fails (no recoveries), the default navigation reaches it
+    assert [(r.feasible, r.reached, r.collided) for _, r in records["move_base"]] == [(True, True, False)] * 2
+    assert [r.reached for _, r in records["planner"]] == [True, False]
+    assert main(["eval", "--baselines", "planner,movebase", "--out", str(tmp_path / "bad")]) == 2
+    assert "unknown --baselines movebase; valid: planner, move_base, random" in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()

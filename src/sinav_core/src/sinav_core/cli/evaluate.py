@@ -13,10 +13,14 @@ __all__ = ["register"]
 
 log = logging.getLogger("sinav.eval")
 
+#: --baselines names (sinav_core.evaluation.runner.AgentSpec kinds other than ddpg)
+BASELINES = ("planner", "move_base", "random")
+
 
 def _check_bags(args: argparse.Namespace, specs, results: Path) -> None:
     """--bag-dir: none of the bags of the trials still to run may exist (ValueError naming the flag)."""
     from sinav_core.bags.episodes import check_bag_dir, trial_bag_name
+    from sinav_core.evaluation.runner import PLANNER_KINDS
 
     if args.bag_dir is None:
         if args.bag_bz2:
@@ -26,7 +30,7 @@ def _check_bags(args: argparse.Namespace, specs, results: Path) -> None:
     if results.is_file():
         done = {json.loads(line)["key"] for line in results.read_text().splitlines() if line.strip()}
     check_bag_dir(args.bag_dir, [trial_bag_name(s.agent.name, s.world, s.trial) for s in specs
-                                 if s.key not in done and s.agent.kind != "planner"])
+                                 if s.key not in done and s.agent.kind not in PLANNER_KINDS])
 
 
 def _handle(args: argparse.Namespace) -> int:
@@ -34,7 +38,11 @@ def _handle(args: argparse.Namespace) -> int:
     from sinav_core.evaluation.runner import AgentSpec, TrialSpec, run_trials
     from sinav_core.raytasks import LOCAL, RayConnectError
 
-    agents = [AgentSpec(name, name) for name in args.baselines.split(",") if name]
+    baselines = [name for name in args.baselines.split(",") if name]
+    unknown = [name for name in baselines if name not in BASELINES]
+    if unknown:
+        return usage_error(f"sinav eval: unknown --baselines {', '.join(unknown)}; valid: {', '.join(BASELINES)}")
+    agents = [AgentSpec(name, name) for name in baselines]
     for entry in args.checkpoint:
         name, _, path = entry.rpartition("=")
         if not Path(path).is_file():
@@ -80,8 +88,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--checkpoint", action="append", default=[], help="a `sinav train` checkpoint.pt or an exported policy, optionally "
                         "NAME=PATH to name its rows (repeatable)")
     parser.add_argument("--baselines", default="planner,random",
-                        help="comma-separated: planner (navigator straight to the goal), random (random subgoals); "
-                             "empty for none")
+                        help="comma-separated: planner (navigator straight to the goal on the local window, the "
+                             "thesis' baseline), move_base (the default navigation: global planner, recovery "
+                             "behaviours, giving way to moving obstacles), random (random subgoals); empty for none")
     parser.add_argument("--worlds", default="static_1,static_2,static_3,dynamic_1,dynamic_2",
                         help="comma-separated world names or YAML paths (held-out worlds work)")
     parser.add_argument("--trials", type=count, default=25, help="trials per world and agent")

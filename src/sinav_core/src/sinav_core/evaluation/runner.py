@@ -25,16 +25,21 @@ from sinav_core.ddpg.config import AgentConfig
 from sinav_core.evaluation.metrics import TrialRecord
 from sinav_sim.seeding import trial_seed
 
-__all__ = ["AgentSpec", "TrialSpec", "run_trial", "run_trials"]
+__all__ = ["AGENT_KINDS", "PLANNER_KINDS", "AgentSpec", "TrialSpec", "run_trial", "run_trials"]
 
-PLANNER_TIMEOUT = 120.0      # [s] simulated, for the planner baseline
+PLANNER_TIMEOUT = 120.0      # [s] simulated, for the planner baselines
+#: Baselines that drive straight to the goal with the navigator (no subgoal decisions, not recorded).
+PLANNER_KINDS = ("planner", "move_base")
+AGENT_KINDS = (*PLANNER_KINDS, "random", "ddpg")
 CLEARANCE_PERIOD = 0.2       # [s] between ground-truth clearance samples along a trajectory
 
 
 @dataclass(frozen=True)
 class AgentSpec:
-    """``kind``: "planner" (navigator straight to the goal), "random" (random subgoals) or "ddpg"
-    (a `sinav train` checkpoint, no exploration noise)."""
+    """``kind``: "planner" (navigator straight to the goal, planning on the local window as the
+    thesis' baseline: ``LOCAL_NAV``), "move_base" (the default navigation: global costmap and
+    planner, recovery behaviours, giving way to tracked moving obstacles), "random" (random subgoals)
+    or "ddpg" (a `sinav train` checkpoint, no exploration noise)."""
 
     name: str
     kind: str
@@ -83,16 +88,16 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
     from sinav_core.ddpg.env import SubgoalEnv
     from sinav_core.ddpg.policy import load_agent
     from sinav_core.ddpg.rollout import RandomPolicy, run_episode
-    from sinav_core.planner import LOCAL_NAV
+    from sinav_core.planner import LOCAL_NAV, NavParams
     from sinav_core.stack import NavStack
     from sinav_sim.simulator import Simulator
 
     seed = trial_seed(spec.seed, spec.world, spec.trial)
-    if spec.agent.kind == "planner":
+    if spec.agent.kind in PLANNER_KINDS:
         sim = Simulator(spec.world, seed=seed)
         start = sim.reset(seed=seed)
         goal, feasible = _goal(sim.world, start, seed)
-        stack = NavStack(sim, nav_params=LOCAL_NAV)
+        stack = NavStack(sim, nav_params=LOCAL_NAV if spec.agent.kind == "planner" else NavParams())
         outcome = stack.navigate((*goal, 0.0), timeout=PLANNER_TIMEOUT)
         trajectory = outcome.trajectory
         collided = bool(outcome.collisions)
@@ -104,7 +109,7 @@ def run_trial(spec: TrialSpec) -> TrialRecord:
             config = AgentConfig(max_actions=spec.max_actions)
             agent = RandomPolicy(config, seed)
         else:
-            raise ValueError(f"unknown agent kind {spec.agent.kind!r} (planner, random, ddpg)")
+            raise ValueError(f"unknown agent kind {spec.agent.kind!r} ({', '.join(AGENT_KINDS)})")
         env = SubgoalEnv(config, world=spec.world, seed=seed)
         sim = env.sim
         start = sim.reset(seed=seed)

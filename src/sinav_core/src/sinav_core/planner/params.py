@@ -63,7 +63,8 @@ class NavParams:
 #: free with a brisk approach (speed 2.5 x distance, at least 0.1 m/s: the default 1.2 x / 0.05 m/s
 #: creep made the last centimetres of each subgoal take most of its time), orientation ignored,
 #: quick give-up (3 s without progress, shorter than the environment's step time limit) without
-#: recovery behaviours, planning on the local window alone (a subgoal lies inside it).
+#: recovery behaviours, planning on the local window alone (a subgoal lies inside it), no giving
+#: way to tracked moving obstacles (the agent's own policy decides where to go).
 SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, progress_timeout=3.0, direct_range=0.45,
                         max_vel_theta=2.0, approach_gain=2.5, direct_min_vel=0.1,
                         goal_blocked_patience=0.5, planner_patience=1.0, global_planning=False,
@@ -72,7 +73,8 @@ SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, prog
 #: Navigator settings for goals inside the local window that a new one soon replaces (the
 #: shared-intelligence subgoals, 5 per second) and for the evaluation's planner baseline: planned
 #: on the local window alone, without recovery behaviours (which would turn the robot in place while
-#: the user steers), the look-ahead bounded by the robot's distance to the goal. These and
+#: the user steers), the look-ahead bounded by the robot's distance to the goal, no giving way to
+#: tracked moving obstacles. These and
 #: SUBGOAL_NAV's are the settings the published experiment, evaluation and training results were
 #: made with (docs/shared_intelligence.md, docs/evaluation.md, docs/training.md).
 LOCAL_NAV = NavParams(global_planning=False, recovery_behavior_enabled=False, lookahead_to_goal=False,
