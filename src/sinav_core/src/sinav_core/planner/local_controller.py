@@ -16,14 +16,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sinav_core.costgrid import INSCRIBED, UNKNOWN, CostGrid
 from sinav_core.planner.global_planner import Plan
-from sinav_core.planner.moving import MovingObstacleGuard, MovingObstacles
 from sinav_core.planner.params import NavParams
 from sinav_sim.se2 import wrap_angle
+
+if TYPE_CHECKING:
+    from sinav_core.planner.moving import MovingObstacleGuard, MovingObstacles
 
 __all__ = ["Arcs", "DwaController", "admissible", "arc_ends", "dynamic_window", "generate_arcs",
            "go_to_point", "goal_distance_cost", "lookahead_cost", "obstacle_cost",
@@ -196,7 +199,7 @@ class DwaController:
 
     def __init__(self, params: NavParams, guard: MovingObstacleGuard | None = None) -> None:
         self.params = params
-        self.guard = guard or MovingObstacleGuard(params)
+        self.guard = guard          # checks arcs against moving obstacles (None: they are not given way to)
         self.stuck_since: float | None = None   # when the best arc last became standing still (or none)
 
     def reset(self) -> None:
@@ -223,8 +226,8 @@ class DwaController:
         safe_steps, valid = admissible(costs, arcs.v, INSCRIBED if escaping else INSCRIBED - 1, p)
         end_x, end_y, end_yaw = arc_ends(arcs, safe_steps)
         counted = np.arange(arcs.x.shape[1])[None] < safe_steps[:, None]
-        clear = self.guard.clear_of(now, robot, movers, np.where(counted, arcs.x, end_x[:, None]),
-                                    np.where(counted, arcs.y, end_y[:, None]))
+        clear = None if self.guard is None else self.guard.clear_of(
+            now, robot, movers, np.where(counted, arcs.x, end_x[:, None]), np.where(counted, arcs.y, end_y[:, None]))
         if clear is not None:
             valid &= clear
         # Near the goal the look-ahead point would overshoot it: shorten it, to each arc end's

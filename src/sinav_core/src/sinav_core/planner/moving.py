@@ -1,25 +1,25 @@
-"""Giving way to moving obstacles: a guard on the navigator's velocity command.
+"""Giving way to moving obstacles: their constant-velocity predictions, a check of the navigator's
+commands against them, and the planning grid without them.
 
 The costmap shows where an obstacle *is*; a person crossing the robot's path, or walking at a
 robot that waits, is somewhere else a second later. The tracker (:mod:`sinav_core.tracking`) gives
 each moving obstacle a position and a velocity; here they are predicted at constant velocity, as
-teb_local_planner predicts costmap_converter's dynamic obstacles, and every command the navigator
-gives (a DWA arc, a turn in place, a recovery rotation, a stop) is checked against them before it
-goes out:
+teb_local_planner predicts costmap_converter's dynamic obstacles (:class:`MovingObstacles`).
 
-- The command is rolled out for ``moving_obstacle_horizon`` seconds: held for the controller's
-  ``sim_time``, then the robot stands where it ended (or where the costmap stops it first). It is
-  *safe* when the footprint keeps ``moving_obstacle_clearance`` from every predicted obstacle all
-  that time. A safe command goes out unchanged, so without moving obstacles nearby the navigation is
-  the plain one.
-- Otherwise the guard rolls out a fan of target velocities over the whole velocity range
-  (including reversing down to ``evade_vel_x``), each reached within the acceleration limits and
-  then held, stopped by the costmap like the controller's arcs. Of the safe ones it takes the target
-  nearest the navigator's command (slowing down to let a person pass is nearer than turning away);
-  when none is safe, the one whose first contact comes latest, then the one that keeps the most
-  room: the robot gets out of the way of what would run into it.
-
-The command sent is the first control period's step towards the chosen target.
+- :meth:`MovingObstacleGuard.clear_of` tells which rollouts keep ``moving_obstacle_clearance``
+  from every prediction over ``moving_obstacle_horizon``, the robot standing at a rollout's end once
+  it is driven. The local controller admits only those arcs: it slows or waits short of a person's
+  path instead of stopping in it.
+- :meth:`MovingObstacleGuard.filter` checks every command the navigator gives (an arc, a turn in
+  place, a recovery rotation, a stop) the same way, held for the controller's ``sim_time``. A clear
+  command goes out unchanged, so without moving obstacles nearby the navigation is the plain one.
+  Otherwise the guard rolls out target velocities over the whole range (reversing down to
+  ``evade_vel_x``) and turn-then-drive escapes, each reached within the acceleration limits, held,
+  and stopped by the costmap like the controller's arcs. Of the clear ones it takes the target
+  nearest the command; when none is clear, the one whose first contact comes latest, then the one
+  that keeps the most room: the robot gets out of the way of what would run into it. The command
+  sent is the first control period's step towards that target.
+- :func:`without_movers` frees the movers' cells for the global planner.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sinav_core.costgrid import FREE, INSCRIBED, UNKNOWN, CostGrid
+from sinav_core.planner.local_controller import admissible
 from sinav_core.planner.params import NavParams
 
 __all__ = ["MovingObstacleGuard", "MovingObstacles", "without_movers"]
@@ -169,20 +170,21 @@ class MovingObstacleGuard:
         return dataclasses.replace(movers, **{f.name: getattr(movers, f.name)[near]
                                               for f in dataclasses.fields(movers) if f.name != "time"})
 
-    def _stop_at_costmap(self, grid: CostGrid, x: np.ndarray, y: np.ndarray, robot: tuple[float, float, float],
-                         limit: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The rollouts with every step from the first one above ``limit`` cost on held at the step
-        before (the robot stops short of the obstacle), and how many steps each keeps."""
+    @staticmethod
+    def _stop_at_costmap(grid: CostGrid, x: np.ndarray, y: np.ndarray, v: np.ndarray, robot: tuple[float, float, float],
+                         limit: int, params: NavParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The rollouts (at speeds ``v``) with every step from the first one above ``limit`` cost
+        on held at the step before (the robot stops short of the obstacle), and whether each
+        leaves room to brake (the controller's admissibility)."""
         costs = grid.costs_at(x, y)
         costs[costs == UNKNOWN] = 0
-        collide = costs > limit
-        safe_steps = np.where(collide.any(axis=1), np.argmax(collide, axis=1), x.shape[1])
+        safe_steps, room = admissible(costs, np.abs(v), limit, params)
         held = np.arange(x.shape[1])[None] >= safe_steps[:, None]
         last = np.maximum(safe_steps - 1, 0)[:, None]
         rows = np.arange(len(x))[:, None]
         stop_x = np.where(safe_steps[:, None] > 0, x[rows, last], robot[0])
         stop_y = np.where(safe_steps[:, None] > 0, y[rows, last], robot[1])
-        return np.where(held, stop_x, x), np.where(held, stop_y, y), safe_steps
+        return np.where(held, stop_x, x), np.where(held, stop_y, y), room
 
     def clear_of(self, now: float, robot: tuple[float, float, float], movers: MovingObstacles | None,
                  x: np.ndarray, y: np.ndarray) -> np.ndarray | None:
@@ -216,17 +218,15 @@ class MovingObstacleGuard:
         x[0, self._held:], y[0, self._held:] = x[0, self._held - 1], y[0, self._held - 1]
         start_cost = grid.cost_at(robot[0], robot[1])
         limit = INSCRIBED if INSCRIBED <= start_cost < UNKNOWN else INSCRIBED - 1
-        x, y, safe_steps = self._stop_at_costmap(grid, x, y, robot, limit)
-        braking = np.ceil(np.abs(v) / p.acc_lim_x / p.sim_step).astype(int)
-        admissible = (safe_steps >= braking) | (np.abs(v) < 1e-9)
-        admissible[0] = True                     # the command passed the navigator's own checks
+        x, y, admitted = self._stop_at_costmap(grid, x, y, v, robot, limit, p)
+        admitted[0] = True                       # the command passed the navigator's own checks
         gap = movers.distance(now, self._t, x, y) - p.robot_radius                       # (S, T)
         touching = gap < p.moving_obstacle_clearance
         clear = ~touching.any(axis=1)
         self.evading = not clear[0]
         if clear[0]:
             return command
-        safe = admissible & clear
+        safe = admitted & clear
         if safe.any():
             nearness = np.hypot((v - command[0]) / p.max_vel_x, (w - command[1]) / p.max_vel_theta)
             best = int(np.argmin(np.where(safe, nearness, np.inf)))
@@ -234,5 +234,5 @@ class MovingObstacleGuard:
             first_contact = np.where(clear, self._steps, np.argmax(touching, axis=1))
             room = gap.min(axis=1)
             order = np.lexsort((-room, -first_contact))        # latest contact first, then the most room
-            best = int(next(i for i in order if admissible[i]))
+            best = int(next(i for i in order if admitted[i]))
         return float(first_v[best]), float(first_w[best])
