@@ -81,6 +81,9 @@ class TrackerParams:
             raise ValueError("need confirm_hits >= 1 and max_misses >= 0")
         if not 0 <= self.static_speed <= self.moving_speed:
             raise ValueError(f"need 0 <= static_speed <= moving_speed, got {self.static_speed}, {self.moving_speed}")
+        if self.moving_evidence < 1 or self.evidence_lag <= 0 or not 0 < self.evidence_fraction <= 1:
+            raise ValueError(f"need moving_evidence >= 1, evidence_lag > 0 and 0 < evidence_fraction <= 1, got "
+                             f"{self.moving_evidence}, {self.evidence_lag}, {self.evidence_fraction}")
 
 
 @dataclass
