@@ -225,11 +225,12 @@ class DwaController:
         costs[costs == UNKNOWN] = 0
         safe_steps, valid = admissible(costs, arcs.v, INSCRIBED if escaping else INSCRIBED - 1, p)
         end_x, end_y, end_yaw = arc_ends(arcs, safe_steps)
-        counted = np.arange(arcs.x.shape[1])[None] < safe_steps[:, None]
-        clear = None if self.guard is None else self.guard.clear_of(
-            now, robot, movers, np.where(counted, arcs.x, end_x[:, None]), np.where(counted, arcs.y, end_y[:, None]))
-        if clear is not None:
-            valid &= clear
+        if self.guard is not None and movers is not None:
+            counted = np.arange(arcs.x.shape[1])[None] < safe_steps[:, None]
+            clear = self.guard.clear_of(now, robot, movers, np.where(counted, arcs.x, end_x[:, None]),
+                                        np.where(counted, arcs.y, end_y[:, None]))
+            if clear is not None:
+                valid &= clear
         # Near the goal the look-ahead point would overshoot it: shorten it, to each arc end's
         # distance (the robot's distance puts it behind the goal for arcs that get closer, and a
         # goal in an obstacle's inflation, where the potential rises steeply behind it, then looks
