@@ -135,7 +135,7 @@ def test_nothing_in_a_static_world_is_given_way_to():
         sim.reset(seed=trial)
         stack.reset_perception()
         stack.navigator.set_goal(*stack.goal_in_odom((sim.pose.x + 1.5, sim.pose.y + 1.0, 0.0)), now=sim.time)
-        while stack.navigator.status is NavStatus.ACTIVE and sim.time < 30.0 * (trial + 1):
+        while stack.navigator.status is NavStatus.ACTIVE and sim.time < 30.0:
             stack.step()
             assert stack.navigator.movers is None or not len(stack.navigator.movers), sim.time
             assert not stack.navigator.guard.evading

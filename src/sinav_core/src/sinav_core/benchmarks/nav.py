@@ -22,7 +22,6 @@ import numpy as np
 from tqdm import tqdm
 
 from sinav_core.stack import NavStack
-from sinav_sim.robot import RobotParams
 from sinav_sim.reachability import sample_far_trip, sample_reachable_goal
 from sinav_sim.seeding import far_trip_seed, nav_benchmark_seed
 from sinav_sim.simulator import Simulator, SimulatorError
@@ -45,7 +44,7 @@ def goal_feasible(sim: Simulator, goal, timeout: float) -> bool:
     if not sim.world.moving:
         return True
     times = sim.time + np.arange(0.0, timeout, 0.1)
-    free = np.all([o.distance((goal[0], goal[1]), times) >= RobotParams.radius + _CLEAR_MARGIN
+    free = np.all([o.distance((goal[0], goal[1]), times) >= sim.config.robot.radius + _CLEAR_MARGIN
                    for o in sim.world.moving], axis=0)
     run, needed = 0, int(round(_FREE_WINDOW / 0.1))
     for ok in free:

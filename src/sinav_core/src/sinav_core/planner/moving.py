@@ -18,7 +18,8 @@ teb_local_planner predicts costmap_converter's dynamic obstacles (:class:`Moving
   and stopped by the costmap like the controller's arcs. Of the clear ones it takes the target
   nearest the command; when none is clear, the one whose first contact comes latest, then the one
   that keeps the most room: the robot gets out of the way of what would run into it. The command
-  sent is the first control period's step towards that target.
+  sent is the rollout's first step towards that target (one ``sim_step``: the control period with
+  the default 10 Hz).
 - :func:`without_movers` frees the movers' cells for the global planner.
 """
 
@@ -69,6 +70,11 @@ class MovingObstacles:
     def __len__(self) -> int:
         return len(self.x)
 
+    def subset(self, index) -> "MovingObstacles":
+        """The obstacles ``index`` (a boolean mask or a slice) selects."""
+        return dataclasses.replace(self, **{f.name: getattr(self, f.name)[index]
+                                            for f in dataclasses.fields(self) if f.name != "time"})
+
     def distance(self, at: float, t: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
         """The smallest distance from the points (px, py) [(S, T)] to any obstacle's outline,
         each point at ``at`` + ``t`` [(T,)] seconds and every obstacle moved on to that time
@@ -100,8 +106,7 @@ def without_movers(grid: CostGrid, movers: MovingObstacles, now: float, reach: f
         if c0 >= c1 or r0 >= r1:
             continue
         cx, cy = grid.cell_to_world(*np.meshgrid(np.arange(c0, c1), np.arange(r0, r1)))
-        one = dataclasses.replace(movers, **{f.name: getattr(movers, f.name)[i:i + 1]
-                                            for f in dataclasses.fields(movers) if f.name != "time"})
+        one = movers.subset(slice(i, i + 1))
         near = one.distance(now, np.zeros(1), cx.reshape(-1, 1), cy.reshape(-1, 1)).reshape(cx.shape) <= reach
         block = costs[r0:r1, c0:c1]
         block[near & (block != UNKNOWN)] = FREE
@@ -121,7 +126,7 @@ def _rollouts(robot: tuple[float, float, float], velocity: tuple[float, float], 
     cur_v, cur_w = np.full(len(v), velocity[0]), np.full(len(v), velocity[1])
     turning = ~np.isnan(heading)
     goal_yaw = robot[2] + np.nan_to_num(heading)
-    first_v = first_w = cur_v
+    first_v = first_w = None
     for k in range(steps):
         error = np.arctan2(np.sin(goal_yaw - yaw), np.cos(goal_yaw - yaw))
         want_w = np.where(turning, np.clip(2.5 * error, -p.max_vel_theta, p.max_vel_theta), w)
@@ -145,7 +150,8 @@ class MovingObstacleGuard:
         self._held = max(1, min(self._steps, int(round(params.sim_time / params.sim_step))))
         self._t = params.sim_step * np.arange(1, self._steps + 1)
         p = params
-        speeds = np.linspace(p.evade_vel_x, p.max_vel_x, _SPEED_SAMPLES)
+        # standing still (and turning in place) among them: waiting is often the way to give way
+        speeds = np.union1d(np.linspace(p.evade_vel_x, p.max_vel_x, _SPEED_SAMPLES), [0.0])
         turns = np.linspace(-p.max_vel_theta, p.max_vel_theta, _TURN_SAMPLES)
         v, w = (a.ravel() for a in np.meshgrid(speeds, turns))
         escape_v = np.repeat([p.max_vel_x / 2, p.max_vel_x], len(_ESCAPE_HEADINGS))
@@ -167,8 +173,7 @@ class MovingObstacleGuard:
         near = np.hypot(cx - robot[0], cy - robot[1]) <= reach
         if not near.any():
             return None
-        return dataclasses.replace(movers, **{f.name: getattr(movers, f.name)[near]
-                                              for f in dataclasses.fields(movers) if f.name != "time"})
+        return movers.subset(near)
 
     @staticmethod
     def _stop_at_costmap(grid: CostGrid, x: np.ndarray, y: np.ndarray, v: np.ndarray, robot: tuple[float, float, float],
@@ -228,7 +233,9 @@ class MovingObstacleGuard:
             return command
         safe = admitted & clear
         if safe.any():
-            nearness = np.hypot((v - command[0]) / p.max_vel_x, (w - command[1]) / p.max_vel_theta)
+            # an escape's turn to its heading counts as much as the difference in velocity
+            nearness = np.hypot((v - command[0]) / p.max_vel_x, (w - command[1]) / p.max_vel_theta) \
+                + np.abs(np.nan_to_num(heading)) / math.pi
             best = int(np.argmin(np.where(safe, nearness, np.inf)))
         else:
             first_contact = np.where(clear, self._steps, np.argmax(touching, axis=1))

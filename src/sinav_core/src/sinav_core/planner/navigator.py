@@ -47,6 +47,8 @@ STALE_MOVERS = 1.0
 #: [m] the global planner plans through moving obstacles: the cells within the robot's radius and
 #: this of one's outline are free for it (planner.moving.without_movers)
 MOVER_PLANNING_MARGIN = 0.15
+#: [s] moving obstacles stamped this far after ``now`` still count (clock granularity), not more
+_FUTURE_TOLERANCE = 0.05
 
 
 class NavStatus(enum.Enum):
@@ -87,14 +89,11 @@ class Navigator:
         """The tracker's latest moving obstacles (ignored unless ``moving_obstacles`` is on)."""
         self.movers = movers if self.params.moving_obstacles else None
 
-    def _mover_on_goal(self, now: float) -> bool:
-        """Whether a tracked moving obstacle stands on the goal now (it will move on)."""
-        if self.movers is None or not len(self.movers):
-            return False
-        gap = self.movers.distance(now, np.zeros(1), np.array([[self.goal[0]]]), np.array([[self.goal[1]]]))
-        return float(gap.min()) < self.params.robot_radius + self.params.moving_obstacle_clearance
-
-    # --- goals -----------------------------------------------------------------------------------------
+    def _fresh_movers(self, now: float) -> MovingObstacles | None:
+        """The moving obstacles observed within STALE_MOVERS before ``now`` (none stamped after it)."""
+        if self.movers is None or not -_FUTURE_TOLERANCE <= now - self.movers.time <= STALE_MOVERS:
+            return None
+        return self.movers
 
     def set_goal(self, x: float, y: float, yaw: float, now: float) -> None:
         """A new goal (odom frame); replaces any current one without stopping the robot."""
@@ -165,8 +164,9 @@ class Navigator:
         if self.status is not NavStatus.ACTIVE:
             return
         _check_finite("robot pose", robot)
-        if self.movers is not None and now - self.movers.time <= STALE_MOVERS:
-            grid = without_movers(grid, self.movers, now, self.params.robot_radius + MOVER_PLANNING_MARGIN)
+        movers = self._fresh_movers(now)
+        if movers is not None:
+            grid = without_movers(grid, movers, now, self.params.robot_radius + MOVER_PLANNING_MARGIN)
         self.planner.prepare(grid)
         if math.hypot(self.goal[0] - robot[0], self.goal[1] - robot[1]) <= self.params.direct_range \
                 and segment_free(grid, robot, self.goal):
@@ -181,11 +181,8 @@ class Navigator:
                                                 f"{self.params.planner_patience:.1f} s; no plan")
             return
         if attempt.failure == BLOCKED:
-            # A moving obstacle may only pass over the goal: give it a moment before giving up, and
-            # while a tracked one stands on it, up to moving_goal_patience.
+            # A moving obstacle may only pass over the goal: give it a moment before giving up.
             self.plan = None
-            if self._mover_on_goal(now) and now - self._goal_time < self.params.moving_goal_patience:
-                self._goal_free_time = now
             if now - self._goal_free_time >= self.params.goal_blocked_patience:
                 what = "an obstacle" if attempt.goal_cost > INSCRIBED else "the inscribed radius of an obstacle"
                 self._fail(now, robot, f"goal in {what} (cost {attempt.goal_cost}) for "
@@ -216,7 +213,7 @@ class Navigator:
             return 0.0, 0.0
         _check_finite("robot pose", robot)
         _check_finite("robot velocity", velocity)
-        movers = self.movers if self.movers is not None and now - self.movers.time <= STALE_MOVERS else None
+        movers = self._fresh_movers(now)
         command = self._command(now, robot, velocity, grid, movers)
         if movers is None or self.status is not NavStatus.ACTIVE:
             return command

@@ -53,8 +53,7 @@ class NavParams:
     moving_obstacles: bool = True            # give way to tracked moving obstacles (planner.moving)
     moving_obstacle_horizon: float = 3.0     # [s] how far ahead moving obstacles are predicted
     moving_obstacle_clearance: float = 0.15  # [m] room kept between the footprint and a predicted obstacle
-    evade_vel_x: float = -0.3                # [m/s] the slowest (reversing) speed when getting out of the way
-    moving_goal_patience: float = 30.0       # [s] into a goal, a tracked moving obstacle on it is waited for
+    evade_vel_x: float = RobotParams.v_min   # [m/s] the slowest (reversing) speed when getting out of the way
 
 
 #: Navigator settings for the DDPG agent's subgoals 2..35 cm away (fast-mode training environment

@@ -62,8 +62,8 @@ class TrackerParams:
     confirm_hits: int = param(5, "detections before a track is confirmed (reported); the velocity from 3 "
                                      "detections of an object coming into view is often 0.5-1 m/s off")
     max_misses: int = param(5, "scans without a detection a confirmed track is still reported (coasting)")
-    lost_time: float = param(2.0, "a confirmed track unseen this long is deleted; until then it is kept unreported, "
-                                  "to take up its object again after an occlusion [s]")
+    lost_time: float = param(2.0, "a confirmed track unseen this long is deleted; until then it is kept (lost: "
+                                  "not confirmed, but known), to take up its object again after an occlusion [s]")
     moving_speed: float = param(0.1, "a track becomes moving above this speed [m/s] ...")
     moving_evidence: int = param(2, "... once this many of its detections lay in free space an earlier scan saw "
                                     "through (a static box seen from a moving robot shows a drifting centre, "
@@ -170,11 +170,11 @@ class Tracker:
         kf.P = np.diag([p.measurement_std ** 2, p.initial_velocity_std ** 2] * 2)
         kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
         kf.R = np.eye(2) * p.measurement_std ** 2
-        track = Track(self._next_id, kf, time, detection.radius, born=time, seen=time,
-                      origin=detection.position)
+        track = Track(self._next_id, kf, time, detection.radius, born=time, seen=time)
         centre, covariance = self._measured_centre(track, detection)
         kf.x[[0, 2]] = centre
         kf.P[np.ix_((0, 2), (0, 2))] = covariance
+        track.origin = track.position
         self._next_id += 1
         return track
 
