@@ -2,8 +2,8 @@
 time one simulator step takes, so that leaks and slow-downs show before a long run meets them.
 
 The whole perception-and-planning stack runs as in a deployment: simulator, costmap, planner and
-controller (:class:`~sinav_core.stack.NavStack`), plus the obstacle tracker on every scan and the
-pre-processing's clusters on every costmap. The worlds take turns, one episode each (a random start
+controller (:class:`~sinav_core.stack.NavStack`, whose default navigation runs the obstacle tracker
+on every scan and gives way to the moving tracks), plus the pre-processing's clusters on every costmap. The worlds take turns, one episode each (a random start
 by reset seed, a reachable goal, until the navigator finishes or ``episode_timeout``); every
 ``bad_input_every`` ticks one malformed input from :data:`BAD_INPUTS` goes to a library entry point
 the ROS nodes call with message contents, which must reject it with its typed error (ValueError) and
@@ -35,7 +35,7 @@ from sinav_core.planner import NavStatus
 from sinav_core.costgrid import CostGrid
 from sinav_core.preprocessing import ClusterParams, find_clusters
 from sinav_core.resources import rss_mb
-from sinav_core.stack import NavStack, laser_observation
+from sinav_core.stack import NavStack
 from sinav_core.tracking import Detection, Tracker, scan_detections
 from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.seeding import soak_seed
@@ -74,10 +74,13 @@ class SoakConfig:
 class _Soaked:
     """What the soak runs on: the stack of the current world and the nodes' other libraries."""
 
-    stack: NavStack
-    tracker: Tracker
+    stack: NavStack               # with its obstacle tracker on every scan (the default navigation's)
     clusters: ClusterParams
     clustered_update: int = -1    # the costmap update the clusters were last found on
+
+    @property
+    def tracker(self) -> Tracker:
+        return self.stack.tracker
 
 
 def _nan_scan(s: _Soaked) -> None:
@@ -149,7 +152,7 @@ def run_soak(config: SoakConfig, progress: bool = True) -> SoakResult:
     """Run the soak (see the module docstring); raises nothing for a rejected bad input, and records
     any other exception of the stack as an unexpected error (a bug)."""
     sims = {name: Simulator(name, seed=config.seed) for name in config.worlds}
-    soaked = {name: _Soaked(NavStack(sim), Tracker(), ClusterParams()) for name, sim in sims.items()}
+    soaked = {name: _Soaked(NavStack(sim), ClusterParams()) for name, sim in sims.items()}
     total_s = config.hours * 3600
     window_s = min(config.window_minutes * 60, total_s)
     counts: Counter = Counter()
@@ -168,7 +171,6 @@ def run_soak(config: SoakConfig, progress: bool = True) -> SoakResult:
         sim, stack = s.stack.sim, s.stack
         start = sim.reset(seed=soak_seed(config.seed, episode))
         stack.reset_perception()
-        s.tracker.reset()
         goal = sample_reachable_goal(sim.world, start, sim.rng, min_distance=1.0)
         stack.navigator.set_goal(*stack.goal_in_odom(goal), now=sim.time)
         stack.replan()
@@ -177,10 +179,6 @@ def run_soak(config: SoakConfig, progress: bool = True) -> SoakResult:
                and sim_s < total_s):
             t0 = time.perf_counter()
             tick = stack.step()
-            if tick.scan is not None:
-                laser = laser_observation(tick.scan, sim.odom_pose, sim.config.laser.mount_x)
-                s.tracker.update(sim.time, scan_detections(laser.origin, laser.angle_min, laser.angle_increment,
-                                                           laser.ranges))
             if stack.costmap_updates != s.clustered_update:
                 s.clustered_update = stack.costmap_updates
                 find_clusters(stack.grid, sim.odom_pose[:2], s.clusters)
