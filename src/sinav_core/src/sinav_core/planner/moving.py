@@ -67,6 +67,12 @@ class MovingObstacles:
         empty = np.zeros(0)
         return cls(time, *(empty,) * 8)
 
+    @classmethod
+    def of(cls, time: float, rows: list[tuple[float, ...]]) -> "MovingObstacles":
+        """From rows (x, y, vx, vy, yaw, half_length, half_width, radius), one per obstacle."""
+        columns = np.array(rows, dtype=float).reshape(-1, 8).T
+        return cls(time, *columns)
+
     def __len__(self) -> int:
         return len(self.x)
 

@@ -53,10 +53,9 @@ def costgrid_from_msg(msg: OccupancyGrid) -> CostGrid:
 def moving_obstacles_from_msg(msg) -> MovingObstacles:
     """The moving obstacles of a sinav_msgs/TrackedObstacles message (in its header's frame) as the
     navigator predicts them, as fast mode builds them from the tracker's tracks."""
-    moving = [o for o in msg.obstacles if o.moving]
-    columns = np.zeros((8, len(moving)))
-    for i, o in enumerate(moving):
+    rows = []
+    for o in (o for o in msg.obstacles if o.moving):
         box = (o.box_yaw, (o.box_length, o.box_width)) if o.box_length > 0 else None
         shape = predicted_shape(o.radius, box, np.asarray(o.position_covariance, dtype=float).reshape(2, 2))
-        columns[:, i] = (o.position.x, o.position.y, o.velocity.x, o.velocity.y, *shape)
-    return MovingObstacles(msg.header.stamp.to_sec(), *columns)
+        rows.append((o.position.x, o.position.y, o.velocity.x, o.velocity.y, *shape))
+    return MovingObstacles.of(msg.header.stamp.to_sec(), rows)

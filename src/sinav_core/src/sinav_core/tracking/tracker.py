@@ -316,11 +316,10 @@ def predicted_shape(radius: float, box: tuple[float, tuple[float, float]] | None
 def moving_obstacles(tracks: list[Track], time: float) -> MovingObstacles:
     """The moving ones among ``tracks`` as the navigator predicts them (:func:`predicted_shape`),
     all moved on to ``time``."""
-    moving = [t for t in tracks if t.moving]
-    columns = np.zeros((8, len(moving)))
-    for i, track in enumerate(moving):
+    rows = []
+    for track in (t for t in tracks if t.moving):
         (x, y), (vx, vy) = track.position, track.velocity
         ahead = time - track.time
-        columns[:, i] = (x + vx * ahead, y + vy * ahead, vx, vy,
-                         *predicted_shape(track.radius, track.box, track.position_covariance))
-    return MovingObstacles(time, *columns)
+        rows.append((x + vx * ahead, y + vy * ahead, vx, vy,
+                     *predicted_shape(track.radius, track.box, track.position_covariance)))
+    return MovingObstacles.of(time, rows)
