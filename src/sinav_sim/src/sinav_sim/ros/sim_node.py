@@ -3,7 +3,8 @@
 Parameters (private, read once at start):
   ~world (str, "office")        shipped world name or YAML path
   ~seed (int, 0)                seed of every random source
-  ~rate (float, 1.0)            real-time factor: 1 = real time, 5 = five times faster, 0 = as fast as possible
+  ~rate (float, 1.0)            real-time factor: 1 = real time, 5 = five times faster, 0 = as fast as possible;
+                                a busy machine slows it down (it never bursts to catch up, MAX_LAG_S)
   ~collision_ends_run (bool)    halt the robot at its first collision until ~reset
   ~laser_noise (float)          laser range noise std [m]
   ~odom_linear_noise, ~odom_angular_noise (float)  relative odometry noise per tick
@@ -55,6 +56,10 @@ __all__ = ["LOCALIZATION", "SimNode", "main"]
 
 #: The sources of map -> odom that ~localization selects (see the module docstring).
 LOCALIZATION = ("fake_localization", "odometry", "none")
+
+#: [s of wall time] how far the simulator may fall behind its ~rate and still catch up; beyond it
+#: sim time goes on from now, so it never runs faster than ~rate for longer than this.
+MAX_LAG_S = 0.05
 
 
 def _quaternion(yaw: float) -> Quaternion:
@@ -223,7 +228,9 @@ class SimNode:
                 ahead = wall_start + ticks * dt / self.rate - time.monotonic()
                 if ahead > 0:
                     time.sleep(ahead)
-                elif ahead < -1.0:   # far behind (e.g. the machine was busy): do not try to catch up
+                elif ahead < -MAX_LAG_S:
+                    # Behind (the machine was busy): go on from now, as Gazebo does, rather than
+                    # burst through the lost time faster than the nodes downstream can follow.
                     wall_start, ticks = time.monotonic(), 0
 
 
