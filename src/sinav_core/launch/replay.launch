@@ -12,7 +12,7 @@
   <arg name="delay" default="8" doc="seconds to wait before playing, so that every node has subscribed (the SI node
        loads torch and its policy first)"/>
   <arg name="play" default="true" doc="false: start the nodes only (play the bag yourself)"/>
-  <arg name="topics" default="/scan /sonar_base /mobile_base_controller/odom /tf /tf_static /sinav/event /sinav/goal /sinav/user_command"
+  <arg name="topics" default="/scan /sonar_base /mobile_base_controller/odom /tf /tf_static /sinav/event /sinav/goal /sinav/user_command /sinav/tracks"
        doc="the inputs played (sinav_core.bags.replay.PLAYED_TOPICS)"/>
   <param name="/use_sim_time" value="true"/>
   <node pkg="sinav_core" type="costmap_node" name="local_costmap" output="screen">

@@ -52,8 +52,9 @@ def test_recorded_topics_are_run_topics_with_the_ros_nodes_types():
 def test_topics_types_and_counts(recorded):
     _, run, path = recorded
     messages = read_all(path)
-    # every topic but the DDPG episodes' goal and clusters (the run reaches both targets: no collision)
-    assert set(messages) == set(RECORDED_TYPES) - {"/sinav/goal", "/sinav/clusters"}
+    # every topic but the DDPG episodes' goal and clusters and the tracks (the thesis' shared
+    # intelligence runs no tracker; tests/test_bag_replay.py records them); both targets reached
+    assert set(messages) == set(RECORDED_TYPES) - {"/sinav/goal", "/sinav/clusters", "/sinav/tracks"}
     assert [leg.reason for leg in run.legs] == ["reached", "reached"]
     assert len(messages["/sinav/decision"]) == sum(leg.decisions for leg in run.legs)
     assert len(messages["/sinav/policy_grids"]) == len(messages["/sinav/decision"])

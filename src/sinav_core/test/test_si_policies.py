@@ -221,3 +221,47 @@ def test_fusion_without_any_allowed_cell_gives_no_subgoal():
     assert fused.cell is None
     assert fused.maximum == 0.0
     assert np.all(fused.grid == 0.0)
+
+
+# --- predicted occupancy of moving obstacles (beyond the thesis) --------------------------------
+
+def test_the_cells_a_mover_will_sweep_count_as_obstacles():
+    from sinav_core.planner.moving import MovingObstacles, occupied_by_movers
+
+    # a 0.1 m person at (0.5, -0.8) walking +y at 0.5 m/s: over 2 s it sweeps x = 0.5, y in [-0.8, 0.2]
+    person = MovingObstacles.of(10.0, [(0.5, -0.8, 0.0, 0.5, 0.0, 0.0, 0.0, 0.1)])
+    g = grid()
+    swept = occupied_by_movers(g, person, 10.0, 0.0, tuple(np.arange(0.0, 2.01, 0.25)))
+    here = occupied_by_movers(g, person, 10.0, 0.0)
+    col = 30                                   # x = 0.525
+    assert swept[3, col] and swept[23, col] and not swept[26, col]      # y = -0.825 ... 0.175; not 0.325
+    assert here[3, col] and not here[10, col]                           # now: only around y = -0.8
+    policy = obstacle_policy(window(g), 3.0, 0.2, reachable_only=False, predicted=swept)
+    assert policy[20, col] == 0.0 and policy[20, col - 5] == 0.0        # on the path and 0.125 m off it
+    assert policy[20, 20] == pytest.approx(1.0 - math.exp(-3.0 * (col - 20 - 2) * RES), rel=0.05)
+    assert policy[20, 36] > 0.0                                         # beyond it (reachable_only is off)
+    behind = obstacle_policy(window(g), 3.0, 0.2, reachable_only=True, predicted=swept)
+    assert behind[20, 36] > 0.0                                         # the path ends at y = 0.3: go round
+
+
+def test_the_decision_avoids_a_crossing_persons_path_but_not_a_stale_prediction():
+    from sinav_core.planner.moving import STALE_MOVERS, MovingObstacles
+    from sinav_core.si.params import SIParams
+    from sinav_core.si.system import SharedIntelligence
+
+    big = grid(n=120, origin=(-3.0, -3.0))
+    robot = (0.0, 0.0, 0.0)
+    params = SIParams(moving_horizon=2.0)
+    # a person 1.2 m ahead, 1 m to the right, walking left at 0.6 m/s: across the subgoals straight ahead
+    person = MovingObstacles.of(5.0, [(1.2, -1.0, 0.0, 0.6, 0.0, 0.0, 0.0, 0.25)])
+    plain = SharedIntelligence(SIParams()).decide(big, robot, 5.0, person)          # horizon 0: the thesis
+    avoiding = SharedIntelligence(params).decide(big, robot, 5.0, person)
+    stale = SharedIntelligence(params).decide(big, robot, 5.0 + STALE_MOVERS + 0.1, person)
+    assert plain.subgoal[0] > 0.8 and abs(plain.subgoal[1]) < 0.1                   # straight ahead
+    assert stale.subgoal == pytest.approx(plain.subgoal)
+    x, y = avoiding.subgoal[:2]
+    times = np.arange(0.0, 2.01, 0.05)
+    room = np.hypot(x - 1.2, y - (-1.0 + 0.6 * times)).min() - 0.25
+    assert room > params.safety_radius - 0.05                                       # clear of the swept strip
+    assert x < 1.2                                                                  # and not beyond it
+    assert avoiding.grids["obstacle"][60 + int(0.5 / 0.05), 60 + int(1.2 / 0.05)] == 0.0

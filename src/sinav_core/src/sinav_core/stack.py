@@ -23,7 +23,8 @@ import numpy as np
 from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import Costmap, CostmapParams, Observation, global_costmap_params, sonar_reading
 from sinav_core.planner import NavParams, NavStatus, Navigator
-from sinav_core.tracking import ScanView, Tracker, moving_obstacles, scan_detections
+from sinav_core.planner.moving import MovingObstacles
+from sinav_core.tracking import ScanView, Tracker, TrackReport, moving_obstacles, scan_detections
 from sinav_sim.robot import Pose2D
 from sinav_sim.se2 import path_length, relative
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan
@@ -68,7 +69,9 @@ class NavOutcome:
 
 class NavStack:
     def __init__(self, sim: Simulator, costmap_params: CostmapParams | None = None,
-                 nav_params: NavParams | None = None, profile: bool = False) -> None:
+                 nav_params: NavParams | None = None, profile: bool = False, track: bool | None = None) -> None:
+        """``track``: run the obstacle tracker (default: when the navigator gives way to moving
+        obstacles); its moving obstacles are :attr:`movers`."""
         self.sim = sim
         #: Wall seconds of each costmap update and replan, when profiling (for the benchmarks).
         self.timings: dict[str, list[float]] | None = defaultdict(list) if profile else None
@@ -81,8 +84,10 @@ class NavStack:
         #: The global costmap's latest grid (None without one): what the navigator plans on.
         self.global_grid: CostGrid | None = None if self.global_costmap is None else self.global_costmap.grid
         self.navigator = Navigator(nav_params, self.clear_costmaps)
-        #: The obstacle tracker on every laser scan, when the navigator gives way to moving obstacles.
-        self.tracker = Tracker() if nav_params.moving_obstacles else None
+        #: The obstacle tracker on every laser scan (by default when the navigator gives way to
+        #: moving obstacles), and the moving obstacles of its latest update (None without it).
+        self.tracker = Tracker() if (nav_params.moving_obstacles if track is None else track) else None
+        self.movers: MovingObstacles | None = None
         dt = sim.config.dt
         self._costmap_every = max(1, round(1.0 / (self.costmap.params.update_rate * dt)))
         if self.global_costmap is not None:
@@ -99,6 +104,7 @@ class NavStack:
         self.costmap.reset()
         if self.tracker is not None:
             self.tracker.reset()
+            self.movers = None
             self.navigator.observe_moving_obstacles(None)
         if self.global_costmap is not None:
             self.global_costmap.reset()
@@ -111,6 +117,13 @@ class NavStack:
         self.update_costmap()
         if self.global_costmap is not None:
             self.update_global_costmap()
+
+    def track_reports(self) -> tuple[float, list[TrackReport]] | None:
+        """The tracker's known tracks as the tracker node reports them, with the time of their scan
+        (None without a tracker): what /sinav/tracks carries."""
+        if self.tracker is None or self.movers is None:
+            return None
+        return self.movers.time, [TrackReport.of(track) for track in self.tracker.known]
 
     def goal_in_odom(self, goal_map: tuple[float, float, float]) -> tuple[float, float, float]:
         return relative(self.sim.odom_origin, goal_map)
@@ -125,7 +138,8 @@ class NavStack:
                 detections = scan_detections(seen.origin, seen.angle_min, seen.angle_increment, seen.ranges)
                 view = ScanView(seen.origin, seen.angle_min, seen.angle_increment, seen.ranges, seen.range_max)
                 self._timed("tracking", self.tracker.update, self.sim.time, detections, view)
-                self.navigator.observe_moving_obstacles(moving_obstacles(self.tracker.known, self.sim.time))
+                self.movers = moving_obstacles(self.tracker.known, self.sim.time)
+                self.navigator.observe_moving_obstacles(self.movers)
         if sonar is not None:
             s = config.sonar
             self._sonars = sonar_observations(sonar, odom, s.yaws, s.mount_radius, s.fov, s.range_min, s.range_max)

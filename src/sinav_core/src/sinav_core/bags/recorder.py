@@ -1,5 +1,5 @@
 """Fast-mode runs written as ROS1 bags: the same topics, types, frames and stamps the ROS nodes
-publish (sim_node, costmap_node, si_node, simulated_user), so one set of tools (``rosbag info``,
+publish (sim_node, costmap_node, tracker_node, si_node, simulated_user), so one set of tools (``rosbag info``,
 ``rosbag play``, ``sinav si render``) reads both.
 
 The bag is written with rosbags and :func:`sinav_typestore`, uncompressed or BZ2: native ``rosbag``
@@ -51,6 +51,7 @@ if TYPE_CHECKING:
     from sinav_core.preprocessing import Cluster, ClusterParams
     from sinav_core.si.system import SIDecision
     from sinav_core.stack import NavStack
+    from sinav_core.tracking import TrackReport
     from sinav_sim.robot import Pose2D
     from sinav_sim.simulator import LaserScan, Simulator, SonarScan, Tick
 
@@ -61,7 +62,8 @@ PARTIAL_SUFFIX = ".partial"
 
 #: The topics of RUN_TOPICS a fast-mode run has, with their types (fast mode has no move_base action
 #: or cmd_vel topics: the planner and controller are called, not messaged). A shared-intelligence run
-#: records no /sinav/goal or /sinav/clusters; a DDPG episode (SubgoalEnv with a recorder) does.
+#: records no /sinav/goal or /sinav/clusters; a DDPG episode (SubgoalEnv with a recorder) does; a run
+#: whose stack tracks obstacles records /sinav/tracks.
 RECORDED_TYPES = {
     "/clock": "rosgraph_msgs/msg/Clock",
     "/scan": "sensor_msgs/msg/LaserScan",
@@ -78,6 +80,7 @@ RECORDED_TYPES = {
     "/sinav/run_config": "std_msgs/msg/String",
     "/sinav/goal": "geometry_msgs/msg/PoseStamped",
     "/sinav/clusters": "sinav_msgs/msg/ObstacleClusters",
+    "/sinav/tracks": "sinav_msgs/msg/TrackedObstacles",
 }
 #: Published latched in ROS mode (rosbag record keeps the flag, rosbag play latches them again).
 _LATCHED = ("/tf_static", "/move_base/local_costmap/costmap", "/sinav/run_config")
@@ -317,9 +320,25 @@ class BagRecorder:
             self.ground_truth(sim.time, sim.pose, sim.velocity)
             self.scan(sim.time, scan)
             self.sonar(sim.time, sonar)
+        reports = stack.track_reports()
+        if reports is not None and (tick is None or tick.scan is not None):
+            self.tracks(*reports)
         if stack.costmap_updates != self._costmap_updates:
             self._costmap_updates = stack.costmap_updates
             self.costmap(stack.sim.time, stack.grid)
+
+    def tracks(self, t: float, reports: list[TrackReport]) -> None:
+        """The tracker node's sinav_msgs/TrackedObstacles of one scan."""
+        types = self.store.types
+        point, vector, obstacle = (types[kind] for kind in ("geometry_msgs/msg/Point", "geometry_msgs/msg/Vector3",
+                                                                  "sinav_msgs/msg/TrackedObstacle"))
+        obstacles = [obstacle(id=r.id, position=point(x=r.x, y=r.y, z=0.0), velocity=vector(x=r.vx, y=r.vy, z=0.0),
+                              position_covariance=np.asarray(r.position_covariance, np.float32),
+                              velocity_covariance=np.asarray(r.velocity_covariance, np.float32), radius=r.radius,
+                              moving=r.moving, hits=r.hits, box_yaw=r.box_yaw, box_length=r.box_length,
+                              box_width=r.box_width, unseen=r.unseen) for r in reports]
+        self._write("/sinav/tracks", t, types["sinav_msgs/msg/TrackedObstacles"](
+            header=self._header(t, self.odom_frame), obstacles=obstacles))
 
     def policy_grids(self, t: float, decision: SIDecision, grid: CostGrid) -> None:
         """Every policy's grid and the fused one, with the geometry of the costmap they came from

@@ -10,7 +10,8 @@ points at one stage:
 - the clusters (``/sinav/clusters``) from the *recorded* costmap of the same stamp, the odometry
   and the goal (``/sinav/goal``);
 - the shared-intelligence decisions (``/sinav/decision`` source si and ``/sinav/policy_grids``)
-  from the recorded costmap, odometry and user commands;
+  from the recorded costmap, odometry, user commands and (with ``moving_horizon``) tracked
+  obstacles (``/sinav/tracks``);
 - the DDPG decisions (source rl, with a policy) from the state the decision was made from.
 
 Every recorded output message is recomputed at its own stamp, from the latest inputs at or before
@@ -43,10 +44,12 @@ from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
 from sinav_core.params import ParamsError, from_mapping, param
 from sinav_core.paths import WORKSPACE_ROOT
+from sinav_core.planner import MovingObstacles
 from sinav_core.preprocessing import ClusterParams, PreprocessingError, StateParams, find_clusters, rl_state
 from sinav_core.preprocessing.state import L_MAX
 from sinav_core.si.params import SIParams
 from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence
+from sinav_core.tracking import TrackReport, reported_movers
 from sinav_sim.robot import BASE_FRAME
 from sinav_sim.se2 import compose, quaternion_to_yaw, relative
 
@@ -61,6 +64,7 @@ SCAN = "/scan"
 SONAR = "/sonar_base"
 GOAL = "/sinav/goal"
 COMMAND = "/sinav/user_command"
+TRACKS = "/sinav/tracks"
 COSTMAP = "/move_base/local_costmap/costmap"
 CLUSTERS = "/sinav/clusters"
 GRIDS = "/sinav/policy_grids"
@@ -69,12 +73,12 @@ EVENT = "/sinav/event"
 
 #: The inputs a ROS-mode replay plays into the nodes (replay.launch): everything the costmap,
 #: pre-processing and shared-intelligence nodes subscribe to, except /clock (rosbag play --clock makes it).
-PLAYED_TOPICS = (SCAN, SONAR, ODOM, TF, TF_STATIC, EVENT, GOAL, COMMAND)
+PLAYED_TOPICS = (SCAN, SONAR, ODOM, TF, TF_STATIC, EVENT, GOAL, COMMAND, TRACKS)
 #: The outputs a replay recomputes, in pipeline order.
 OUTPUT_TOPICS = (COSTMAP, CLUSTERS, GRIDS, DECISION)
 #: Processing order of messages with equal stamps.
 _ORDER = {topic: i for i, topic in enumerate(
-    (RUN_CONFIG, TF_STATIC, TF, ODOM, SCAN, SONAR, GOAL, COMMAND, COSTMAP, CLUSTERS, GRIDS, DECISION, EVENT))}
+    (RUN_CONFIG, TF_STATIC, TF, ODOM, SCAN, SONAR, TRACKS, GOAL, COMMAND, COSTMAP, CLUSTERS, GRIDS, DECISION, EVENT))}
 _RESET = 6          # sinav_msgs/Event RESET
 #: Odometry messages (50 Hz) a ROS node may lag behind by when it takes a user command: 0.1 s.
 _ODOM_CANDIDATES = 5
@@ -477,6 +481,7 @@ class _Pipeline:
         self.odoms: list[tuple[float, float, float]] = []     # the last few, newest last
         self.lasers: list[Observation] = []        # the last two scans, newest last
         self.sonars: dict[str, list[Observation]] = {}
+        self.movers: list[MovingObstacles] = []    # of the last two /sinav/tracks, newest last
         self.latest_costmap: CostGrid | None = None
         self.costmaps: dict[int, CostGrid] = {}     # the last few recorded, by header stamp
         self._decisions: dict[int, Any] = {}
@@ -501,6 +506,11 @@ class _Pipeline:
             if pose is not None:
                 self.sonars[msg.header.frame_id] = sonar_reading(pose[:2], pose[2], msg.range, msg.field_of_view,
                                                                  msg.min_range, msg.max_range)
+        elif topic == TRACKS:
+            if msg.header.frame_id in ("", "odom"):
+                movers = reported_movers(self.seconds(_stamp_ns(msg.header)),
+                                         [TrackReport.of_message(o) for o in msg.obstacles])
+                self.movers = [*self.movers[-1:], movers]
         elif topic == COMMAND:
             # A ROS node took the command at its own clock's now (near the bag time or the stamp:
             # which decides whether the previous command was still live) with the odometry it had
@@ -520,7 +530,7 @@ class _Pipeline:
         elif topic == EVENT and msg.type == _RESET:
             # what the costmap node and the shared-intelligence node do on a RESET
             self.costmap.reset()
-            self.lasers, self.sonars = [], {}
+            self.lasers, self.sonars, self.movers = [], {}, []
             self.si.reset()
             self.intents = [self.si.intent]
 
@@ -625,11 +635,13 @@ class _Pipeline:
             return self._decisions[stamp]
         grids = list(self.costmaps.values())[-2:] if self.ambiguous else [self.latest_costmap]
         odoms = self.odoms[-2:] if self.ambiguous else [self.odom]
+        movers = ((self.movers[-2:] if self.ambiguous else self.movers[-1:]) if self.setup.si.moving_horizon > 0
+                  else []) or [None]
         decisions = []
         for intent in self.intents:
             self.si.intent = intent
-            decisions += [(self.si.decide(grid, odom, self.seconds(stamp)), intent) for grid in reversed(grids)
-                          for odom in reversed(odoms)]
+            decisions += [(self.si.decide(grid, odom, self.seconds(stamp), tracked), intent)
+                          for grid in reversed(grids) for odom in reversed(odoms) for tracked in reversed(movers)]
         if len(decisions) > 1:
             def mismatch(candidate) -> tuple[float, float]:
                 grids, item = _si_items(candidate[0])

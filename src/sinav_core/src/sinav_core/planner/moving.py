@@ -20,7 +20,8 @@ teb_local_planner predicts costmap_converter's dynamic obstacles (:class:`Moving
   that keeps the most room: the robot gets out of the way of what would run into it. The command
   sent is the rollout's first step towards that target (one ``sim_step``: the control period with
   the default 10 Hz).
-- :func:`without_movers` frees the movers' cells for the global planner.
+- :func:`without_movers` frees the movers' cells for the global planner; :func:`occupied_by_movers`
+  gives the cells they will sweep (the shared intelligence's obstacle policy avoids them).
 """
 
 from __future__ import annotations
@@ -35,8 +36,12 @@ from sinav_core.costgrid import FREE, INSCRIBED, UNKNOWN, CostGrid
 from sinav_core.planner.local_controller import admissible
 from sinav_core.planner.params import NavParams
 
-__all__ = ["MovingObstacleGuard", "MovingObstacles", "without_movers"]
+__all__ = ["MovingObstacleGuard", "MovingObstacles", "occupied_by_movers", "without_movers"]
 
+#: [s] moving obstacles observed longer ago than this are not given way to (the tracker stopped)
+STALE_MOVERS = 1.0
+#: [s] moving obstacles stamped this far after ``now`` still count (clock granularity), not more
+_FUTURE_TOLERANCE = 0.05
 #: target speeds and turn rates the guard tries (besides the command itself)
 _SPEED_SAMPLES = 9
 _TURN_SAMPLES = 11
@@ -76,6 +81,10 @@ class MovingObstacles:
     def __len__(self) -> int:
         return len(self.x)
 
+    def current_at(self, now: float) -> bool:
+        """Whether these were observed within STALE_MOVERS before ``now`` (and not after it)."""
+        return -_FUTURE_TOLERANCE <= now - self.time <= STALE_MOVERS
+
     def subset(self, index) -> "MovingObstacles":
         """The obstacles ``index`` (a boolean mask or a slice) selects."""
         return dataclasses.replace(self, **{f.name: getattr(self, f.name)[index]
@@ -102,21 +111,31 @@ def without_movers(grid: CostGrid, movers: MovingObstacles, now: float, reach: f
     if not len(movers):
         return grid
     costs = grid.costs.copy()
-    rows, cols = costs.shape
-    ahead = now - movers.time
-    for i in range(len(movers)):
-        x, y = movers.x[i] + movers.vx[i] * ahead, movers.y[i] + movers.vy[i] * ahead
-        extent = reach + movers.radius[i] + math.hypot(movers.half_length[i], movers.half_width[i])
-        (c0, c1), (r0, r1) = grid.world_to_cell(np.array([x - extent, x + extent]), np.array([y - extent, y + extent]))
-        c0, r0, c1, r1 = max(int(c0), 0), max(int(r0), 0), min(int(c1) + 1, cols), min(int(r1) + 1, rows)
-        if c0 >= c1 or r0 >= r1:
-            continue
-        cx, cy = grid.cell_to_world(*np.meshgrid(np.arange(c0, c1), np.arange(r0, r1)))
-        one = movers.subset(slice(i, i + 1))
-        near = one.distance(now, np.zeros(1), cx.reshape(-1, 1), cy.reshape(-1, 1)).reshape(cx.shape) <= reach
-        block = costs[r0:r1, c0:c1]
-        block[near & (block != UNKNOWN)] = FREE
+    costs[occupied_by_movers(grid, movers, now, reach) & (costs != UNKNOWN)] = FREE
     return CostGrid(costs, grid.resolution, grid.origin)
+
+
+def occupied_by_movers(grid: CostGrid, movers: MovingObstacles, now: float, reach: float,
+                       ahead: tuple[float, ...] = (0.0,)) -> np.ndarray:
+    """The cells of ``grid`` (rows, cols) within ``reach`` of a moving obstacle's outline predicted
+    at any of the times ``now`` + ``ahead`` [s]: with several times, the space it sweeps."""
+    rows, cols = grid.shape
+    occupied = np.zeros((rows, cols), dtype=bool)
+    for i in range(len(movers)):
+        one = movers.subset(slice(i, i + 1))
+        extent = reach + movers.radius[i] + math.hypot(movers.half_length[i], movers.half_width[i])
+        for t in ahead:
+            late = now + t - movers.time
+            x, y = movers.x[i] + movers.vx[i] * late, movers.y[i] + movers.vy[i] * late
+            (c0, c1), (r0, r1) = grid.world_to_cell(np.array([x - extent, x + extent]),
+                                                    np.array([y - extent, y + extent]))
+            c0, r0, c1, r1 = max(int(c0), 0), max(int(r0), 0), min(int(c1) + 1, cols), min(int(r1) + 1, rows)
+            if c0 >= c1 or r0 >= r1:
+                continue
+            cx, cy = grid.cell_to_world(*np.meshgrid(np.arange(c0, c1), np.arange(r0, r1)))
+            near = one.distance(now + t, np.zeros(1), cx.reshape(-1, 1), cy.reshape(-1, 1)).reshape(cx.shape) <= reach
+            occupied[r0:r1, c0:c1] |= near
+    return occupied
 
 
 def _rollouts(robot: tuple[float, float, float], velocity: tuple[float, float], v: np.ndarray, w: np.ndarray,

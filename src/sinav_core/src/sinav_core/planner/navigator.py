@@ -42,13 +42,9 @@ def _check_finite(what: str, values: tuple[float, ...]) -> None:
         raise ValueError(f"{what} not finite: {tuple(values)}")
 
 
-#: [s] moving obstacles observed longer ago than this are not given way to (the tracker stopped)
-STALE_MOVERS = 1.0
 #: [m] the global planner plans through moving obstacles: the cells within the robot's radius and
 #: this of one's outline are free for it (planner.moving.without_movers)
 MOVER_PLANNING_MARGIN = 0.15
-#: [s] moving obstacles stamped this far after ``now`` still count (clock granularity), not more
-_FUTURE_TOLERANCE = 0.05
 
 
 class NavStatus(enum.Enum):
@@ -90,10 +86,8 @@ class Navigator:
         self.movers = movers if self.params.moving_obstacles else None
 
     def _fresh_movers(self, now: float) -> MovingObstacles | None:
-        """The moving obstacles observed within STALE_MOVERS before ``now`` (none stamped after it)."""
-        if self.movers is None or not -_FUTURE_TOLERANCE <= now - self.movers.time <= STALE_MOVERS:
-            return None
-        return self.movers
+        """The moving obstacles, if they are current at ``now`` (MovingObstacles.current_at)."""
+        return self.movers if self.movers is not None and self.movers.current_at(now) else None
 
     def set_goal(self, x: float, y: float, yaw: float, now: float) -> None:
         """A new goal (odom frame); replaces any current one without stopping the robot."""

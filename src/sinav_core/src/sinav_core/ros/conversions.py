@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
 from geometry_msgs.msg import Pose, Quaternion, Transform
 from nav_msgs.msg import OccupancyGrid
 
 from sinav_core.costgrid import CostGrid
 from sinav_core.planner import MovingObstacles
-from sinav_core.tracking import predicted_shape
+from sinav_core.tracking import TrackReport, reported_movers
 from sinav_sim.se2 import quaternion_to_yaw, yaw_to_quaternion
 
 __all__ = ["yaw_of", "quaternion_of", "pose_xyyaw", "transform_xyyaw", "costgrid_to_msg", "costgrid_from_msg",
@@ -53,9 +52,4 @@ def costgrid_from_msg(msg: OccupancyGrid) -> CostGrid:
 def moving_obstacles_from_msg(msg) -> MovingObstacles:
     """The moving obstacles of a sinav_msgs/TrackedObstacles message (in its header's frame) as the
     navigator predicts them, as fast mode builds them from the tracker's tracks."""
-    rows = []
-    for o in (o for o in msg.obstacles if o.moving):
-        box = (o.box_yaw, (o.box_length, o.box_width)) if o.box_length > 0 else None
-        shape = predicted_shape(o.radius, box, np.asarray(o.position_covariance, dtype=float).reshape(2, 2))
-        rows.append((o.position.x, o.position.y, o.velocity.x, o.velocity.y, *shape))
-    return MovingObstacles.of(msg.header.stamp.to_sec(), rows)
+    return reported_movers(msg.header.stamp.to_sec(), [TrackReport.of_message(o) for o in msg.obstacles])

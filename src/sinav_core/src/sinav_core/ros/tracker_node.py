@@ -28,7 +28,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from sinav_core.params import ParamsError
 from sinav_core.ros.conversions import transform_xyyaw
 from sinav_core.ros.params import private_params
-from sinav_core.tracking import DetectionParams, ScanView, Track, Tracker, TrackerParams, scan_detections
+from sinav_core.tracking import DetectionParams, ScanView, Track, Tracker, TrackerParams, TrackReport, scan_detections
 from sinav_sim.ros.guard import Guard
 from sinav_sim.validation import check_scan
 
@@ -100,13 +100,12 @@ class TrackerNode:
 
     @staticmethod
     def _obstacle(track: Track) -> TrackedObstacle:
-        (x, y), (vx, vy) = track.position, track.velocity
-        yaw, (length, width) = track.box if track.box is not None else (0.0, (0.0, 0.0))
-        return TrackedObstacle(id=track.id, position=Point(x=x, y=y), velocity=Vector3(x=vx, y=vy),
-                               position_covariance=track.position_covariance.ravel().tolist(),
-                               velocity_covariance=track.velocity_covariance.ravel().tolist(),
-                               radius=track.radius, moving=track.moving, hits=track.hits,
-                               box_yaw=yaw, box_length=length, box_width=width, unseen=track.time - track.seen)
+        r = TrackReport.of(track)
+        return TrackedObstacle(id=r.id, position=Point(x=r.x, y=r.y), velocity=Vector3(x=r.vx, y=r.vy),
+                               position_covariance=list(r.position_covariance),
+                               velocity_covariance=list(r.velocity_covariance), radius=r.radius, moving=r.moving,
+                               hits=r.hits, box_yaw=r.box_yaw, box_length=r.box_length, box_width=r.box_width,
+                               unseen=r.unseen)
 
     def _markers(self, track: Track, stamp: rospy.Time) -> list[Marker]:
         (x, y), (vx, vy) = track.position, track.velocity

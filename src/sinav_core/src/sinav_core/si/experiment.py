@@ -12,6 +12,7 @@ the metrics use the simulator's ground truth, as a person watching the robot wou
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 from dataclasses import asdict, dataclass, field
@@ -24,11 +25,12 @@ from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import CostmapParams
 from sinav_core.params import param
 from sinav_core.paths import WORKSPACE_ROOT
-from sinav_core.planner import LOCAL_NAV, NavStatus
+from sinav_core.planner import LOCAL_NAV, MovingObstacles, NavStatus
 from sinav_core.si.params import SIParams, UserParams
 from sinav_core.si.system import Command, RLProposal, SharedIntelligence, SIDecision, SubgoalHandover
 from sinav_core.si.user import SimulatedUser
 from sinav_core.stack import NavStack
+from sinav_core.tracking import reported_movers
 from sinav_sim.robot import Pose2D
 from sinav_sim.se2 import path_length
 from sinav_sim.simulator import Simulator
@@ -47,6 +49,8 @@ class ExperimentParams:
     restart_clearance: float = param(0.1, "free margin around the footprint when restarting at a target [m]")
     inscribed_radius: float = param(CostmapParams().inscribed_radius,
                                     "the costmap's inscribed radius [m] (robot radius + footprint padding)")
+    give_way: bool = param(False, "the planner gives way to tracked moving obstacles (its moving-obstacle guard, "
+                                  "planner.moving); false: the thesis' planner")
 
     def __post_init__(self) -> None:
         if self.targets < 0:
@@ -115,6 +119,13 @@ def _restart_pose(sim: Simulator, at: tuple[float, float], towards: tuple[float,
     raise RuntimeError(f"no free pose within 2 m of target {at} in '{sim.world.name}'")
 
 
+def _reported_movers(stack: NavStack) -> MovingObstacles | None:
+    """The moving obstacles as the shared-intelligence node gets them (from /sinav/tracks, what a
+    recording holds), so that a replay recomputes the same decisions."""
+    reports = stack.track_reports()
+    return None if reports is None else reported_movers(*reports)
+
+
 def run_config(system: str, seed: int, rl: RLProposal | None, si_params: SIParams, user_params: UserParams,
                params: ExperimentParams, costmap: CostmapParams, dt: float) -> dict:
     """What a replay needs to recompute a run's outputs (recorded as /sinav/run_config): every
@@ -146,7 +157,8 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
         raise ValueError(f"world '{sim.world.name}' has no targets (the experiment needs a 'targets' list)")
     sim.reset(seed=seed)
     costmap_params = CostmapParams(inscribed_radius=params.inscribed_radius)
-    stack = NavStack(sim, costmap_params, LOCAL_NAV)
+    nav_params = dataclasses.replace(LOCAL_NAV, moving_obstacles=params.give_way)
+    stack = NavStack(sim, costmap_params, nav_params, track=params.give_way or si_params.moving_horizon > 0)
     navigator = stack.navigator
     si = SharedIntelligence(si_params, rl)
     handover = SubgoalHandover(si_params.subgoal_min_change)
@@ -196,7 +208,7 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
                     break
                 decisions += 1
                 grid, odom = stack.grid, sim.odom_pose
-                decision = si.decide(grid, odom, sim.time)
+                decision = si.decide(grid, odom, sim.time, _reported_movers(stack))
                 if recorder is not None:
                     recorder.policy_grids(sim.time, decision, grid)
                     recorder.decision(sim.time, decision)

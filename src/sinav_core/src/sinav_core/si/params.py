@@ -39,6 +39,10 @@ class SIParams:
     decision_rate: float = param(5.0, "decisions per second [Hz] (the costmap's update rate)")
     subgoal_min_change: float = param(0.3, "a new subgoal is sent only when it moved at least this far [m] "
                                            "or the previous one ended")
+    moving_horizon: float = param(0.0, "the obstacle policy also scores 0 near where tracked moving obstacles will "
+                                       "be over this many seconds (their constant-velocity predictions every "
+                                       "0.25 s; 2 s is about the time to reach a subgoal): 0 = the costmap "
+                                       "alone, as in the thesis")
     reachable_only: bool = param(True, "score 0 for cells not connected to the robot through cells farther than "
                                        "safety_radius from obstacles (a subgoal behind a wall or a narrow gap would "
                                        "make the planner give up)")
@@ -52,8 +56,9 @@ class SIParams:
                 raise ValueError(f"parameter '{name}' must be > 0, got {value}")
         if not 0 <= self.d_min < self.d_max:
             raise ValueError(f"parameters 'd_min' and 'd_max' need 0 <= d_min < d_max, got {self.d_min}, {self.d_max}")
-        if self.safety_radius < 0 or self.subgoal_min_change < 0:
-            raise ValueError("parameters 'safety_radius' and 'subgoal_min_change' must be >= 0")
+        if self.safety_radius < 0 or self.subgoal_min_change < 0 or not 0 <= self.moving_horizon <= 10:
+            raise ValueError("parameters 'safety_radius' and 'subgoal_min_change' must be >= 0, "
+                             f"'moving_horizon' in [0, 10] s (got {self.moving_horizon})")
 
 
 @dataclass(frozen=True)

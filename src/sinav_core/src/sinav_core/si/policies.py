@@ -8,7 +8,9 @@ and takes the best cell; ties go to the cell furthest from the robot (eq. 4.6).
   from the cell to the nearest lethal cell (scipy's exact Euclidean distance transform), s_r the
   robot's radius plus a margin. Cells not connected to the robot through cells with d_o > s_r also
   score 0 (``reachable_only``), so the subgoal never lies behind a wall or a gap the robot barely
-  fits through;
+  fits through. Beyond the thesis, the cells a tracked moving obstacle will sweep over the next
+  ``moving_horizon`` seconds count as lethal too (its predicted occupancy), so the subgoal is not
+  chosen where a person or a trolley is about to be, nor beyond their path;
 - distance (4.2): p_d = exp(-c (d_r - d_min)) on d_min <= d_r <= d_max, 0 outside, with
   c = (ln 4 + 1.5 ln 3) / (d_max - d_min): Tukey's upper fence Q3 + 1.5 IQR of the unit
   exponential mapped onto d_max, so p_d falls to exp(-3.03) ~ 0.05 at d_max;
@@ -94,10 +96,14 @@ def _nearest_true(mask: np.ndarray, cell: tuple[int, int], reach: int = 24) -> t
     return int(rows[i]), int(cols[i])
 
 
-def obstacle_policy(window: Window, lam: float, safety_radius: float, reachable_only: bool = True) -> np.ndarray:
+def obstacle_policy(window: Window, lam: float, safety_radius: float, reachable_only: bool = True,
+                    predicted: np.ndarray | None = None) -> np.ndarray:
     """Eq. 4.1 on the distance from each cell to the nearest lethal cell; with ``reachable_only``
-    also 0 where the robot cannot get through cells farther than ``safety_radius`` from obstacles."""
+    also 0 where the robot cannot get through cells farther than ``safety_radius`` from obstacles.
+    ``predicted`` (a boolean grid): cells that count as lethal too, where moving obstacles will be."""
     lethal = window.grid.costs == LETHAL
+    if predicted is not None:
+        lethal = lethal | predicted
     if not lethal.any():
         return uniform_policy(window)
     d_o = ndimage.distance_transform_edt(~lethal).astype(np.float32) * np.float32(window.grid.resolution)

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sinav_core.costgrid import CostGrid
+from sinav_core.planner.moving import MovingObstacles, occupied_by_movers
 from sinav_core.preprocessing import ClusterParams, find_clusters, rl_state
 from sinav_core.si.params import SIParams
 from sinav_core.si.policies import (Window, attractor_policy, direction_policy, distance_policy, fuse,
@@ -29,6 +30,9 @@ from sinav_sim.se2 import wrap_angle
 
 __all__ = ["Command", "POLICY_NAMES", "RLProposal", "SharedIntelligence", "SIDecision", "SubgoalHandover",
            "UserIntent", "fuse_policies"]
+
+#: [s] the obstacle policy's predictions of moving obstacles lie this far apart in time
+PREDICTION_STEP = 0.25
 
 #: Grid names in PolicyGrids messages and pictures, in fusion order (then "fused").
 POLICY_NAMES = ("obstacle", "distance", "direction", "user", "rl")
@@ -131,7 +135,10 @@ class SharedIntelligence:
     def reset(self) -> None:
         self.intent.reset()
 
-    def decide(self, grid: CostGrid, robot: tuple[float, float, float], now: float) -> SIDecision:
+    def decide(self, grid: CostGrid, robot: tuple[float, float, float], now: float,
+               movers: MovingObstacles | None = None) -> SIDecision:
+        """The decision at ``now`` on ``grid`` from ``robot``; ``movers``: the tracked moving
+        obstacles, whose predicted occupancy the obstacle policy avoids (``moving_horizon``)."""
         goal = self.intent.goal(now, robot)
         user_active = self.intent.active(now)
         state = action = np.zeros(0, np.float32)
@@ -144,21 +151,29 @@ class SharedIntelligence:
                 scale = self.params.rl_reach / max(math.hypot(dx, dy), 1e-9)
                 dx, dy = dx * scale, dy * scale
             rl_point = (robot[0] + dx, robot[1] + dy)
-        grids, subgoal, fused_max = fuse_policies(self.params, grid, robot, goal if user_active else None, rl_point)
+        grids, subgoal, fused_max = fuse_policies(self.params, grid, robot, goal if user_active else None, rl_point,
+                                                  movers, now)
         active = ["obstacle", "distance", "direction"] + (["user"] if user_active else []) + (["rl"] if rl_point else [])
         return SIDecision(subgoal, grids, tuple(active), fused_max, goal,
                           self.intent.command if user_active else Command.NONE, state, action)
 
 
 def fuse_policies(params: SIParams, grid: CostGrid, robot: tuple[float, float, float],
-                  user_point: tuple[float, float] | None, rl_point: tuple[float, float] | None
+                  user_point: tuple[float, float] | None, rl_point: tuple[float, float] | None,
+                  movers: MovingObstacles | None = None, now: float = 0.0
                   ) -> tuple[dict[str, np.ndarray], tuple[float, float, float] | None, float]:
     """Every policy grid (user and RL uniform without their point) and "fused", the subgoal (odom
-    frame, yaw along robot -> subgoal; None when every cell scores 0) and the fused maximum."""
+    frame, yaw along robot -> subgoal; None when every cell scores 0) and the fused maximum.
+    ``movers``: the moving obstacles the obstacle policy avoids over ``moving_horizon`` (when they
+    are current at ``now``: a stopped tracker's last word is not used)."""
     p = params
     window = Window.around(grid, robot[:2])
+    predicted = None
+    if movers is not None and len(movers) and p.moving_horizon > 0 and movers.current_at(now):
+        ahead = tuple(np.arange(0.0, p.moving_horizon + 1e-9, PREDICTION_STEP))
+        predicted = occupied_by_movers(grid, movers, now, 0.0, ahead)
     grids = {
-        "obstacle": obstacle_policy(window, p.obstacle_lambda, p.safety_radius, p.reachable_only),
+        "obstacle": obstacle_policy(window, p.obstacle_lambda, p.safety_radius, p.reachable_only, predicted),
         "distance": distance_policy(window, p.d_min, p.d_max),
         "direction": direction_policy(window, robot[2], p.sigma_direction),
         "user": attractor_policy(window, user_point, p.sigma_user),

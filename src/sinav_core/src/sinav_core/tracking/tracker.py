@@ -19,6 +19,7 @@ import functools
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
@@ -29,7 +30,7 @@ from sinav_core.params import param
 from sinav_core.planner.moving import MovingObstacles
 from sinav_core.tracking.detection import Detection, ScanView
 
-__all__ = ["Track", "Tracker", "TrackerParams", "moving_obstacles", "predicted_shape"]
+__all__ = ["Track", "TrackReport", "Tracker", "TrackerParams", "moving_obstacles", "predicted_shape", "reported_movers"]
 
 #: chi-square 99 % bound with 2 degrees of freedom
 _MANOEUVRE_NIS = 9.21
@@ -64,7 +65,7 @@ class TrackerParams:
     max_misses: int = param(5, "scans without a detection a confirmed track is still reported (coasting)")
     lost_time: float = param(2.0, "a confirmed track unseen this long is deleted; until then it is kept (lost: "
                                   "not confirmed, but known), to take up its object again after an occlusion [s]")
-    moving_speed: float = param(0.1, "a track becomes moving above this speed [m/s] ...")
+    moving_speed: float = param(0.05, "a track becomes moving above this speed [m/s] (the slow tables move at 0.08) ...")
     moving_evidence: int = param(2, "... once this many of its detections lay in free space an earlier scan saw "
                                     "through (a static box seen from a moving robot shows a drifting centre, "
                                     "but its points stay where earlier scans ended) ...")
@@ -72,7 +73,7 @@ class TrackerParams:
                                         "where it was born [m]")
     evidence_lag: float = param(0.3, "the earlier scan for the free-space evidence is at least this old [s]")
     evidence_fraction: float = param(0.3, "a detection is evidence when this share of its points lies in free space")
-    static_speed: float = param(0.05, "a moving track becomes static below this speed [m/s]")
+    static_speed: float = param(0.03, "a moving track becomes static below this speed [m/s]")
 
     def __post_init__(self) -> None:
         if min(self.gate, self.measurement_std, self.acceleration_std, self.initial_velocity_std, self.lost_time) <= 0:
@@ -311,6 +312,58 @@ def predicted_shape(radius: float, box: tuple[float, tuple[float, float]] | None
         return 0.0, 0.0, 0.0, radius + padding
     yaw, (length, width) = box
     return yaw, max(length / 2, _SMALLEST_HALF_SIDE), max(width / 2, _SMALLEST_HALF_SIDE), padding
+
+
+def _f32(value: float) -> float:
+    return float(np.float32(value))
+
+
+class TrackReport(NamedTuple):
+    """A track as a sinav_msgs/TrackedObstacle reports it, its float32 fields rounded as the
+    message stores them: what the tracker node publishes, a bag records and a replay reads back,
+    so that predictions made from a report are the same in every one of them."""
+
+    id: int
+    x: float
+    y: float
+    vx: float
+    vy: float
+    position_covariance: tuple[float, float, float, float]   # 2 x 2, row-major
+    velocity_covariance: tuple[float, float, float, float]
+    radius: float
+    moving: bool
+    hits: int
+    box_yaw: float                   # a box track: its orientation and largest extents; 0 for a round one
+    box_length: float
+    box_width: float
+    unseen: float                    # [s] since its last detection
+
+    @classmethod
+    def of(cls, track: Track) -> "TrackReport":
+        (x, y), (vx, vy) = track.position, track.velocity
+        yaw, (length, width) = track.box if track.box is not None else (0.0, (0.0, 0.0))
+        return cls(track.id, x, y, vx, vy, tuple(map(_f32, track.position_covariance.ravel())),
+                   tuple(map(_f32, track.velocity_covariance.ravel())), _f32(track.radius), track.moving,
+                   track.hits, _f32(yaw), _f32(length), _f32(width), _f32(track.time - track.seen))
+
+    @classmethod
+    def of_message(cls, o) -> "TrackReport":
+        """From a TrackedObstacle message (rospy's or a bag's: the same fields)."""
+        return cls(int(o.id), float(o.position.x), float(o.position.y), float(o.velocity.x), float(o.velocity.y),
+                   tuple(map(_f32, o.position_covariance)), tuple(map(_f32, o.velocity_covariance)),
+                   _f32(o.radius), bool(o.moving), int(o.hits), _f32(o.box_yaw), _f32(o.box_length),
+                   _f32(o.box_width), _f32(o.unseen))
+
+
+def reported_movers(time: float, reports: list[TrackReport]) -> MovingObstacles:
+    """The moving obstacles of tracks reported at ``time`` (a message's stamp), as the navigator
+    and the shared intelligence predict them (:func:`predicted_shape`)."""
+    rows = []
+    for r in (r for r in reports if r.moving):
+        box = (r.box_yaw, (r.box_length, r.box_width)) if r.box_length > 0 else None
+        rows.append((r.x, r.y, r.vx, r.vy,
+                     *predicted_shape(r.radius, box, np.asarray(r.position_covariance, dtype=float).reshape(2, 2))))
+    return MovingObstacles.of(time, rows)
 
 
 def moving_obstacles(tracks: list[Track], time: float) -> MovingObstacles:
