@@ -10,6 +10,8 @@
   <arg name="rate" default="1.0" doc="simulator real-time factor"/>
   <arg name="seed" default="0"/>
   <arg name="accuracy" default="1.0" doc="simulated user: probability of the intended side"/>
+  <arg name="moving_obstacles" default="false"
+       doc="true: the SI avoids where tracked moving obstacles will be (moving_horizon 2 s) and move_base gives way to them"/>
   <arg name="keyboard_prefix" default="" doc="e.g. 'xterm -e' to read the keyboard in its own window"/>
   <arg name="record" default="false" doc="true: rosbag record the run's topics into the bag file (arg bag)"/>
   <arg name="bag" default="$(env PWD)/si_run.bag" doc="bag file for record:=true"/>
@@ -24,8 +26,10 @@
     <arg name="bag" value="$(arg bag)"/>
     <arg name="record_options" value="$(arg record_options)"/>
   </include>
+  <param if="$(arg moving_obstacles)" name="/move_base/moving_obstacles" value="true"/>
   <node pkg="sinav_core" type="si_node" name="shared_intelligence" output="screen">
     <param name="policy" value="$(arg rl)"/>
+    <param if="$(arg moving_obstacles)" name="moving_horizon" value="2.0"/>
   </node>
   <node if="$(eval user == 'simulated')" pkg="sinav_core" type="simulated_user" name="simulated_user" output="screen">
     <param name="world" value="$(arg world)"/>
