@@ -10,6 +10,7 @@ import time
 import pytest
 
 from sinav_core.testing import RosLaunch
+from sinav_core.tracking import TrackerParams
 
 pytestmark = pytest.mark.ros
 
@@ -38,7 +39,8 @@ def test_tracker_node_publishes_moving_tracks(rospy_node, roscore, tmp_path):
     latest = next(m for m in reversed(tracks) if _settled_moving(m) >= 2)
     assert latest.header.frame_id == "odom"
     speeds = [math.hypot(o.velocity.x, o.velocity.y) for o in latest.obstacles if o.moving and o.hits >= 15]
-    assert all(0.1 < s < 0.8 for s in speeds), speeds     # the people and carts move at 0.2-0.4 m/s
+    # the people and carts move at 0.2-0.4 m/s (a pingpong turn slows one down to static_speed)
+    assert all(TrackerParams().static_speed < s < 0.8 for s in speeds), speeds
     assert len({o.id for o in latest.obstacles}) == len(latest.obstacles)
     assert markers and any(m.type == m.CYLINDER for array in markers for m in array.markers)
     assert all(o.unseen >= 0 and o.box_length >= 0 and o.box_width >= 0 for o in latest.obstacles)

@@ -85,6 +85,18 @@ def test_an_approaching_person_is_moving_and_a_static_box_seen_from_a_moving_rob
     assert not len(moving_obstacles(tracks, 4.0))
 
 
+@pytest.mark.parametrize("speed, moving", [(0.08, True), (0.02, False)])
+def test_a_slow_table_is_moving_and_a_creeping_one_is_not(speed, moving):
+    """The shared-intelligence hall's tables move at 0.08-0.1 m/s, above moving_speed (0.05): they
+    count as moving; a 1 x 0.6 m box creeping at 0.02 m/s does not."""
+    tracker = Tracker()
+    for i in range(60):               # the table comes towards a robot standing at the origin
+        t = 0.1 * i
+        tracks = _track(_scan((0.0, 0.0), boxes=[((2.5 - speed * t, 0.0), (0.3, 0.5))]), tracker, t)
+    assert len(tracks) == 1 and tracks[0].moving is moving
+    assert abs(tracks[0].velocity[0] + speed) < 0.03
+
+
 def test_a_lost_track_the_scan_sees_through_is_ended():
     tracker = Tracker()
     for i in range(10):

@@ -528,9 +528,10 @@ class _Pipeline:
                         branches.append(branch)
             self.intents = branches[:_MOST_HYPOTHESES] or self.intents
         elif topic == EVENT and msg.type == _RESET:
-            # what the costmap node and the shared-intelligence node do on a RESET
+            # what the costmap node and the shared-intelligence node do on a RESET (the tracks
+            # stay until the tracker's next message, as in the node)
             self.costmap.reset()
-            self.lasers, self.sonars, self.movers = [], {}, []
+            self.lasers, self.sonars = [], {}
             self.si.reset()
             self.intents = [self.si.intent]
 
@@ -635,8 +636,10 @@ class _Pipeline:
             return self._decisions[stamp]
         grids = list(self.costmaps.values())[-2:] if self.ambiguous else [self.latest_costmap]
         odoms = self.odoms[-2:] if self.ambiguous else [self.odom]
-        movers = ((self.movers[-2:] if self.ambiguous else self.movers[-1:]) if self.setup.si.moving_horizon > 0
-                  else []) or [None]
+        # (a ROS node may not have had the latest tracks yet, nor any before the second message)
+        movers: list[MovingObstacles | None] = [None]
+        if self.setup.si.moving_horizon > 0 and self.movers:
+            movers = self.movers[-2:] + [None] * (len(self.movers) < 2) if self.ambiguous else self.movers[-1:]
         decisions = []
         for intent in self.intents:
             self.si.intent = intent

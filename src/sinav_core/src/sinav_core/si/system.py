@@ -152,21 +152,23 @@ class SharedIntelligence:
                 dx, dy = dx * scale, dy * scale
             rl_point = (robot[0] + dx, robot[1] + dy)
         grids, subgoal, fused_max = fuse_policies(self.params, grid, robot, goal if user_active else None, rl_point,
-                                                  movers, now)
+                                                  movers=movers, now=now)
         active = ["obstacle", "distance", "direction"] + (["user"] if user_active else []) + (["rl"] if rl_point else [])
         return SIDecision(subgoal, grids, tuple(active), fused_max, goal,
                           self.intent.command if user_active else Command.NONE, state, action)
 
 
 def fuse_policies(params: SIParams, grid: CostGrid, robot: tuple[float, float, float],
-                  user_point: tuple[float, float] | None, rl_point: tuple[float, float] | None,
-                  movers: MovingObstacles | None = None, now: float = 0.0
+                  user_point: tuple[float, float] | None, rl_point: tuple[float, float] | None, *,
+                  movers: MovingObstacles | None = None, now: float | None = None
                   ) -> tuple[dict[str, np.ndarray], tuple[float, float, float] | None, float]:
     """Every policy grid (user and RL uniform without their point) and "fused", the subgoal (odom
     frame, yaw along robot -> subgoal; None when every cell scores 0) and the fused maximum.
     ``movers``: the moving obstacles the obstacle policy avoids over ``moving_horizon`` (when they
     are current at ``now``: a stopped tracker's last word is not used)."""
     p = params
+    if movers is not None and now is None:
+        raise ValueError("fuse_policies: moving obstacles need the time 'now' to be predicted from")
     window = Window.around(grid, robot[:2])
     predicted = None
     if movers is not None and len(movers) and p.moving_horizon > 0 and movers.current_at(now):

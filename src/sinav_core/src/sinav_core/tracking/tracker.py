@@ -65,13 +65,14 @@ class TrackerParams:
     max_misses: int = param(5, "scans without a detection a confirmed track is still reported (coasting)")
     lost_time: float = param(2.0, "a confirmed track unseen this long is deleted; until then it is kept (lost: "
                                   "not confirmed, but known), to take up its object again after an occlusion [s]")
-    moving_speed: float = param(0.05, "a track becomes moving above this speed [m/s] (the slow tables move at 0.08) ...")
+    moving_speed: float = param(0.05, "a track becomes moving above this speed [m/s] (the SI hall's tables "
+                                      "move at 0.08 and 0.1) ...")
     moving_evidence: int = param(2, "... once this many of its detections lay in free space an earlier scan saw "
                                     "through (a static box seen from a moving robot shows a drifting centre, "
                                     "but its points stay where earlier scans ended) ...")
     moving_distance: float = param(1.0, "... or, fed detections without their scans, once it is this far from "
                                         "where it was born [m]")
-    evidence_lag: float = param(0.3, "the earlier scan for the free-space evidence is at least this old [s]")
+    evidence_lag: float = param(0.8, "the earlier scan for the free-space evidence is at least this old [s]")
     evidence_fraction: float = param(0.3, "a detection is evidence when this share of its points lies in free space")
     static_speed: float = param(0.03, "a moving track becomes static below this speed [m/s]")
 
