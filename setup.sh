@@ -43,7 +43,7 @@ apt_packages=(
   python3-move-base-msgs ros-move-base-msgs python3-nav-msgs ros-nav-msgs
   python3-geometry-msgs ros-geometry-msgs python3-sensor-msgs ros-sensor-msgs ros-std-msgs
   python3-std-srvs ros-std-srvs ros-tf2-msgs ros-rosgraph-msgs ros-actionlib-msgs
-  python3-diagnostic-msgs ros-diagnostic-msgs
+  python3-diagnostic-msgs ros-diagnostic-msgs python3-dynamic-reconfigure
   libstd-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
   python3-visualization-msgs ros-visualization-msgs python3-map-msgs ros-map-msgs
   python3-pyode python3-venv

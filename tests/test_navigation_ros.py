@@ -212,3 +212,35 @@ def test_a_far_goal_behind_obstacles_is_reached_through_ros(rospy_node, navigati
     assert client.get_state() == GoalStatus.SUCCEEDED, client.get_goal_status_text() + navigation.output()[-3000:]
     truth = rospy.wait_for_message("/sinav/ground_truth", Odometry, timeout=10).pose.pose.position
     assert math.hypot(truth.x + 2.17, truth.y - 3.08) < 0.2
+
+
+def test_dynamic_reconfigure_slows_the_robot_down(rospy_node, navigation):
+    """An ordinary dynamic_reconfigure client sets max_vel_x 0.25 m/s; the next goal is driven no
+    faster (the odometry's speed), and the parameter server shows the value."""
+    rospy = rospy_node
+    import actionlib
+    from actionlib_msgs.msg import GoalStatus
+    from dynamic_reconfigure.client import Client
+    from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+    from nav_msgs.msg import Odometry
+
+    reconfigure = Client("move_base", timeout=20)
+    assert reconfigure.get_configuration(timeout=5)["max_vel_x"] == pytest.approx(0.6)
+    speeds = []
+    sub = rospy.Subscriber("/mobile_base_controller/odom", Odometry, lambda m: speeds.append(m.twist.twist.linear.x))
+    try:
+        assert reconfigure.update_configuration({"max_vel_x": 0.25})["max_vel_x"] == pytest.approx(0.25)
+        assert rospy.get_param("/move_base/max_vel_x") == pytest.approx(0.25)
+        client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+        assert client.wait_for_server(rospy.Duration(20))
+        goal = MoveBaseGoal()
+        goal.target_pose.header.frame_id = "map"
+        goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = 1.8, 0.3
+        goal.target_pose.pose.orientation.w = 1.0
+        client.send_goal(goal)
+        assert client.wait_for_result(rospy.Duration(90))
+        assert client.get_state() == GoalStatus.SUCCEEDED, client.get_goal_status_text()
+        assert 0.2 < max(speeds) <= 0.25 + 0.02
+    finally:
+        sub.unregister()
+        reconfigure.update_configuration({"max_vel_x": 0.6})

@@ -21,5 +21,6 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>sinav_sim</exec_depend>
   <exec_depend>actionlib</exec_depend>
+  <exec_depend>dynamic_reconfigure</exec_depend>
   <exec_depend>move_base_msgs</exec_depend>
 </package>

@@ -141,6 +141,7 @@ CHECKS: tuple[Callable[[], Check], ...] = (
     check_interpreter,
     _import("rospy", "apt-get install python3-rospy (or ./setup.sh)"),
     _import("rosbag", "apt-get install python3-rosbag (or ./setup.sh)"),
+    _import("dynamic_reconfigure", "apt-get install python3-dynamic-reconfigure (or ./setup.sh)"),
     check_pyode,
     check_torch,
     _import("numpy", _SETUP_FIX),

@@ -63,12 +63,8 @@ class Navigator:
     another patience period)."""
 
     def __init__(self, params: NavParams | None = None, clear_costmaps: Callable[[float], None] | None = None) -> None:
-        self.params = params or NavParams()
-        self.planner = CostmapPlanner(self.params)
-        self.guard = MovingObstacleGuard(self.params)
-        self.controller = DwaController(self.params, self.guard)
+        self._use(params or NavParams())
         self.clear_costmaps = clear_costmaps
-        self.recoveries = recovery_behaviours(self.params)
         self.status = NavStatus.IDLE
         self.reason = ""
         self.goal: tuple[float, float, float] | None = None
@@ -76,10 +72,28 @@ class Navigator:
         self.path_xy = np.zeros((0, 2))
         #: The recovery behaviours run for the current goal: (time, name, the failure that caused it).
         self.recovery_log: list[tuple[float, str, str]] = []
+        self._recovery_index = 0      # the next recovery behaviour to try
         self._rotation: InPlaceRotation | None = None
         self._plan_grid: CostGrid | None = None   # the last grid planned on
         #: The tracked moving obstacles (odom frame) the navigator gives way to; None: none known.
         self.movers: MovingObstacles | None = None
+
+    def reconfigure(self, params: NavParams) -> None:
+        """Other parameters from the next cycle on (dynamic_reconfigure), the goal kept; the
+        planner, controller and recovery behaviours start again from them. ``global_planning``
+        and ``moving_obstacles`` decide what the owner subscribes to: they cannot change."""
+        for name in ("global_planning", "moving_obstacles"):
+            if getattr(params, name) != getattr(self.params, name):
+                raise ValueError(f"parameter '{name}' cannot be changed while running")
+        self._use(params)
+        self._recovery_index = min(self._recovery_index, len(self.recoveries))
+
+    def _use(self, params: NavParams) -> None:
+        self.params = params
+        self.planner = CostmapPlanner(params)
+        self.guard = MovingObstacleGuard(params)
+        self.controller = DwaController(params, self.guard)
+        self.recoveries = recovery_behaviours(params)
 
     def observe_moving_obstacles(self, movers: MovingObstacles | None) -> None:
         """The tracker's latest moving obstacles (ignored unless ``moving_obstacles`` is on)."""

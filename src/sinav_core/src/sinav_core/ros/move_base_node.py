@@ -14,7 +14,9 @@ any NavParams field over them, move_base's own names where it has them (~control
 ~planner_frequency, ~planner_patience, ~recovery_behavior_enabled, ~clearing_rotation_allowed,
 ~conservative_reset_dist, ...), the local planner's (~max_vel_x, ~xy_goal_tolerance, ...) and the
 global planner's (~cost_factor, ...) in the same namespace; ~odom_frame ("odom"); ~costmap_timeout
-and ~odom_timeout (1.0 s of ROS time each).
+and ~odom_timeout (1.0 s of ROS time each). dynamic_reconfigure (rqt_reconfigure, or
+``dynamic_reconfigure.client.Client("move_base")``) changes the RECONFIGURABLE ones while it runs,
+the active goal kept.
 
 The costmaps' size and resolution come from their messages (square windows of any size).
 Goals may be given in any frame tf can relate to odom (usually ``map``). A new goal replaces the
@@ -56,11 +58,32 @@ from sinav_core.planner.global_planner import BLOCKED, CostmapPlanner
 from sinav_core.ros.conversions import (costgrid_from_msg, moving_obstacles_from_msg, pose_xyyaw, quaternion_of,
                                         transform_xyyaw)
 from sinav_core.ros.params import private_params
+from sinav_core.ros.reconfigure import Reconfigurable, serve
 from sinav_sim.ros.guard import Guard
 from sinav_sim.se2 import compose, quaternion_to_yaw
 from sinav_sim.validation import InvalidMessage, check_grid, check_odometry, goal_pose
 
-__all__ = ["MoveBaseNode", "main"]
+__all__ = ["MoveBaseNode", "RECONFIGURABLE", "main"]
+
+#: What dynamic_reconfigure can change while the node runs (move_base's and base_local_planner's
+#: names where they have them), with the ranges rqt_reconfigure offers.
+RECONFIGURABLE: list[Reconfigurable] = [
+    ("max_vel_x", 0.05, 1.0, "fastest forward speed [m/s]"),
+    ("max_vel_theta", 0.1, 3.0, "fastest turn [rad/s]"),
+    ("acc_lim_x", 0.1, 2.0, "linear acceleration limit [m/s^2]"),
+    ("acc_lim_theta", 0.1, 4.0, "angular acceleration limit [rad/s^2]"),
+    ("xy_goal_tolerance", 0.01, 1.0, "goal position tolerance [m]"),
+    ("yaw_goal_tolerance", 0.01, 3.2, "goal orientation tolerance [rad] (>= pi: any)"),
+    ("sim_time", 0.5, 5.0, "the controller's rollout horizon [s]"),
+    ("occdist_scale", 0.0, 1.0, "weight of the highest cost an arc meets"),
+    ("cost_factor", 0.0, 10.0, "how much cost lengthens a global plan's edge"),
+    ("planner_patience", 0.5, 30.0, "seconds without a path before recovery / abort"),
+    ("progress_timeout", 1.0, 60.0, "seconds without progress before recovery / abort"),
+    ("recovery_behavior_enabled", 0, 1, "run the recovery behaviours before aborting"),
+    ("clearing_rotation_allowed", 0, 1, "the recovery behaviours include rotating in place"),
+    ("moving_obstacle_horizon", 0.5, 6.0, "how far ahead moving obstacles are predicted [s]"),
+    ("moving_obstacle_clearance", 0.0, 0.5, "room kept from a predicted moving obstacle [m]"),
+]
 
 
 def _params_from_ros() -> NavParams:
@@ -113,6 +136,19 @@ class MoveBaseNode:
         self.simple_client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
         rospy.Service("/move_base/make_plan", GetPlan,
                       lambda request: self.guard.call("make_plan", self._make_plan, request) or GetPlanResponse())
+        self.reconfigure_server = serve("MoveBase", self.params, RECONFIGURABLE,
+                                        lambda params: self.guard.call("reconfigure", self._reconfigure, params))
+
+    def _reconfigure(self, params: NavParams) -> None:
+        """dynamic_reconfigure: the navigator (the goal kept) and make_plan's planner take ``params``."""
+        if params == self.params:       # the server's first call, with the values the node started with
+            return
+        with self.lock:
+            self.params = params
+            self.navigator.reconfigure(params)
+            self.plan_service_planner = CostmapPlanner(params)
+        rospy.loginfo("move_base: reconfigured: %s", ", ".join(f"{name} {getattr(params, name)}"
+                                                               for name, *_ in RECONFIGURABLE))
 
     @staticmethod
     def _survive_time_jumps(action_server: actionlib.ActionServer) -> None:
