@@ -140,3 +140,20 @@ def test_si_node_drops_bad_input_and_keeps_deciding(rospy_node, roscore, tmp_pat
 
         stop_process_group(node, timeout_s=10)
         log.close()
+
+
+def test_moving_obstacles_launch_argument_wires_the_tracks_into_si_and_move_base(rospy_node, roscore, tmp_path):
+    """si_experiment.launch moving_obstacles:=true: the SI node predicts with moving_horizon 2 s and
+    move_base gives way, both subscribed to the tracker's /sinav/tracks, and decisions still flow."""
+    import rosgraph
+    from sinav_msgs.msg import Decision
+
+    with RosLaunch(roscore, "sinav_core", "si_experiment.launch", tmp_path / "roslaunch.log", user="simulated",
+                   rl="none", rate=2, seed=0, moving_obstacles="true") as launch:
+        launch.wait_for_topics("/sinav/decision", "/sinav/tracks", timeout_s=90)
+        assert rospy_node.wait_for_message("/sinav/decision", Decision, timeout=30).source == Decision.SOURCE_SI
+        assert rospy_node.get_param("/shared_intelligence/moving_horizon") == pytest.approx(2.0)
+        assert rospy_node.get_param("/move_base/moving_obstacles") is True
+        _, subscribers, _ = rosgraph.Master("/test_si_moving").getSystemState()
+        readers = dict(subscribers).get("/sinav/tracks", [])
+        assert {"/shared_intelligence", "/move_base"} <= set(readers), (readers, launch.output()[-2000:])
