@@ -4,7 +4,7 @@ Parameters (private, read once at start):
   ~world (str, "office")        shipped world name or YAML path
   ~seed (int, 0)                seed of every random source
   ~rate (float, 1.0)            real-time factor: 1 = real time, 5 = five times faster, 0 = as fast as possible;
-                                a busy machine slows it down (it never bursts to catch up, MAX_LAG_S)
+                                a busy machine slows it down (it never bursts to catch up: sinav_sim.pacing)
   ~collision_ends_run (bool)    halt the robot at its first collision until ~reset
   ~laser_noise (float)          laser range noise std [m]
   ~odom_linear_noise, ~odom_angular_noise (float)  relative odometry noise per tick
@@ -45,6 +45,7 @@ from sinav_msgs.msg import Event
 from sinav_msgs.srv import Reset, ResetResponse, Teleport, TeleportResponse
 from tf2_msgs.msg import TFMessage
 
+from sinav_sim.pacing import Pacer
 from sinav_sim.robot import BASE_FRAME, LaserParams, OdometryNoise, Pose2D, SimConfig
 from sinav_sim.ros.guard import Guard
 from sinav_sim.se2 import compose, inverse, yaw_to_quaternion
@@ -56,10 +57,6 @@ __all__ = ["LOCALIZATION", "SimNode", "main"]
 
 #: The sources of map -> odom that ~localization selects (see the module docstring).
 LOCALIZATION = ("fake_localization", "odometry", "none")
-
-#: [s of wall time] how far the simulator may fall behind its ~rate and still catch up; beyond it
-#: sim time goes on from now, so it never runs faster than ~rate for longer than this.
-MAX_LAG_S = 0.05
 
 
 def _quaternion(yaw: float) -> Quaternion:
@@ -219,19 +216,12 @@ class SimNode:
             self._publish_collision(event)
 
     def spin(self) -> None:
-        dt = self.sim.config.dt
-        wall_start, ticks = time.monotonic(), 0
+        pacer = Pacer(self.sim.config.dt, self.rate)
         while not rospy.is_shutdown():
             self.step()
-            ticks += 1
-            if self.rate > 0:
-                ahead = wall_start + ticks * dt / self.rate - time.monotonic()
-                if ahead > 0:
-                    time.sleep(ahead)
-                elif ahead < -MAX_LAG_S:
-                    # Behind (the machine was busy): go on from now, as Gazebo does, rather than
-                    # burst through the lost time faster than the nodes downstream can follow.
-                    wall_start, ticks = time.monotonic(), 0
+            wait = pacer.tick()
+            if wait > 0:
+                time.sleep(wait)
 
 
 def main() -> None:
