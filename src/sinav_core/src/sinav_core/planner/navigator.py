@@ -21,6 +21,7 @@ from __future__ import annotations
 import enum
 import math
 
+from collections import Counter
 from collections.abc import Callable
 
 import numpy as np
@@ -79,14 +80,24 @@ class Navigator:
         self.movers: MovingObstacles | None = None
 
     def reconfigure(self, params: NavParams) -> None:
-        """Other parameters from the next cycle on (dynamic_reconfigure), the goal kept; the
-        planner, controller and recovery behaviours start again from them. ``global_planning``
-        and ``moving_obstacles`` decide what the owner subscribes to: they cannot change."""
+        """Other parameters from the next cycle on (dynamic_reconfigure), the goal kept: the
+        planner, controller and recovery behaviours are made again from them, the controller's
+        standing-still clock carried over, and the goal's recovery sequence goes on after the
+        behaviours already tried. ``global_planning`` and ``moving_obstacles`` decide what the
+        owner subscribes to: they cannot change."""
         for name in ("global_planning", "moving_obstacles"):
             if getattr(params, name) != getattr(self.params, name):
                 raise ValueError(f"parameter '{name}' cannot be changed while running")
+        stuck_since = self.controller.stuck_since
         self._use(params)
-        self._recovery_index = min(self._recovery_index, len(self.recoveries))
+        self.controller.stuck_since = stuck_since
+        tried = Counter(name for _, name, _ in self.recovery_log)
+        self._recovery_index = 0
+        for behaviour in self.recoveries:
+            if not tried[behaviour.name]:
+                break
+            tried[behaviour.name] -= 1
+            self._recovery_index += 1
 
     def _use(self, params: NavParams) -> None:
         self.params = params

@@ -137,18 +137,19 @@ class MoveBaseNode:
         rospy.Service("/move_base/make_plan", GetPlan,
                       lambda request: self.guard.call("make_plan", self._make_plan, request) or GetPlanResponse())
         self.reconfigure_server = serve("MoveBase", self.params, RECONFIGURABLE,
-                                        lambda params: self.guard.call("reconfigure", self._reconfigure, params))
+                                        lambda params: bool(self.guard.call("reconfigure", self._reconfigure, params)))
 
-    def _reconfigure(self, params: NavParams) -> None:
+    def _reconfigure(self, params: NavParams) -> bool:
         """dynamic_reconfigure: the navigator (the goal kept) and make_plan's planner take ``params``."""
         if params == self.params:       # the server's first call, with the values the node started with
-            return
+            return True
         with self.lock:
             self.params = params
             self.navigator.reconfigure(params)
             self.plan_service_planner = CostmapPlanner(params)
         rospy.loginfo("move_base: reconfigured: %s", ", ".join(f"{name} {getattr(params, name)}"
                                                                for name, *_ in RECONFIGURABLE))
+        return True
 
     @staticmethod
     def _survive_time_jumps(action_server: actionlib.ActionServer) -> None:

@@ -32,11 +32,14 @@ def config_type(name: str, params: object, fields: list[Reconfigurable]) -> Simp
     parameters = []
     for field, low, high, description in fields:
         value = getattr(params, field)
-        kind = _TYPES[type(value)]
+        kind, convert = _TYPES[type(value)], type(value)
+        if kind == "str":
+            low = high = ""
+        else:       # the range holds the value the node started with (the server clamps to it)
+            low, high = convert(min(low, value)), convert(max(high, value))
         parameters.append({"name": field, "type": kind, "default": value, "level": 0, "description": description,
-                           "min": bool(low) if kind == "bool" else low, "max": bool(high) if kind == "bool" else high,
-                           "srcline": 0, "srcfile": __file__, "edit_method": "", "ctype": kind,
-                           "cconsttype": f"const {kind}"})
+                           "min": low, "max": high, "srcline": 0, "srcfile": __file__, "edit_method": "",
+                           "ctype": kind, "cconsttype": f"const {kind}"})
     description = {"name": "Default", "type": "", "state": True, "cstate": "true", "id": 0, "parent": 0,
                    "parameters": parameters, "groups": [], "srcline": 0, "srcfile": __file__, "class": "DEFAULT",
                    "parentclass": "", "parentname": "Default", "field": "default", "upper": "DEFAULT",
@@ -48,15 +51,20 @@ def config_type(name: str, params: object, fields: list[Reconfigurable]) -> Simp
                            level={n: 0 for n in by_name}, type={n: p["type"] for n, p in by_name.items()}, all_level=0)
 
 
-def serve(name: str, params: T, fields: list[Reconfigurable], on_change: Callable[[T], None]) -> Server:
+def serve(name: str, params: T, fields: list[Reconfigurable], on_change: Callable[[T], bool]) -> Server:
     """A dynamic_reconfigure server in the node's private namespace for ``fields`` of ``params``:
-    each accepted change (clamped to the field's range) calls ``on_change`` with ``params`` and the
-    new values. Values set on the parameter server before start are taken, as the generated
-    servers take them."""
+    each change (clamped to the field's range) calls ``on_change`` with ``params`` and the new
+    values, which says whether it took them; the server then reports the values in use (the new
+    ones, or the last it took). Values set on the parameter server before start are taken, as the
+    generated servers take them."""
     names = [field for field, *_ in fields]
+    accepted = {n: getattr(params, n) for n in names}
 
     def callback(config: dict, _level: int) -> dict:
-        on_change(dataclasses.replace(params, **{n: type(getattr(params, n))(config[n]) for n in names}))
+        values = {n: type(getattr(params, n))(config[n]) for n in names}
+        if on_change(dataclasses.replace(params, **values)):
+            accepted.update(values)
+        config.update(accepted)
         return config
 
     return Server(config_type(name, params, fields), callback)

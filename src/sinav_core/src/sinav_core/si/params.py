@@ -41,7 +41,7 @@ class SIParams:
                                            "or the previous one ended")
     moving_horizon: float = param(0.0, "the obstacle policy also scores 0 near where tracked moving obstacles will "
                                        "be over this many seconds (their constant-velocity predictions every "
-                                       "0.25 s; 2 s is about the time to reach a subgoal): 0 = the costmap "
+                                       "0.25 s; 2 s covers the ~1.3 s to a subgoal at d_min): 0 = the costmap "
                                        "alone, as in the thesis")
     reachable_only: bool = param(True, "score 0 for cells not connected to the robot through cells farther than "
                                        "safety_radius from obstacles (a subgoal behind a wall or a narrow gap would "
