@@ -142,3 +142,22 @@ def test_the_geometry_comes_from_each_grid():
     for bad in (np.zeros((40, 20)), np.zeros((41, 41))):
         with pytest.raises(ValueError, match="square window whose size planner_downsample 2 divides"):
             nav.planner.prepare(CostGrid(bad.astype(np.uint8), 0.05, (0.0, 0.0)))
+
+
+def test_reconfigure_keeps_the_goal_and_goes_on_after_the_recovery_behaviours_tried():
+    import dataclasses
+
+    from sinav_core.planner import NavParams, Navigator
+    from sinav_core.planner.recovery import AGGRESSIVE_RESET, CONSERVATIVE_RESET, ROTATE_RECOVERY
+
+    navigator = Navigator(NavParams())
+    navigator.set_goal(1.0, 0.0, 0.0, now=0.0)
+    navigator.recovery_log = [(1.0, CONSERVATIVE_RESET, "no path"), (2.0, ROTATE_RECOVERY, "no path")]
+    navigator._recovery_index = 2
+    navigator.controller.stuck_since = 1.5
+    navigator.reconfigure(dataclasses.replace(navigator.params, clearing_rotation_allowed=False, max_vel_x=0.3))
+    assert navigator.goal == (1.0, 0.0, 0.0) and navigator.controller.params.max_vel_x == 0.3
+    assert navigator.controller.stuck_since == 1.5
+    assert navigator.recoveries[navigator._recovery_index].name == AGGRESSIVE_RESET   # not the reset again
+    with pytest.raises(ValueError, match="'global_planning' cannot be changed"):
+        navigator.reconfigure(dataclasses.replace(navigator.params, global_planning=False))
