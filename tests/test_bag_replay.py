@@ -67,23 +67,6 @@ def test_fresh_fast_mode_bag_replays_exactly_across_restarts(tmp_path):
     assert not report.notes          # a fast-mode bag is not seeded from its first costmap
 
 
-CROSSING_HALL = """
-name: crossing_hall
-description: A 7 x 4 m hall, one target across it and a person walking across the way.
-walls:
-  - {name: wall_south, from: [-3.5, -2], to: [3.5, -2]}
-  - {name: wall_north, from: [-3.5, 2], to: [3.5, 2]}
-  - {name: wall_west, from: [-3.5, -2], to: [-3.5, 2]}
-  - {name: wall_east, from: [3.5, -2], to: [3.5, 2]}
-moving:
-  - {name: person, shape: cylinder, radius: 0.25, path: [[0.0, -1.6], [0.0, 1.6]], speed: 0.5, mode: pingpong}
-start: {center: [-2.8, 0.0], size: [0.1, 0.1], yaw: [0.0, 0.0]}
-goal: {center: [0.0, 0.0], size: [6.0, 3.0]}
-targets:
-  - [2.8, 0.0]
-"""
-
-
 def test_decisions_that_avoid_tracked_movers_replay_exactly_from_the_recorded_tracks(tmp_path):
     """With moving_horizon the decisions depend on /sinav/tracks: the run records them, the replay
     feeds them to the shared intelligence and gets every decision to the bit; replayed without
@@ -92,10 +75,10 @@ def test_decisions_that_avoid_tracked_movers_replay_exactly_from_the_recorded_tr
     from sinav_core.bags.replay import read_run
     from sinav_core.si.experiment import ExperimentParams, run_si
     from sinav_core.si.params import SIParams
+    from sinav_core.testing.worlds import pacing_hall
 
-    world = tmp_path / "crossing_hall.yaml"
-    world.write_text(CROSSING_HALL)
-    bag = tmp_path / "crossing.bag"
+    world = pacing_hall(tmp_path)
+    bag = tmp_path / "pacing.bag"
     with BagRecorder(bag, grids_every=4) as recorder:
         run = run_si("si", 7, si_params=SIParams(moving_horizon=2.0),
                      params=ExperimentParams(world=str(world), give_way=True), recorder=recorder)

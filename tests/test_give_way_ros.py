@@ -1,7 +1,7 @@
 """Giving way to a moving obstacle through ROS: sim + costmaps + tracker node + move_base on a real
-roscore, a person pacing across the robot's way in a hand-made hall. Sent as the world starts
-over, an ordinary actionlib goal across the hall succeeds with no contact, the tracker reports the person as moving on
-/sinav/tracks, and the robot met the person on its way (it passed within reach of them)."""
+roscore, a person pacing across the robot's way in a hand-made hall (PACING_HALL). Sent as the
+world starts over, an ordinary actionlib goal across the hall succeeds with no contact, the tracker
+reports the person as moving on /sinav/tracks, and the robot met the person on its way."""
 
 from __future__ import annotations
 
@@ -10,21 +10,9 @@ import math
 import pytest
 
 from sinav_core.testing import RosLaunch
+from sinav_core.testing.worlds import pacing_hall
 
 pytestmark = pytest.mark.ros
-
-#: The robot starts at (-2.5, 0) facing +x (the odom origin); the person paces x = 0 at 0.4 m/s.
-HALL = """
-name: pacing_hall
-walls:
-  - {from: [-4, -2.5], to: [4, -2.5]}
-  - {from: [-4, 2.5], to: [4, 2.5]}
-  - {from: [-4, -2.5], to: [-4, 2.5]}
-  - {from: [4, -2.5], to: [4, 2.5]}
-moving:
-  - {name: person, shape: cylinder, radius: 0.25, path: [[0.0, -2.0], [0.0, 2.0]], speed: 0.4, mode: pingpong}
-start: {center: [-2.5, 0.0], size: [0.01, 0.01], yaw: [0.0, 0.0]}
-"""
 
 
 def test_move_base_gives_way_to_a_tracked_person(rospy_node, roscore, tmp_path):
@@ -36,8 +24,7 @@ def test_move_base_gives_way_to_a_tracked_person(rospy_node, roscore, tmp_path):
     from sinav_msgs.msg import Event, TrackedObstacles
     from sinav_msgs.srv import Reset
 
-    world = tmp_path / "pacing_hall.yaml"
-    world.write_text(HALL)
+    world = pacing_hall(tmp_path)
     tracks, events, odometry = [], [], []
     subs = [rospy.Subscriber("/sinav/tracks", TrackedObstacles, tracks.append),
             rospy.Subscriber("/sinav/event", Event, events.append),
@@ -52,8 +39,7 @@ def test_move_base_gives_way_to_a_tracked_person(rospy_node, roscore, tmp_path):
         goal.target_pose.pose.position.x = 5.0                        # (2.5, 0) in the hall: across the person's way
         goal.target_pose.pose.orientation.w = 1.0
         # From the world's start the person walks up x = 0 as the robot drives there: without giving
-        # way (~moving_obstacles false) the two collide (fast mode: the same scene in
-        # src/sinav_core/test/test_moving_obstacles.py).
+        # way (~moving_obstacles false) the two collide (PACING_HALL).
         assert rospy.ServiceProxy("/sinav_sim/reset", Reset)(seed=0).success
         start = len(tracks)
         client.send_goal(goal)

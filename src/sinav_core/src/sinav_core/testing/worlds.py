@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from sinav_core.si.experiment import ExperimentParams, RunResult
 
-__all__ = ["SMALL_ROOM", "record_small_room", "small_room"]
+__all__ = ["PACING_HALL", "SMALL_ROOM", "pacing_hall", "record_small_room", "small_room"]
 
 #: A 6 x 4 m room with one box and two targets 2.0 and 2.6 m apart: the shared-intelligence
 #: experiment reaches both without a collision in about 10 s of simulated time.
@@ -28,6 +28,32 @@ targets:
   - [0.0, -1.0]
   - [1.8, 0.6]
 """
+
+
+#: An 8 x 5 m hall with one target across it and a person pacing across the way at x = 0 (0.4 m/s):
+#: from the world's start the person walks up x = 0 as the robot drives there, so a robot that does
+#: not give way hits them.
+PACING_HALL = """\
+name: pacing_hall
+description: an 8 x 5 m hall, a target across it and a person pacing across the way
+walls:
+  - {name: wall_south, from: [-4, -2.5], to: [4, -2.5]}
+  - {name: wall_north, from: [-4, 2.5], to: [4, 2.5]}
+  - {name: wall_west, from: [-4, -2.5], to: [-4, 2.5]}
+  - {name: wall_east, from: [4, -2.5], to: [4, 2.5]}
+moving:
+  - {name: person, shape: cylinder, radius: 0.25, path: [[0.0, -2.0], [0.0, 2.0]], speed: 0.4, mode: pingpong}
+start: {center: [-2.5, 0.0], size: [0.01, 0.01], yaw: [0.0, 0.0]}
+targets:
+  - [2.5, 0.0]
+"""
+
+
+def pacing_hall(folder: Path) -> Path:
+    """PACING_HALL written to ``folder/pacing_hall.yaml``."""
+    path = folder / "pacing_hall.yaml"
+    path.write_text(PACING_HALL)
+    return path
 
 
 def small_room(folder: Path) -> Path:
