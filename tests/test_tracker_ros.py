@@ -46,6 +46,8 @@ def test_tracker_node_publishes_moving_tracks(rospy_node, roscore, tmp_path):
     assert all(o.unseen >= 0 and o.box_length >= 0 and o.box_width >= 0 for o in latest.obstacles)
     from sinav_core.ros.conversions import moving_obstacles_from_msg
     movers = moving_obstacles_from_msg(latest)
+    with pytest.raises(ValueError, match="tracks in frame 'odom', not 'map'"):    # the nodes drop and count it
+        moving_obstacles_from_msg(latest, "map")
     assert len(movers) == sum(o.moving for o in latest.obstacles)
     assert movers.time == pytest.approx(latest.header.stamp.to_sec())
     assert ((movers.radius > 0) | (movers.half_length >= 0.2)).all()     # a circle, or a box of 0.4 m at least

@@ -636,10 +636,11 @@ class _Pipeline:
             return self._decisions[stamp]
         grids = list(self.costmaps.values())[-2:] if self.ambiguous else [self.latest_costmap]
         odoms = self.odoms[-2:] if self.ambiguous else [self.odom]
-        # (a ROS node may not have had the latest tracks yet, nor any before the second message)
         movers: list[MovingObstacles | None] = [None]
         if self.setup.si.moving_horizon > 0 and self.movers:
-            movers = self.movers[-2:] + [None] * (len(self.movers) < 2) if self.ambiguous else self.movers[-1:]
+            movers = self.movers[-1:]
+            if self.ambiguous:      # a ROS node may not have had the latest tracks yet (nor, at first, any)
+                movers = self.movers[-2:] if len(self.movers) > 1 else [*self.movers, None]
         decisions = []
         for intent in self.intents:
             self.si.intent = intent

@@ -49,7 +49,10 @@ def costgrid_from_msg(msg: OccupancyGrid) -> CostGrid:
                                    (info.origin.position.x, info.origin.position.y))
 
 
-def moving_obstacles_from_msg(msg) -> MovingObstacles:
+def moving_obstacles_from_msg(msg, frame: str | None = None) -> MovingObstacles:
     """The moving obstacles of a sinav_msgs/TrackedObstacles message (in its header's frame) as the
-    navigator predicts them, as fast mode builds them from the tracker's tracks."""
+    navigator predicts them, as fast mode builds them from the tracker's tracks. With ``frame``, a
+    message in another frame is a ValueError (the nodes' guard drops and counts it)."""
+    if frame is not None and msg.header.frame_id != frame:
+        raise ValueError(f"tracks in frame {msg.header.frame_id!r}, not {frame!r}")
     return reported_movers(msg.header.stamp.to_sec(), [TrackReport.of_message(o) for o in msg.obstacles])

@@ -198,10 +198,7 @@ class MoveBaseNode:
 
     def _on_tracks(self, msg: TrackedObstacles) -> None:
         """The tracker's obstacles: the moving ones are given way to (in the odom frame only)."""
-        if msg.header.frame_id != self.frame:
-            rospy.logwarn_throttle(10.0, f"move_base: tracks in frame {msg.header.frame_id!r}, not {self.frame!r}: ignored")
-            return
-        movers = moving_obstacles_from_msg(msg)
+        movers = moving_obstacles_from_msg(msg, self.frame)
         with self.lock:
             self.navigator.observe_moving_obstacles(movers)
 

@@ -101,11 +101,7 @@ class SharedIntelligenceNode:
             self.grid, self.grid_info, self.grid_stamp = grid, msg.info, msg.header.stamp
 
     def _on_tracks(self, msg: TrackedObstacles) -> None:
-        if msg.header.frame_id != self.frame:
-            rospy.logwarn_throttle(10.0, f"shared intelligence: tracks in frame {msg.header.frame_id!r}, "
-                                         f"not {self.frame!r}: ignored")
-            return
-        movers = moving_obstacles_from_msg(msg)
+        movers = moving_obstacles_from_msg(msg, self.frame)
         with self.lock:
             self.movers = movers
 
