@@ -38,4 +38,6 @@ def test_bench_preprocess_figures():
     assert result["maps"] == 18
     assert 0 < result["median_ms"] <= result["p95_ms"]
     assert result["naive_birch_median_ms"] > result["median_ms"]
-    assert set(result["quality"]) == {"default", "naive_birch"}
+    assert set(result["quality"]) == {"default", "sklearn_birch", "naive_birch"}
+    # Our BIRCH gives sklearn's clusters on the pilot maps, so the same quality.
+    assert result["quality"]["default"] == result["quality"]["sklearn_birch"]

@@ -135,3 +135,48 @@ def test_sector_state_hand_made_grid():
     assert np.array_equal(rl_state(grid, (0.0, 0.0), (1.0, -0.5), [], 6, sectors=4), state)
     with pytest.raises(PreprocessingError, match="2 \\+ sectors"):
         rl_state(grid, (0.0, 0.0), (1.0, -0.5), [], 14, sectors=4)
+
+
+# --- BIRCH: our implementation against scikit-learn's ---------------------------------------------------------
+
+
+def _same_centres(a: np.ndarray, b: np.ndarray) -> bool:
+    order = lambda c: c[np.lexsort((c[:, 1], c[:, 0]))]
+    return a.shape == b.shape and np.allclose(order(a), order(b), rtol=0, atol=1e-9)
+
+
+def test_birch_subclusters_are_sklearns_on_the_pilot_costmaps():
+    from sinav_core.benchmarks.clusters import load_dataset, sklearn_subclusters
+    from sinav_core.preprocessing.birch import birch_subclusters
+    from sinav_core.preprocessing.clusters import label_cells
+
+    for entry in load_dataset():
+        for params in (ClusterParams(), ClusterParams(pool=1, threshold=0.95)):   # pool 1: thousands of points
+            seen = []
+            capture = lambda points, threshold, into=seen: into.append(points) or birch_subclusters(points, threshold)
+            label_cells(entry["grid"], params, subclusters=capture)
+            points = seen[0]
+            assert _same_centres(birch_subclusters(points, 0.25), sklearn_subclusters(points, 0.25)), entry["world"]
+
+
+def test_birch_tree_splits_as_sklearns():
+    from sklearn.cluster import Birch
+
+    from sinav_core.preprocessing.birch import birch_subclusters
+
+    rng = np.random.default_rng(0)
+    for n in (1, 2, 60, 400, 2000):   # 2000 points in radius-0.1 subclusters: a tree of several levels
+        points = rng.uniform(-3, 3, size=(n, 2))
+        for threshold, branching in ((0.1, 50), (0.4, 5)):
+            ours = birch_subclusters(points, threshold, branching)
+            theirs = Birch(threshold=threshold, branching_factor=branching, n_clusters=None).fit(points)
+            assert _same_centres(ours, theirs.subcluster_centers_), (n, threshold, branching)
+
+
+def test_birch_rejects_bad_input():
+    from sinav_core.preprocessing.birch import birch_subclusters
+
+    with pytest.raises(ValueError, match="shape"):
+        birch_subclusters(np.zeros((3, 3)), 0.25)
+    with pytest.raises(ValueError, match="threshold"):
+        birch_subclusters(np.zeros((3, 2)), 0.0)

@@ -56,6 +56,12 @@ _PUBLISHED = _published_values()
 _COSTS = _costs_of_values()
 
 
+def _probability_table(unknown: float) -> np.ndarray:
+    """Obstacle probability per cost value (256 entries): a look-up instead of arithmetic per cell."""
+    values = _PUBLISHED.astype(float)
+    return np.where(values < 0, unknown, values / 100.0)
+
+
 @dataclass(frozen=True)
 class CostGrid:
     """``costs[row, col]`` (uint8, rows = y: OccupancyGrid order; read-only) with cell (0, 0)'s
@@ -119,8 +125,11 @@ class CostGrid:
 
     def probabilities(self, unknown: float = 0.0) -> np.ndarray:
         """Obstacle probability per cell: the published value / 100; unknown cells ``unknown``."""
-        values = self.occupancy().astype(float)
-        return np.where(values < 0, unknown, values / 100.0)
+        return _probability_table(unknown)[self.costs]
+
+    def at_least(self, probability: float, unknown: float = 0.0) -> np.ndarray:
+        """Cells whose obstacle probability (as ``probabilities``) is at least ``probability``."""
+        return (_probability_table(unknown) >= probability)[self.costs]
 
     def blocked(self) -> np.ndarray:
         """Inscribed or lethal cells: where the robot's centre cannot be (unknown is not blocked)."""

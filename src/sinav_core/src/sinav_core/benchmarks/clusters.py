@@ -22,7 +22,7 @@ import csv
 import itertools
 import json
 import time
-from dataclasses import replace
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -30,14 +30,15 @@ from tqdm import tqdm
 
 from sinav_core.costgrid import CostGrid
 from sinav_core.paths import WORKSPACE_ROOT
-from sinav_core.preprocessing import ClusterParams, build_state, find_clusters
+from sinav_core.preprocessing import ClusterParams, build_state
 from sinav_core.preprocessing.clusters import ALGORITHMS, BOUNDARIES, describe_clusters, label_cells
 from sinav_sim.geometry import Scene
 from sinav_sim.se2 import compose
 from sinav_sim.seeding import pilot_map_seed
 from sinav_sim.world import load_world
 
-__all__ = ["DATASET", "make_dataset", "load_dataset", "bench_clusters", "bench_preprocess"]
+__all__ = ["DATASET", "make_dataset", "load_dataset", "bench_clusters", "bench_preprocess", "quality",
+           "sklearn_subclusters"]
 
 DATASET = WORKSPACE_ROOT / "bags" / "pilot_costmaps.npz"
 PILOT_WORLDS = ("office", "static_1", "static_2", "static_3", "dynamic_1", "dynamic_2")
@@ -106,9 +107,47 @@ def _ground_truth(entry: dict, cells: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return np.where(clearance <= 0.6, owner, -1), distance
 
 
-def quality(entry: dict, params: ClusterParams) -> dict:
+Labeller = Callable[[CostGrid, ClusterParams], tuple[np.ndarray, np.ndarray]]   # label_cells' signature
+
+
+def sklearn_subclusters(points: np.ndarray, threshold: float) -> np.ndarray:
+    """scikit-learn's BIRCH subclusters, the reference the pipeline's own implementation follows."""
+    from sklearn.cluster import Birch
+
+    return Birch(threshold=threshold, n_clusters=None, compute_labels=False).fit(points).subcluster_centers_
+
+
+def _sklearn_pipeline(grid: CostGrid, params: ClusterParams) -> tuple[np.ndarray, np.ndarray]:
+    return label_cells(grid, params, subclusters=sklearn_subclusters)
+
+
+def _naive_birch(grid: CostGrid, params: ClusterParams) -> tuple[np.ndarray, np.ndarray]:
+    """Plain sklearn on every occupied cell: BIRCH whose subclusters single linkage merges."""
+    from sklearn.cluster import AgglomerativeClustering, Birch
+
+    rows, cols = np.nonzero(grid.at_least(params.threshold, params.unknown_probability))
+    cells = np.stack(grid.cell_to_world(cols, rows), axis=1)
+    if len(cells) < 2:
+        return cells, np.zeros(len(cells), dtype=int)
+    merge = AgglomerativeClustering(n_clusters=None, linkage="single", distance_threshold=params.merge_distance)
+    birch = Birch(threshold=params.birch_threshold, n_clusters=merge)
+    try:
+        labels = birch.fit_predict(cells)
+    except ValueError:   # a single subcluster: nothing to merge
+        labels = np.zeros(len(cells), dtype=int)
+    return cells, np.unique(labels, return_inverse=True)[1].ravel()
+
+
+def _clusters(entry: dict, params: ClusterParams, labeller: Labeller):
+    cells, labels = labeller(entry["grid"], params)
+    if labels.size == 0:
+        return []
+    return sorted(describe_clusters(cells, labels, entry["robot"], params), key=lambda c: c.distance)
+
+
+def quality(entry: dict, params: ClusterParams, labeller: Labeller = label_cells) -> dict:
     """Ground-truth quality of one clustering (see the module docstring)."""
-    cells, labels = label_cells(entry["grid"], params)
+    cells, labels = labeller(entry["grid"], params)
     if labels.size == 0:
         return {"objects": 0, "merged": 0, "split": 0, "closest_error_m": 0.0}
     clusters = describe_clusters(cells, labels, entry["robot"], params)
@@ -122,12 +161,13 @@ def quality(entry: dict, params: ClusterParams) -> dict:
             "closest_error_m": float(np.mean(errors)) if errors else 0.0}
 
 
-def _time_runs(maps: list[dict], params: ClusterParams, repeats: int, with_state: bool = False):
+def _time_runs(maps: list[dict], params: ClusterParams, repeats: int, with_state: bool = False,
+               labeller: Labeller = label_cells):
     times, results = [], []
     for entry in maps:
         for r in range(repeats):
             start = time.perf_counter()
-            clusters = find_clusters(entry["grid"], entry["robot"], params)
+            clusters = _clusters(entry, params, labeller)
             if with_state:
                 build_state(entry["robot"], (entry["robot"][0] + 1.0, entry["robot"][1]), clusters, size=14)
             times.append(time.perf_counter() - start)
@@ -136,9 +176,9 @@ def _time_runs(maps: list[dict], params: ClusterParams, repeats: int, with_state
     return np.array(times), results
 
 
-def _summary(maps, params, repeats, with_state=False) -> dict:
-    times, results = _time_runs(maps, params, repeats, with_state)
-    scores = [quality(entry, params) for entry in maps]
+def _summary(maps, params, repeats, with_state=False, labeller: Labeller = label_cells) -> dict:
+    times, results = _time_runs(maps, params, repeats, with_state, labeller)
+    scores = [quality(entry, params, labeller) for entry in maps]
     return {
         "median_ms": round(float(np.median(times)) * 1000, 3),
         "p95_ms": round(float(np.percentile(times, 95)) * 1000, 3),
@@ -230,16 +270,26 @@ def bench_clusters(out: Path, repeats: int = 3, progress: bool = True) -> dict:
     return {"maps": len(maps), "repeats": repeats, "rows": rows, "table": str(out / "clusters.md"), "pictures": pictures}
 
 
+QUALITY_FIELDS = ("clusters_mean", "merged_mean", "split_mean", "closest_error_m")
+
+
 def bench_preprocess(repeats: int = 5) -> dict:
-    """The default pipeline (0.30 -> BIRCH on pooled cells -> closest points -> 14-state) against
-    plain sklearn BIRCH fit on every occupied cell with the same settings."""
+    """The default pipeline (0.30 -> BIRCH on pooled cells -> closest points -> 14-state), timed in
+    alternating rounds beside the same pipeline with sklearn's BIRCH (``sklearn_birch_*``), and
+    plain sklearn BIRCH + single linkage on every occupied cell (``naive_birch_*``)."""
     maps = load_dataset()
     default = ClusterParams()
-    naive = replace(default, pool=1)
-    fast = _summary(maps, default, repeats, with_state=True)
-    plain = _summary(maps, naive, max(1, repeats // 2), with_state=True)
-    return {"median_ms": fast["median_ms"], "p95_ms": fast["p95_ms"], "naive_birch_median_ms": plain["median_ms"],
-            "naive_birch_p95_ms": plain["p95_ms"], "maps": len(maps),
-            "quality": {"default": {k: fast[k] for k in ("clusters_mean", "merged_mean", "split_mean", "closest_error_m")},
-                        "naive_birch": {k: plain[k] for k in ("clusters_mean", "merged_mean", "split_mean",
-                                                             "closest_error_m")}}}
+    own, reference = [], []
+    for _ in range(repeats):   # alternating: the machine's speed drifts
+        own.append(_time_runs(maps, default, 1, with_state=True)[0])
+        reference.append(_time_runs(maps, default, 1, with_state=True, labeller=_sklearn_pipeline)[0])
+    fast = _summary(maps, default, 1, with_state=True)
+    with_sklearn = _summary(maps, default, 1, with_state=True, labeller=_sklearn_pipeline)
+    plain = _summary(maps, default, max(1, repeats // 2), with_state=True, labeller=_naive_birch)
+    median_ms, sklearn_ms = (round(float(np.median(np.concatenate(t))) * 1000, 3) for t in (own, reference))
+    return {"median_ms": median_ms, "p95_ms": round(float(np.percentile(np.concatenate(own), 95)) * 1000, 3),
+            "sklearn_birch_median_ms": sklearn_ms, "speedup_vs_sklearn_birch": round(sklearn_ms / median_ms, 2),
+            "naive_birch_median_ms": plain["median_ms"], "naive_birch_p95_ms": plain["p95_ms"], "maps": len(maps),
+            "quality": {"default": {k: fast[k] for k in QUALITY_FIELDS},
+                        "sklearn_birch": {k: with_sklearn[k] for k in QUALITY_FIELDS},
+                        "naive_birch": {k: plain[k] for k in QUALITY_FIELDS}}}

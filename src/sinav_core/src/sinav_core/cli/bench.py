@@ -143,11 +143,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     clusters.add_argument("--make-dataset", action="store_true", help="regenerate the 18 costmaps first")
     preprocess = _bench(
         bench_sub, "preprocess", _preprocess,
-        help="default pre-processing pipeline speed vs plain sklearn BIRCH",
+        help="default pre-processing pipeline speed vs sklearn's BIRCH",
         description="Time the default pipeline (threshold 0.30 -> BIRCH on pooled cells -> closest points -> "
-                    "14-element state) over the 18 pilot costmaps (median_ms, p95_ms), against plain "
-                    "sklearn BIRCH fit on every occupied cell with the same settings "
-                    "(naive_birch_median_ms), with the quality figures of both.")
+                    "14-element state) over the 18 pilot costmaps (median_ms, p95_ms), in alternating "
+                    "rounds beside the same pipeline with scikit-learn's BIRCH (sklearn_birch_median_ms, "
+                    "speedup_vs_sklearn_birch), and plain sklearn BIRCH + single linkage on every occupied "
+                    "cell (naive_birch_median_ms), with the quality figures of all three.")
     preprocess.add_argument("--repeats", type=count, default=5)
     ddpg = _bench(
         bench_sub, "ddpg", _ddpg,

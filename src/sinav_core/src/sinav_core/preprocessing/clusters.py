@@ -1,14 +1,15 @@
 """Clustering the occupied cells into obstacles, and the per-cluster features of the state.
 
-Algorithms (scikit-learn), parameters in metres:
-- ``birch`` (default): BIRCH with subcluster radius ``birch_threshold``; its subclusters are merged
-  by single linkage closer than ``merge_distance`` (one obstacle = one cluster).
-- ``dbscan``: eps ``dbscan_eps``, ``dbscan_min_samples``.
-- ``meanshift``: bandwidth ``meanshift_bandwidth`` (bin seeding).
+Algorithms, parameters in metres:
+- ``birch`` (default): BIRCH with subcluster radius ``birch_threshold`` (sklearn's algorithm, our
+  lean 2-D implementation: ``birch.py``); its subclusters are merged by single linkage closer than
+  ``merge_distance`` (one obstacle = one cluster).
+- ``dbscan`` (scikit-learn): eps ``dbscan_eps``, ``dbscan_min_samples``.
+- ``meanshift`` (scikit-learn): bandwidth ``meanshift_bandwidth`` (bin seeding).
 
 Speed: the occupied cells are first pooled into ``pool`` x ``pool`` blocks (one point per occupied
-block at its cells' mean): sklearn's BIRCH inserts samples one by one in Python, so this is what
-makes it real-time. The closest point of each cluster is then taken over the full-resolution cells
+block at its cells' mean): BIRCH inserts samples one by one in Python, so this is what makes it
+real-time. The closest point of each cluster is then taken over the full-resolution cells
 of its blocks, so pooling never moves a closest point (it can only merge objects closer than a
 block, which the inflated costmap has merged already).
 
@@ -18,11 +19,13 @@ thesis' alternative) the nearest point on the outline of the cluster's alpha sha
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from sinav_core.costgrid import CostGrid
+from sinav_core.preprocessing.birch import birch_subclusters
 
 __all__ = ["ALGORITHMS", "BOUNDARIES", "Cluster", "ClusterParams", "PreprocessingError", "describe_clusters",
            "find_clusters", "label_cells"]
@@ -77,23 +80,35 @@ def _pairwise(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _single_linkage(points: np.ndarray, distance: float) -> np.ndarray:
     """Single-linkage clusters cut at ``distance``: the connected components of the graph joining
     points closer than it (AgglomerativeClustering(linkage="single", distance_threshold=distance)'s
-    partition, without building the tree)."""
-    from scipy.sparse.csgraph import connected_components
+    partition, without building the tree), numbered in the order of their first point. A walk in
+    Python: on a few dozen points scipy's sparse graph costs ten times more."""
+    neighbours = [np.flatnonzero(row).tolist() for row in _pairwise(points, points) < distance]
+    labels = [-1] * len(points)
+    component = 0
+    for seed in range(len(points)):
+        if labels[seed] >= 0:
+            continue
+        labels[seed], frontier = component, [seed]
+        while frontier:
+            for j in neighbours[frontier.pop()]:
+                if labels[j] < 0:
+                    labels[j] = component
+                    frontier.append(j)
+        component += 1
+    return np.array(labels)
 
-    return connected_components(_pairwise(points, points) < distance, directed=False)[1]
+
+Subclusters = Callable[[np.ndarray, float], np.ndarray]   # BIRCH: (points, threshold) -> centres (K, 2)
 
 
-def _labels(points: np.ndarray, params: ClusterParams) -> np.ndarray:
-    from sklearn.cluster import DBSCAN, Birch, MeanShift
+def _labels(points: np.ndarray, params: ClusterParams, subclusters: Subclusters) -> np.ndarray:
+    from sklearn.cluster import DBSCAN, MeanShift
 
     if len(points) == 1:
         return np.zeros(1, dtype=int)
     if params.algorithm == "birch":
-        # Birch's own labels are each point's nearest subcluster centre; its pairwise-argmin
-        # machinery costs more than the clustering itself on these few points (threads and
-        # checks), so they are taken here, with the same nearest-centre rule.
-        centres = Birch(threshold=params.birch_threshold, n_clusters=None, compute_labels=False).fit(points) \
-            .subcluster_centers_
+        # Each point is labelled by its nearest subcluster centre, as sklearn's Birch labels.
+        centres = subclusters(points, params.birch_threshold)
         if len(centres) == 1:
             return np.zeros(len(points), dtype=int)
         return _single_linkage(centres, params.merge_distance)[np.argmin(_pairwise(points, centres), axis=1)]
@@ -141,45 +156,64 @@ def _closest_on_segments(segments: np.ndarray, robot: np.ndarray) -> tuple[np.nd
     return candidates[i], float(distance[i])
 
 
-def label_cells(grid: CostGrid, params: ClusterParams) -> tuple[np.ndarray, np.ndarray]:
-    """The occupied cells' centres (N, 2) and their cluster labels (0 .. K-1)."""
+def label_cells(grid: CostGrid, params: ClusterParams,
+                subclusters: Subclusters = birch_subclusters) -> tuple[np.ndarray, np.ndarray]:
+    """The occupied cells' centres (N, 2) and their cluster labels (0 .. K-1). ``subclusters`` is the
+    BIRCH implementation (the benchmark compares sklearn's)."""
     if not 0.0 < params.threshold <= 1.0:
         raise PreprocessingError(f"threshold must be in (0, 1], got {params.threshold}")
-    rows, cols = np.nonzero(grid.probabilities(params.unknown_probability) >= params.threshold)
+    rows, cols = np.nonzero(grid.at_least(params.threshold, params.unknown_probability))
     cells = np.stack(grid.cell_to_world(cols, rows), axis=1)
     if rows.size == 0:
         return cells, np.zeros(0, dtype=int)
-    # Pool into blocks by integer block id (1-D unique is fast; unique rows are not).
+    # Pool into blocks by integer block id, numbered in id order (counting, no sort).
     blocks_per_row = grid.shape[1] // params.pool + 1
-    _, cell_block = np.unique((rows // params.pool) * blocks_per_row + cols // params.pool, return_inverse=True)
+    block_id = (rows // params.pool) * blocks_per_row + cols // params.pool
+    occupied = np.bincount(block_id) > 0
+    cell_block = (np.cumsum(occupied) - 1)[block_id]
     counts = np.bincount(cell_block)
     block_points = np.stack([np.bincount(cell_block, cells[:, 0]), np.bincount(cell_block, cells[:, 1])], axis=1)
     block_points /= counts[:, None]
-    _, labels = np.unique(_labels(block_points, params)[cell_block], return_inverse=True)
-    return cells, labels.ravel()
+    _, block_labels = np.unique(_labels(block_points, params, subclusters), return_inverse=True)
+    return cells, block_labels.ravel()[cell_block]
+
+
+def _nearest_per_label(distance: np.ndarray, labels: np.ndarray, count: int) -> np.ndarray:
+    """Per label, the index of its first cell at the least distance (as argmin), without sorting."""
+    least = np.full(count, np.inf)
+    np.minimum.at(least, labels, distance)
+    hits = np.flatnonzero(distance == least[labels])
+    nearest = np.empty(count, dtype=int)
+    nearest[labels[hits[::-1]]] = hits[::-1]   # the last write wins: the first hit of each label
+    return nearest
 
 
 def describe_clusters(cells: np.ndarray, labels: np.ndarray, robot: tuple[float, float],
                       params: ClusterParams) -> list[Cluster]:
-    """One Cluster per label, in label order."""
+    """One Cluster per label, in label order; ``labels`` are 0 .. K-1, each used (as ``label_cells``
+    gives them)."""
     robot_xy = np.asarray(robot, dtype=float)
     distance = np.hypot(cells[:, 0] - robot_xy[0], cells[:, 1] - robot_xy[1])
-    order = np.argsort(labels, kind="stable")
-    bounds = np.flatnonzero(np.r_[True, np.diff(labels[order]) != 0, True])
-    clusters = []
-    for begin, end in zip(bounds[:-1], bounds[1:]):
-        members = order[begin:end]
-        if params.boundary == "alpha_shape":
+    sizes = np.bincount(labels)
+    # Sums in cell order, as ``mean`` over each cluster's cells adds them: the same centroids.
+    centroids = np.stack([np.bincount(labels, cells[:, 0]), np.bincount(labels, cells[:, 1])], axis=1) / sizes[:, None]
+    if params.boundary == "alpha_shape":
+        order = np.argsort(labels, kind="stable")
+        closest, nearest_distance = [], []
+        for members in np.split(order, np.cumsum(sizes)[:-1]):
             outline = (_alpha_boundary(cells[members], params.alpha_radius) if members.size > 1
                        else np.repeat(cells[members][:, None], 2, axis=1))
-            point, nearest_distance = _closest_on_segments(outline, robot_xy)
-            closest = (float(point[0]), float(point[1]))
-        else:
-            nearest = members[np.argmin(distance[members])]
-            closest, nearest_distance = (float(cells[nearest, 0]), float(cells[nearest, 1])), float(distance[nearest])
-        clusters.append(Cluster(closest_point=closest, centroid=tuple(float(v) for v in cells[members].mean(axis=0)),
-                                size=int(members.size), distance=nearest_distance))
-    return clusters
+            point, d = _closest_on_segments(outline, robot_xy)
+            closest.append(point)
+            nearest_distance.append(d)
+        closest_points = np.array(closest)
+    else:
+        nearest = _nearest_per_label(distance, labels, len(sizes))
+        closest_points, nearest_distance = cells[nearest], distance[nearest]
+    return [Cluster(closest_point=(float(p[0]), float(p[1])), centroid=(float(c[0]), float(c[1])), size=int(n),
+                    distance=float(d))
+            for p, c, n, d in zip(closest_points.tolist(), centroids.tolist(), sizes.tolist(),
+                                  np.asarray(nearest_distance).tolist())]
 
 
 def find_clusters(grid: CostGrid, robot: tuple[float, float], params: ClusterParams | None = None) -> list[Cluster]:
