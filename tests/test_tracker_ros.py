@@ -1,6 +1,7 @@
 """The obstacle tracker node on a real roscore: in dynamic_1 (people walking around the robot) it
 publishes confirmed moving tracks with velocities near the people's speeds, and RViz markers; the
-messages convert to the moving obstacles move_base gives way to."""
+messages convert to the moving obstacles move_base gives way to, and the pre-processing node puts
+the nearest ones into the RL state of an agent with mover features (sinav_agent4_movers)."""
 
 from __future__ import annotations
 
@@ -21,17 +22,25 @@ def _settled_moving(msg) -> int:
 
 
 def test_tracker_node_publishes_moving_tracks(rospy_node, roscore, tmp_path):
-    from sinav_msgs.msg import TrackedObstacles
+    from geometry_msgs.msg import PoseStamped
+    from sinav_msgs.msg import ObstacleClusters, TrackedObstacles
     from visualization_msgs.msg import MarkerArray
 
-    tracks, markers = [], []
+    tracks, markers, states = [], [], []
     subs = [rospy_node.Subscriber("/sinav/tracks", TrackedObstacles, tracks.append),
-            rospy_node.Subscriber("/sinav/tracks/markers", MarkerArray, markers.append)]
+            rospy_node.Subscriber("/sinav/tracks/markers", MarkerArray, markers.append),
+            rospy_node.Subscriber("/sinav/clusters", ObstacleClusters, lambda m: states.append(list(m.state)))]
+    goal = rospy_node.Publisher("/sinav/goal", PoseStamped, queue_size=1, latch=True)
     with RosLaunch(roscore, "sinav_core", "sim_navigation.launch", tmp_path / "launch.log", world="dynamic_1",
-                   rate=2, seed=0, global_costmap="false") as launch:
+                   rate=2, seed=0, global_costmap="false", agent="sinav_agent4_movers") as launch:
         launch.wait_for_topics("/sinav/tracks", timeout_s=60)
+        message = PoseStamped()
+        message.header.frame_id = "map"
+        message.pose.position.x, message.pose.orientation.w = 1.0, 1.0
+        goal.publish(message)
         deadline = time.monotonic() + 60
-        while not any(_settled_moving(m) >= 2 for m in tracks[-20:]):
+        while not (any(_settled_moving(m) >= 2 for m in tracks[-20:])
+                   and any(s[18:22] != [2.0, 0.0, 0.0, 0.0] for s in states[-20:] if s)):
             assert time.monotonic() < deadline, launch.output()[-3000:]
             time.sleep(0.2)
     for sub in subs:
@@ -51,3 +60,8 @@ def test_tracker_node_publishes_moving_tracks(rospy_node, roscore, tmp_path):
     assert len(movers) == sum(o.moving for o in latest.obstacles)
     assert movers.time == pytest.approx(latest.header.stamp.to_sec())
     assert ((movers.radius > 0) | (movers.half_length >= 0.2)).all()     # a circle, or a box of 0.4 m at least
+    # The agent's state: goal offset, 16 sectors, then the two nearest movers' (dx, dy, vx, vy).
+    assert states and all(len(s) == 26 for s in states if s)
+    movers_seen = [s[18:22] for s in states if s and s[18:22] != [2.0, 0.0, 0.0, 0.0]]
+    assert movers_seen, "no mover in any state"
+    assert all(math.hypot(dx, dy) <= 2.0 + 1e-6 and 0.0 < math.hypot(vx, vy) < 0.8 for dx, dy, vx, vy in movers_seen)

@@ -10,9 +10,10 @@
   <arg name="yaw_goal_tolerance" default="" doc="[rad]"/>
   <arg name="clustering" default="" doc="birch | dbscan | meanshift"/>
   <arg name="threshold" default="" doc="occupancy probability threshold of the pre-processing"/>
-  <arg name="agent" default="" doc="a policy / checkpoint file or agent config: the pre-processing publishes its state (sets the next two)"/>
-  <arg name="state_size" default="" doc="RL state on /sinav/clusters: 14 or 8 (clusters), 2 + sectors"/>
+  <arg name="agent" default="" doc="a policy / checkpoint file or agent config: the pre-processing publishes its state (sets the next three)"/>
+  <arg name="state_size" default="" doc="RL state on /sinav/clusters: 14 or 8 (clusters), 2 + sectors; + 4 x movers"/>
   <arg name="sectors" default="" doc="0: the thesis' cluster state; 16 for sinav_agent4's sector state"/>
+  <arg name="movers" default="" doc="N > 0: the N nearest tracked moving obstacles' offsets and velocities appended to the state (from /sinav/tracks)"/>
   <arg name="nav_profile" default="" doc="move_base's settings: default, local (short-lived goals inside the local window: the SI subgoals) or subgoal (the DDPG agent's short subgoals)"/>
   <arg name="tracking" default="true" doc="run the obstacle tracker (/sinav/tracks, /sinav/tracks/markers)"/>
   <arg name="global_costmap" default="true" doc="run the global costmap (move_base plans on the local window without it)"/>
@@ -28,6 +29,7 @@
     <param name="agent" value="$(arg agent)"/>
     <param if="$(eval arg('state_size') != '')" name="state_size" value="$(arg state_size)"/>
     <param if="$(eval arg('sectors') != '')" name="sectors" value="$(arg sectors)"/>
+    <param if="$(eval arg('movers') != '')" name="movers" value="$(arg movers)"/>
   </node>
   <node pkg="sinav_core" type="move_base_node" name="move_base" output="screen" clear_params="true">
     <param if="$(eval arg('nav_profile') != '')" name="profile" value="$(arg nav_profile)"/>

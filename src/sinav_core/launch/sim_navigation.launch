@@ -6,6 +6,7 @@
   <arg name="seed" default="0"/>
   <arg name="state_size" default="" doc="RL state size (see navigation.launch)"/>
   <arg name="sectors" default="" doc="sector state (see navigation.launch)"/>
+  <arg name="movers" default="" doc="tracked moving obstacles in the state (see navigation.launch)"/>
   <arg name="nav_profile" default="" doc="move_base's settings (see navigation.launch)"/>
   <arg name="agent" default="" doc="the agent whose state the pre-processing publishes (see navigation.launch)"/>
   <arg name="global_costmap" default="true" doc="run the global costmap (see navigation.launch)"/>
@@ -23,6 +24,7 @@
   <include file="$(find sinav_core)/launch/navigation.launch">
     <arg name="state_size" value="$(arg state_size)"/>
     <arg name="sectors" value="$(arg sectors)"/>
+    <arg name="movers" value="$(arg movers)"/>
     <arg name="nav_profile" value="$(arg nav_profile)"/>
     <arg name="agent" value="$(arg agent)"/>
     <arg name="params" value="$(arg params)"/>

@@ -225,6 +225,32 @@ def test_environment_passes_gymnasium_checker():
     assert np.isfinite(reward) and {"collision", "goal_reached", "steps"} <= set(info)
 
 
+def test_mover_state_tracks_the_people_and_repeats_for_a_seed():
+    """movers: 2 runs the tracker in the environment and appends the two nearest moving tracks'
+    (dx, dy, vx, vy) to the state; among office_dynamic's walking people some state holds one."""
+    from sinav_core.ddpg.env import SubgoalEnv
+
+    config = dataclasses.replace(TINY, world="office_dynamic", sectors=16, movers=2, state_size=26, max_actions=30)
+
+    def states(seed):
+        env = SubgoalEnv(config, seed=seed)
+        state, _ = env.reset(seed=seed)
+        seen = [state]
+        for _ in range(30):
+            state, _, terminated, truncated, _ = env.step(np.array([0.05, 0.0], dtype=np.float32))
+            seen.append(state)
+            if terminated or truncated:
+                break
+        return np.array(seen)
+
+    first = states(3)
+    assert first.shape[1] == 26 and np.array_equal(first, states(3))
+    movers = first[:, 18:22]
+    seen = movers[~np.all(movers == [2.0, 0.0, 0.0, 0.0], axis=1)]
+    assert len(seen), "no person tracked in 30 actions"
+    assert np.all(np.hypot(seen[:, 2], seen[:, 3]) < 0.8)          # people walk at 0.25-0.35 m/s
+
+
 def test_unchecked_goals_are_drawn_like_test_goals():
     """With unchecked_goals: 1 every goal skips the reachability check (some land on or behind
     obstacles, as in the tests), within 0.5..2 m; with 0 every goal is reachable."""

@@ -137,6 +137,44 @@ def test_sector_state_hand_made_grid():
         rl_state(grid, (0.0, 0.0), (1.0, -0.5), [], 14, sectors=4)
 
 
+def _report(track_id, x, y, vx, vy, moving=True):
+    from sinav_core.tracking import TrackReport
+
+    return TrackReport(track_id, x, y, vx, vy, (0.01, 0.0, 0.0, 0.01), (0.01, 0.0, 0.0, 0.01), 0.25, moving, 20,
+                       0.0, 0.0, 0.0, 0.0)
+
+
+def test_mover_features_nearest_moving_first_predicted_clipped_and_padded():
+    from sinav_core.preprocessing.state import mover_features
+
+    reports = [_report(1, 3.0, 0.0, -0.5, 0.0),          # far: clipped to l_max along its direction
+               _report(2, 0.0, 1.0, 0.0, 0.4),           # 0.5 s later at (0, 1.2): the nearest
+               _report(3, 0.5, 0.0, 0.0, 0.0, moving=False)]   # static tracks are the sectors' business
+    features = mover_features((0.0, 0.0), 10.5, (10.0, reports), 3).reshape(3, 4)
+    assert features[0] == pytest.approx([0.0, 1.2, 0.0, 0.4])
+    assert features[1] == pytest.approx([L_MAX, 0.0, -0.5, 0.0])     # at 2.75 m, seen 2 m away
+    assert features[2] == pytest.approx([L_MAX, 0.0, 0.0, 0.0])      # padding
+    assert mover_features((0.0, 0.0), 0.0, None, 2) == pytest.approx([L_MAX, 0, 0, 0, L_MAX, 0, 0, 0])
+
+
+def test_rl_state_appends_mover_features_and_checks_the_size():
+    from sinav_core.params import FieldError
+    from sinav_core.preprocessing import StateParams, rl_state
+
+    grid = grid_with(*TWO_BOXES)
+    tracks = (0.0, [_report(1, 0.0, -1.0, 0.3, 0.0)])
+    state = rl_state(grid, (0.0, 0.0), (1.0, 0.0), [], 18 + 8, sectors=16, movers=2, tracks=tracks, now=0.0)
+    assert state.dtype == np.float32 and state.shape == (26,)
+    assert state[:18] == pytest.approx(rl_state(grid, (0.0, 0.0), (1.0, 0.0), [], 18, sectors=16))
+    assert state[18:] == pytest.approx([0.0, -1.0, 0.3, 0.0, L_MAX, 0.0, 0.0, 0.0])
+    clusters = find_clusters(grid, (0.0, 0.0))
+    assert rl_state(grid, (0.0, 0.0), (1.0, 0.0), clusters, 14 + 4, movers=1, tracks=tracks).shape == (18,)
+    with pytest.raises(PreprocessingError, match="2 \\+ sectors \\+ 4 x movers = 26"):
+        rl_state(grid, (0.0, 0.0), (1.0, 0.0), [], 18, sectors=16, movers=2)
+    with pytest.raises(FieldError, match="must be 26 \\(2 \\+ sectors \\+ 4 x movers\\), got 18"):
+        StateParams(state_size=18, sectors=16, movers=2)
+
+
 # --- BIRCH: our implementation against scikit-learn's ---------------------------------------------------------
 
 

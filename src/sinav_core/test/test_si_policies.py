@@ -245,15 +245,17 @@ def test_the_cells_a_mover_will_sweep_count_as_obstacles():
 
 
 def test_the_decision_avoids_a_crossing_persons_path_but_not_a_stale_prediction():
-    from sinav_core.planner.moving import STALE_MOVERS, MovingObstacles
+    from sinav_core.planner.moving import STALE_MOVERS
     from sinav_core.si.params import SIParams
     from sinav_core.si.system import SharedIntelligence
+    from sinav_core.tracking import TrackReport
 
     big = grid(n=120, origin=(-3.0, -3.0))
     robot = (0.0, 0.0, 0.0)
     params = SIParams(moving_horizon=2.0)
     # a person 1.2 m ahead, 1 m to the right, walking left at 0.6 m/s: across the subgoals straight ahead
-    person = MovingObstacles.of(5.0, [(1.2, -1.0, 0.0, 0.6, 0.0, 0.0, 0.0, 0.25)])
+    certain = (0.0, 0.0, 0.0, 0.0)
+    person = (5.0, [TrackReport(1, 1.2, -1.0, 0.0, 0.6, certain, certain, 0.25, True, 20, 0.0, 0.0, 0.0, 0.0)])
     plain = SharedIntelligence(SIParams()).decide(big, robot, 5.0, person)          # horizon 0: the thesis
     avoiding = SharedIntelligence(params).decide(big, robot, 5.0, person)
     stale = SharedIntelligence(params).decide(big, robot, 5.0 + STALE_MOVERS + 0.1, person)

@@ -8,10 +8,11 @@ points at one stage:
   odometry, posed through ``/tf_static`` as the costmap node does; chained from the bag's start (a
   costmap accumulates) and cleared at each RESET event;
 - the clusters (``/sinav/clusters``) from the *recorded* costmap of the same stamp, the odometry
-  and the goal (``/sinav/goal``);
+  and the goal (``/sinav/goal``), and with mover features (``preprocessing.movers``) the recorded
+  tracked obstacles (``/sinav/tracks``);
 - the shared-intelligence decisions (``/sinav/decision`` source si and ``/sinav/policy_grids``)
-  from the recorded costmap, odometry, user commands and (with ``moving_horizon``) tracked
-  obstacles (``/sinav/tracks``);
+  from the recorded costmap, odometry, user commands and (with ``moving_horizon``, or a policy
+  with mover features) the tracked obstacles;
 - the DDPG decisions (source rl, with a policy) from the state the decision was made from.
 
 Every recorded output message is recomputed at its own stamp, from the latest inputs at or before
@@ -44,12 +45,11 @@ from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import Costmap, CostmapParams, Observation, sonar_reading
 from sinav_core.params import ParamsError, from_mapping, param
 from sinav_core.paths import WORKSPACE_ROOT
-from sinav_core.planner import MovingObstacles
 from sinav_core.preprocessing import ClusterParams, PreprocessingError, StateParams, find_clusters, rl_state
 from sinav_core.preprocessing.state import L_MAX
 from sinav_core.si.params import SIParams
-from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence
-from sinav_core.tracking import TrackReport, reported_movers
+from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence, Tracks
+from sinav_core.tracking import TrackReport
 from sinav_sim.robot import BASE_FRAME
 from sinav_sim.se2 import compose, quaternion_to_yaw, relative
 
@@ -481,7 +481,7 @@ class _Pipeline:
         self.odoms: list[tuple[float, float, float]] = []     # the last few, newest last
         self.lasers: list[Observation] = []        # the last two scans, newest last
         self.sonars: dict[str, list[Observation]] = {}
-        self.movers: list[MovingObstacles] = []    # of the last two /sinav/tracks, newest last
+        self.tracks: list[Tracks] = []             # the last two /sinav/tracks, newest last
         self.latest_costmap: CostGrid | None = None
         self.costmaps: dict[int, CostGrid] = {}     # the last few recorded, by header stamp
         self._decisions: dict[int, Any] = {}
@@ -508,9 +508,8 @@ class _Pipeline:
                                                                  msg.min_range, msg.max_range)
         elif topic == TRACKS:
             if msg.header.frame_id in ("", "odom"):
-                movers = reported_movers(self.seconds(_stamp_ns(msg.header)),
-                                         [TrackReport.of_message(o) for o in msg.obstacles])
-                self.movers = [*self.movers[-1:], movers]
+                tracks = (self.seconds(_stamp_ns(msg.header)), [TrackReport.of_message(o) for o in msg.obstacles])
+                self.tracks = [*self.tracks[-1:], tracks]
         elif topic == COMMAND:
             # A ROS node took the command at its own clock's now (near the bag time or the stamp:
             # which decides whether the previous command was still live) with the odometry it had
@@ -605,6 +604,15 @@ class _Pipeline:
             return f"no transform {frame} -> odom for the goal"
         return relative(transform[1], pose)[:2]
 
+    def _track_candidates(self) -> list[Tracks | None]:
+        """The tracks a node deciding now had: the last recorded; in a ROS recording also the one
+        before it (the latest may not have reached the node yet), or at first none."""
+        if not self.tracks:
+            return [None]
+        if self.ambiguous:
+            return self.tracks[-2:] if len(self.tracks) > 1 else [*self.tracks, None]
+        return self.tracks[-1:]
+
     def clusters(self, message: Message) -> ClustersItem | str:
         """What the pre-processing node made of the costmap of the message's stamp, from the robot
         position the message names (the odometry it had then) and the goal it had."""
@@ -617,9 +625,16 @@ class _Pipeline:
         goal = self._goal_in_odom(message.stamp)
         if isinstance(goal, str):
             return goal
-        state = np.zeros(0)
+        state = np.zeros(0, np.float32)
         if goal is not None:
-            state = rl_state(grid, robot, goal, clusters, self.setup.state.state_size, self.setup.state.sectors)
+            setup, now = self.setup.state, self.seconds(_stamp_ns(msg.header))
+            # With mover features, the tracks the node most likely had: the candidate whose state
+            # is nearest the recorded one (fast mode: the one candidate).
+            states = [rl_state(grid, robot, goal, clusters, setup.state_size, setup.sectors, setup.movers, tracks, now)
+                      for tracks in (self._track_candidates() if setup.movers else [None])]
+            recorded = np.asarray(msg.state, np.float32)
+            state = min(reversed(states), key=lambda s: float(np.abs(s - recorded).sum()) if s.shape == recorded.shape
+                        else math.inf)
         return ClustersItem(np.asarray(state, np.float32),
                             np.array([min(c.distance, L_MAX) for c in clusters], np.float32))
 
@@ -636,16 +651,12 @@ class _Pipeline:
             return self._decisions[stamp]
         grids = list(self.costmaps.values())[-2:] if self.ambiguous else [self.latest_costmap]
         odoms = self.odoms[-2:] if self.ambiguous else [self.odom]
-        movers: list[MovingObstacles | None] = [None]
-        if self.setup.si.moving_horizon > 0 and self.movers:
-            movers = self.movers[-1:]
-            if self.ambiguous:      # a ROS node may not have had the latest tracks yet (nor, at first, any)
-                movers = self.movers[-2:] if len(self.movers) > 1 else [*self.movers, None]
+        tracks = self._track_candidates() if self.si.uses_tracks() else [None]
         decisions = []
         for intent in self.intents:
             self.si.intent = intent
             decisions += [(self.si.decide(grid, odom, self.seconds(stamp), tracked), intent)
-                          for grid in reversed(grids) for odom in reversed(odoms) for tracked in reversed(movers)]
+                          for grid in reversed(grids) for odom in reversed(odoms) for tracked in reversed(tracks)]
         if len(decisions) > 1:
             def mismatch(candidate) -> tuple[float, float]:
                 grids, item = _si_items(candidate[0])

@@ -28,6 +28,8 @@ class AgentConfig:
                                                     "sector state: 2 + sectors")
     sectors: int = param(StateParams.sectors, "> 0: the sector state (free distance per angular sector) instead of "
                                               "clusters", at_least=0)
+    movers: int = param(StateParams.movers, "> 0: the state also holds the N nearest tracked moving obstacles' "
+                                            "(dx, dy, vx, vy) (the tracker runs; state_size + 4 N)", at_least=0)
     batch_norm: bool = param(False, "BatchNorm1d after each hidden Linear")
     actor_hidden: tuple[int, ...] = param((400, 400, 400), "the actor's hidden layer sizes", above=0, min_items=1)
     critic_hidden: tuple[int, ...] = param((400, 400, 400), "the critic's hidden layer sizes", above=0, min_items=1)
@@ -78,7 +80,7 @@ class AgentConfig:
                                           "networks (so every user of the policy file applies them)")
 
     def __post_init__(self) -> None:
-        check_state_size(self.state_size, self.sectors)
+        check_state_size(self.state_size, self.sectors, self.movers)
 
 
 def config_path(name_or_path: str | Path) -> Path:

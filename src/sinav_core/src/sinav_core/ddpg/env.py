@@ -65,7 +65,7 @@ class SubgoalEnv(gym.Env):
                  recorder: BagRecorder | None = None) -> None:
         self.config = config
         self.sim = Simulator(world or config.world, seed=seed)
-        self.stack = NavStack(self.sim, nav_params=SUBGOAL_NAV)
+        self.stack = NavStack(self.sim, nav_params=SUBGOAL_NAV, track=config.movers > 0)
         self.clusters = clusters or ClusterParams()
         self.step_time_limit = step_time_limit
         # Offsets stay within the reachable window (goal) or l_max (clusters); 10 m bounds them all.
@@ -83,7 +83,8 @@ class SubgoalEnv(gym.Env):
         grid = self.stack.grid
         robot = self.sim.odom_pose[:2]
         clusters = find_clusters(grid, robot, self.clusters)   # the reward's repulsion needs them either way
-        state = rl_state(grid, robot, self.goal_odom, clusters, self.config.state_size, self.config.sectors)
+        state = rl_state(grid, robot, self.goal_odom, clusters, self.config.state_size, self.config.sectors,
+                         self.config.movers, self.stack.track_reports(), self.sim.time)
         if self.recorder is not None:
             self.recorder.clusters(self.sim.time, robot, clusters, state, self.clusters)
         return state, state_shaping(self.config, self._goal_distance(), [c.distance for c in clusters])

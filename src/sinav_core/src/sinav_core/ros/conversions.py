@@ -11,7 +11,7 @@ from sinav_core.tracking import TrackReport, reported_movers
 from sinav_sim.se2 import quaternion_to_yaw, yaw_to_quaternion
 
 __all__ = ["yaw_of", "quaternion_of", "pose_xyyaw", "transform_xyyaw", "costgrid_to_msg", "costgrid_from_msg",
-           "moving_obstacles_from_msg"]
+           "moving_obstacles_from_msg", "track_reports_from_msg"]
 
 
 def yaw_of(q: Quaternion) -> float:
@@ -49,10 +49,16 @@ def costgrid_from_msg(msg: OccupancyGrid) -> CostGrid:
                                    (info.origin.position.x, info.origin.position.y))
 
 
-def moving_obstacles_from_msg(msg, frame: str | None = None) -> MovingObstacles:
-    """The moving obstacles of a sinav_msgs/TrackedObstacles message (in its header's frame) as the
-    navigator predicts them, as fast mode builds them from the tracker's tracks. With ``frame``, a
-    message in another frame is a ValueError (the nodes' guard drops and counts it)."""
+def track_reports_from_msg(msg, frame: str | None = None) -> tuple[float, list[TrackReport]]:
+    """The stamp and track reports of a sinav_msgs/TrackedObstacles message (in its header's frame),
+    as fast mode reports the tracker's tracks (``NavStack.track_reports``). With ``frame``, a message
+    in another frame is a ValueError (the nodes' guard drops and counts it)."""
     if frame is not None and msg.header.frame_id != frame:
         raise ValueError(f"tracks in frame {msg.header.frame_id!r}, not {frame!r}")
-    return reported_movers(msg.header.stamp.to_sec(), [TrackReport.of_message(o) for o in msg.obstacles])
+    return msg.header.stamp.to_sec(), [TrackReport.of_message(o) for o in msg.obstacles]
+
+
+def moving_obstacles_from_msg(msg, frame: str | None = None) -> MovingObstacles:
+    """The moving obstacles of a sinav_msgs/TrackedObstacles message as the navigator predicts
+    them, as fast mode builds them from the tracker's tracks (``frame``: as ``track_reports_from_msg``)."""
+    return reported_movers(*track_reports_from_msg(msg, frame))

@@ -6,9 +6,10 @@ message), /mobile_base_controller/odom and /sinav/user_command (sinav_msgs/UserC
 /sinav/decision (sinav_msgs/Decision, source "si"), and sends each new subgoal to the ``move_base``
 action server (any move_base-compatible server). With ``~policy`` (a DDPG policy file or training
 checkpoint) the node evaluates the actor itself on the pre-processing state built from the same
-costmap, with the user's intent point as the goal. With ``~moving_horizon`` > 0 it also subscribes
-/sinav/tracks (sinav_msgs/TrackedObstacles, the tracker node), and the obstacle policy avoids where
-the moving ones will be.
+costmap, with the user's intent point as the goal. With ``~moving_horizon`` > 0, or a policy whose
+state holds tracked movers (``movers``), it also subscribes /sinav/tracks (sinav_msgs/TrackedObstacles,
+the tracker node): the obstacle policy avoids where the moving ones will be, the RL state holds the
+nearest ones.
 
 Parameters (private): every field of sinav_core.si.params.SIParams under its own name (defaults
 and reasons: docs/shared_intelligence.md), ~policy ("" or "none": no RL), ~odom_frame ("odom"),
@@ -35,11 +36,10 @@ from sinav_msgs.msg import Decision, FloatGrid, PolicyGrids, TrackedObstacles, U
 
 from sinav_core.costgrid import CostGrid
 from sinav_core.params import ParamsError
-from sinav_core.planner import MovingObstacles
-from sinav_core.ros.conversions import costgrid_from_msg, moving_obstacles_from_msg, pose_xyyaw, quaternion_of
+from sinav_core.ros.conversions import costgrid_from_msg, pose_xyyaw, quaternion_of, track_reports_from_msg
 from sinav_core.ros.params import private_params
 from sinav_core.si.params import SIParams
-from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence, SIDecision, SubgoalHandover
+from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence, SIDecision, SubgoalHandover, Tracks
 from sinav_sim.ros.guard import Guard
 from sinav_sim.validation import check_grid, check_odometry
 
@@ -73,7 +73,7 @@ class SharedIntelligenceNode:
         self.grid_info: MapMetaData | None = None
         self.grid_stamp = rospy.Time(0)
         self.robot: tuple[float, float, float] | None = None
-        self.movers: MovingObstacles | None = None
+        self.tracks: Tracks | None = None
         self.decisions = 0
         self.grids_pub = rospy.Publisher("/sinav/policy_grids", PolicyGrids, queue_size=2)
         self.decision_pub = rospy.Publisher("/sinav/decision", Decision, queue_size=10)
@@ -82,7 +82,7 @@ class SharedIntelligenceNode:
         self.guard.subscribe("/move_base/local_costmap/costmap", OccupancyGrid, self._on_costmap, check_grid)
         self.guard.subscribe("/mobile_base_controller/odom", Odometry, self._on_odom, check_odometry)
         self.guard.subscribe("/sinav/user_command", UserCommand, self._on_command, queue_size=10)
-        if self.params.moving_horizon > 0:
+        if self.si.uses_tracks():
             self.guard.subscribe("/sinav/tracks", TrackedObstacles, self._on_tracks)
         self.guard.on_time_jump(self._on_time_jump)
         self.guard.loop(self.params.decision_rate, self._decide, "decide")
@@ -101,9 +101,9 @@ class SharedIntelligenceNode:
             self.grid, self.grid_info, self.grid_stamp = grid, msg.info, msg.header.stamp
 
     def _on_tracks(self, msg: TrackedObstacles) -> None:
-        movers = moving_obstacles_from_msg(msg, self.frame)
+        tracks = track_reports_from_msg(msg, self.frame)
         with self.lock:
-            self.movers = movers
+            self.tracks = tracks
 
     def _on_command(self, msg: UserCommand) -> None:
         with self.lock:
@@ -115,7 +115,7 @@ class SharedIntelligenceNode:
 
     def _on_time_jump(self, _before: rospy.Time, _after: rospy.Time) -> None:
         with self.lock:
-            self.grid, self.grid_info, self.grid_stamp, self.robot, self.movers = None, None, rospy.Time(0), None, None
+            self.grid, self.grid_info, self.grid_stamp, self.robot, self.tracks = None, None, rospy.Time(0), None, None
             self.si.reset()
             self.handover.reset()
 
@@ -123,7 +123,7 @@ class SharedIntelligenceNode:
 
     def _decide(self, now: rospy.Time) -> None:
         with self.lock:
-            grid, info, stamp, robot, movers = self.grid, self.grid_info, self.grid_stamp, self.robot, self.movers
+            grid, info, stamp, robot, tracks = self.grid, self.grid_info, self.grid_stamp, self.robot, self.tracks
         if grid is None or robot is None:
             return
         age = (now - stamp).to_sec()
@@ -133,7 +133,7 @@ class SharedIntelligenceNode:
             return
         try:
             grid.require_inside(robot[:2])
-            decision = self.si.decide(grid, robot, now.to_sec(), movers)
+            decision = self.si.decide(grid, robot, now.to_sec(), tracks)
         except ValueError as exc:   # PreprocessingError among them
             rospy.logwarn_throttle(5.0, f"shared intelligence: no decision: {exc}")
             return

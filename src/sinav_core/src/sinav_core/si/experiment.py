@@ -25,12 +25,11 @@ from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import CostmapParams
 from sinav_core.params import param
 from sinav_core.paths import WORKSPACE_ROOT
-from sinav_core.planner import LOCAL_NAV, MovingObstacles, NavStatus
+from sinav_core.planner import LOCAL_NAV, NavStatus
 from sinav_core.si.params import SIParams, UserParams
 from sinav_core.si.system import Command, RLProposal, SharedIntelligence, SIDecision, SubgoalHandover
 from sinav_core.si.user import SimulatedUser
 from sinav_core.stack import NavStack
-from sinav_core.tracking import reported_movers
 from sinav_sim.robot import Pose2D
 from sinav_sim.se2 import path_length
 from sinav_sim.simulator import Simulator
@@ -119,13 +118,6 @@ def _restart_pose(sim: Simulator, at: tuple[float, float], towards: tuple[float,
     raise RuntimeError(f"no free pose within 2 m of target {at} in '{sim.world.name}'")
 
 
-def _reported_movers(stack: NavStack) -> MovingObstacles | None:
-    """The moving obstacles as the shared-intelligence node gets them (from /sinav/tracks, what a
-    recording holds), so that a replay recomputes the same decisions."""
-    reports = stack.track_reports()
-    return None if reports is None else reported_movers(*reports)
-
-
 def run_config(system: str, seed: int, rl: RLProposal | None, si_params: SIParams, user_params: UserParams,
                params: ExperimentParams, costmap: CostmapParams, dt: float) -> dict:
     """What a replay needs to recompute a run's outputs (recorded as /sinav/run_config): every
@@ -158,9 +150,9 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
     sim.reset(seed=seed)
     costmap_params = CostmapParams(inscribed_radius=params.inscribed_radius)
     nav_params = dataclasses.replace(LOCAL_NAV, moving_obstacles=params.give_way)
-    stack = NavStack(sim, costmap_params, nav_params, track=params.give_way or si_params.moving_horizon > 0)
-    navigator = stack.navigator
     si = SharedIntelligence(si_params, rl)
+    stack = NavStack(sim, costmap_params, nav_params, track=params.give_way or si.uses_tracks())
+    navigator = stack.navigator
     handover = SubgoalHandover(si_params.subgoal_min_change)
     user = SimulatedUser(targets, user_params, seed=seed)
     dt = sim.config.dt
@@ -208,7 +200,9 @@ def run_si(system: str, seed: int, rl: RLProposal | None = None, si_params: SIPa
                     break
                 decisions += 1
                 grid, odom = stack.grid, sim.odom_pose
-                decision = si.decide(grid, odom, sim.time, _reported_movers(stack))
+                # The tracks as the shared-intelligence node gets them (/sinav/tracks, what a
+                # recording holds), so that a replay recomputes the same decisions.
+                decision = si.decide(grid, odom, sim.time, stack.track_reports())
                 if recorder is not None:
                     recorder.policy_grids(sim.time, decision, grid)
                     recorder.decision(sim.time, decision)

@@ -26,9 +26,13 @@ from sinav_core.preprocessing import ClusterParams, find_clusters, rl_state
 from sinav_core.si.params import SIParams
 from sinav_core.si.policies import (Window, attractor_policy, direction_policy, distance_policy, fuse,
                                     obstacle_policy)
+from sinav_core.tracking import TrackReport, reported_movers
 from sinav_sim.se2 import wrap_angle
 
-__all__ = ["Command", "POLICY_NAMES", "RLProposal", "SharedIntelligence", "SIDecision", "SubgoalHandover",
+#: A tracker report: the time of its scan and the tracks (``NavStack.track_reports``, /sinav/tracks).
+Tracks = tuple[float, list[TrackReport]]
+
+__all__ = ["Command", "POLICY_NAMES", "RLProposal", "SharedIntelligence", "SIDecision", "SubgoalHandover", "Tracks",
            "UserIntent", "fuse_policies"]
 
 #: [s] the obstacle policy's predictions of moving obstacles lie this far apart in time
@@ -99,12 +103,14 @@ class RLProposal:
         self.name = name
         self.source = source        # the policy file, when known (recorded with a run for its replay)
 
-    def propose(self, grid: CostGrid, robot: tuple[float, float], goal: tuple[float, float]
-                ) -> tuple[np.ndarray, np.ndarray]:
-        """(state, action): the state the config asks for (sector or cluster state) and the actor's
-        deterministic action (dx, dy) [m], world-aligned."""
+    def propose(self, grid: CostGrid, robot: tuple[float, float], goal: tuple[float, float],
+                tracks: Tracks | None = None, now: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(state, action): the state the config asks for (sector or cluster state, with its mover
+        features from ``tracks`` at ``now``) and the actor's deterministic action (dx, dy) [m],
+        world-aligned."""
         clusters = [] if self.config.sectors else find_clusters(grid, robot, self.clusters)
-        state = rl_state(grid, robot, goal, clusters, self.config.state_size, self.config.sectors)
+        state = rl_state(grid, robot, goal, clusters, self.config.state_size, self.config.sectors,
+                         self.config.movers, tracks, now)
         return state, self.agent.act(state, explore=False)
 
 
@@ -135,17 +141,24 @@ class SharedIntelligence:
     def reset(self) -> None:
         self.intent.reset()
 
+    def uses_tracks(self) -> bool:
+        """Whether decisions read tracked obstacles: the predicted occupancy (``moving_horizon``) or
+        an RL state with mover features."""
+        return self.params.moving_horizon > 0 or (self.rl is not None and self.rl.config.movers > 0)
+
     def decide(self, grid: CostGrid, robot: tuple[float, float, float], now: float,
-               movers: MovingObstacles | None = None) -> SIDecision:
-        """The decision at ``now`` on ``grid`` from ``robot``; ``movers``: the tracked moving
-        obstacles, whose predicted occupancy the obstacle policy avoids (``moving_horizon``)."""
+               tracks: Tracks | None = None) -> SIDecision:
+        """The decision at ``now`` on ``grid`` from ``robot``; ``tracks``: the tracker's last report
+        (its scan's time, the tracks, as /sinav/tracks carries them), whose moving obstacles' predicted
+        occupancy the obstacle policy avoids (``moving_horizon``) and an RL state may hold."""
         goal = self.intent.goal(now, robot)
         user_active = self.intent.active(now)
         state = action = np.zeros(0, np.float32)
         rl_point = None
+        movers = reported_movers(*tracks) if tracks is not None and self.params.moving_horizon > 0 else None
         if self.rl is not None:
             rl_goal = self.intent.goal(now, robot, remember=True) if self.params.rl_intent_memory else goal
-            state, action = self.rl.propose(grid, robot[:2], rl_goal)
+            state, action = self.rl.propose(grid, robot[:2], rl_goal, tracks, now)
             dx, dy = float(action[0]), float(action[1])
             if self.params.rl_reach > 0:
                 scale = self.params.rl_reach / max(math.hypot(dx, dy), 1e-9)
