@@ -94,6 +94,39 @@ def test_decisions_that_avoid_tracked_movers_replay_exactly_from_the_recorded_tr
     assert not _topics(replay_bag(bag, overrides=without))[DECISION].passed
 
 
+def test_mover_features_of_a_recorded_episode_replay_exactly_from_the_recorded_tracks(tmp_path):
+    """An episode of an agent with mover features (people walking in office_dynamic) records its
+    states with the tracks they came from; the replay recomputes every state to the bit from the
+    recorded costmap and /sinav/tracks (to the float32 rounding of the sector distances, which the
+    replay takes from the costmap message's float32 resolution), and without the mover features
+    the states differ."""
+    import dataclasses
+
+    import numpy as np
+
+    from sinav_core.bags.episodes import EpisodeBags
+    from sinav_core.ddpg import load_config
+    from sinav_core.ddpg.env import SubgoalEnv
+
+    config = dataclasses.replace(load_config("sinav_agent4_movers"), max_actions=25)
+    env = SubgoalEnv(config, seed=0)
+    with EpisodeBags(tmp_path).recording(env, 0):
+        state, _ = env.reset(seed=3, options={"episode": 0})
+        states = [state]
+        for _ in range(config.max_actions):
+            state, _, terminated, truncated, _ = env.step(np.array([0.05, 0.0], dtype=np.float32))
+            states.append(state)
+            if terminated or truncated:
+                break
+    assert any(np.any(s[18:22] != [2.0, 0.0, 0.0, 0.0]) for s in states), "no person in view"
+    clusters = _topics(replay_bag(tmp_path / "episode_00000.bag"))[CLUSTERS]     # the layout: its run_config
+    assert clusters.compared == clusters.recorded == len(states)
+    assert clusters.passed and clusters.max_difference <= 2e-7
+    settings = tmp_path / "no_movers.yaml"
+    settings.write_text("preprocessing:\n  state_size: 18\n  movers: 0\n")
+    assert not _topics(replay_bag(tmp_path / "episode_00000.bag", overrides=settings))[CLUSTERS].passed
+
+
 def test_bag_against_itself_has_no_difference():
     report = compare_bags(REFERENCE_DIR / "si_fast.bag", REFERENCE_DIR / "si_fast.bag")
     compared = [t for t in report.topics if t.compared]

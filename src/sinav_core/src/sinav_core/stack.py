@@ -156,6 +156,9 @@ class NavStack:
         self.grid = self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2],
                                 [self._laser, *self._sonars])
         self.costmap_updates += 1
+        #: The latest costmap's simulated time (its message's stamp) and the tracker's report then:
+        #: what the pre-processing node makes the state of that costmap from.
+        self.costmap_time, self.costmap_tracks = self.sim.time, self.track_reports()
 
     def update_global_costmap(self) -> None:
         self.global_grid = self._timed("global_costmap_update", self.global_costmap.update,

@@ -83,8 +83,9 @@ class SubgoalEnv(gym.Env):
         grid = self.stack.grid
         robot = self.sim.odom_pose[:2]
         clusters = find_clusters(grid, robot, self.clusters)   # the reward's repulsion needs them either way
+        # Mover features as the pre-processing node makes them: the tracks it had at the costmap's stamp.
         state = rl_state(grid, robot, self.goal_odom, clusters, self.config.state_size, self.config.sectors,
-                         self.config.movers, self.stack.track_reports(), self.sim.time)
+                         self.config.movers, self.stack.costmap_tracks, self.stack.costmap_time)
         if self.recorder is not None:
             self.recorder.clusters(self.sim.time, robot, clusters, state, self.clusters)
         return state, state_shaping(self.config, self._goal_distance(), [c.distance for c in clusters])
@@ -146,7 +147,7 @@ class SubgoalEnv(gym.Env):
             recorder.run_config(t, {"agent": self.config.name, "dt": sim.config.dt,
                                     "costmap": asdict(self.stack.costmap.params), "clusters": asdict(self.clusters),
                                     "preprocessing": {"state_size": self.config.state_size,
-                                                      "sectors": self.config.sectors}})
+                                                      "sectors": self.config.sectors, "movers": self.config.movers}})
             recorder.tf_static(t)
         recorder.event(t, "RESET", sim.pose, "reset")
         recorder.clock(t)
