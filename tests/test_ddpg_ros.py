@@ -53,6 +53,31 @@ def test_shipped_policy_infers_live_with_the_sector_state(rospy_node, roscore, t
     assert not (out / "checkpoint.pt").exists(), "inference must not write a checkpoint"
 
 
+def test_an_agent_with_movers_and_give_way_runs_on_a_graph_that_gives_way(rospy_node, roscore, tmp_path):
+    """An agent whose state holds tracked movers and whose subgoals move_base executes giving way:
+    launched without give_way:=true the DDPG node stops at once naming the argument; with it, the
+    pre-processing node publishes the 26-element state (sectors + movers from /sinav/tracks)."""
+    from sinav_msgs.msg import Decision
+
+    config = tmp_path / "movers.yaml"
+    config.write_text("name: movers\nactor_hidden: [16]\ncritic_hidden: [16]\nwarmup_steps: 2\nbatch_size: 2\n"
+                      "sectors: 16\nmovers: 2\nstate_size: 26\ngive_way: true\n")
+    arguments = dict(world="office_dynamic", rate=4, config=config, mode="train", episodes=1, max_actions=3)
+    with RosLaunch(roscore, "sinav_core", "ddpg_sim.launch", tmp_path / "refused.log", out=tmp_path / "refused",
+                   **arguments) as launch:
+        launch.process.wait(timeout=120)
+    assert "launch ddpg_sim.launch with give_way:=true" in launch.output()
+    decisions = []
+    sub = rospy_node.Subscriber("/sinav/decision", Decision, decisions.append)
+    out = tmp_path / "run"
+    with RosLaunch(roscore, "sinav_core", "ddpg_sim.launch", tmp_path / "launch.log", out=out, give_way="true",
+                   **arguments) as launch:
+        launch.process.wait(timeout=240)
+    sub.unregister()
+    assert len(list(csv.DictReader((out / "episodes.csv").open()))) == 1, launch.output()[-3000:]
+    assert decisions and all(len(d.state) == 26 for d in decisions)
+
+
 @pytest.mark.slow
 def test_live_training_evaluates_resumes_and_saves_on_sigint(roscore, tmp_path):
     """The same run directory as `sinav train`: evaluations and best_actor.pt, a resumed run goes on

@@ -9,6 +9,7 @@
   <arg name="seed" default="0"/>
   <arg name="config" default="table5_2_agent4" doc="agent config name or YAML path"/>
   <arg name="checkpoint" default="" doc="infer: a policy file or `sinav train` checkpoint"/>
+  <arg name="give_way" default="false" doc="true for an agent whose config has give_way: move_base gives way to tracked moving obstacles under its subgoals"/>
   <arg name="mode" default="" doc="infer (default) | train"/>
   <arg name="episodes" default=""/>
   <arg name="max_actions" default="" doc="actions per episode (default: the config's)"/>
@@ -24,6 +25,7 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="agent" value="$(eval arg('checkpoint') or arg('config'))"/>
     <arg name="nav_profile" value="subgoal"/>
+    <arg name="moving_obstacles" value="$(arg give_way)"/>
     <arg name="global_costmap" value="false"/>
     <arg name="record" value="$(arg record)"/>
     <arg name="bag" value="$(arg bag)"/>

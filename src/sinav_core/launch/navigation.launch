@@ -16,6 +16,7 @@
   <arg name="movers" default="" doc="N > 0: the N nearest tracked moving obstacles' offsets and velocities appended to the state (from /sinav/tracks)"/>
   <arg name="nav_profile" default="" doc="move_base's settings: default, local (short-lived goals inside the local window: the SI subgoals) or subgoal (the DDPG agent's short subgoals)"/>
   <arg name="tracking" default="true" doc="run the obstacle tracker (/sinav/tracks, /sinav/tracks/markers)"/>
+  <arg name="moving_obstacles" default="" doc="true | false: move_base gives way to the tracked moving obstacles (default: its profile's)"/>
   <arg name="global_costmap" default="true" doc="run the global costmap (move_base plans on the local window without it)"/>
   <arg name="params" default="" doc="a YAML file of parameters loaded into /move_base (local_costmap:, global_costmap:, planner names)"/>
   <rosparam if="$(eval arg('params') != '')" command="load" file="$(arg params)" ns="/move_base"/>
@@ -36,5 +37,6 @@
     <param if="$(eval arg('max_vel_x') != '')" name="max_vel_x" value="$(arg max_vel_x)"/>
     <param if="$(eval arg('xy_goal_tolerance') != '')" name="xy_goal_tolerance" value="$(arg xy_goal_tolerance)"/>
     <param if="$(eval arg('yaw_goal_tolerance') != '')" name="yaw_goal_tolerance" value="$(arg yaw_goal_tolerance)"/>
+    <param if="$(eval arg('moving_obstacles') != '')" name="moving_obstacles" value="$(arg moving_obstacles)"/>
   </node>
 </launch>

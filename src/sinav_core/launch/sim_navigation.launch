@@ -8,6 +8,7 @@
   <arg name="sectors" default="" doc="sector state (see navigation.launch)"/>
   <arg name="movers" default="" doc="tracked moving obstacles in the state (see navigation.launch)"/>
   <arg name="nav_profile" default="" doc="move_base's settings (see navigation.launch)"/>
+  <arg name="moving_obstacles" default="" doc="move_base gives way to tracked moving obstacles (see navigation.launch)"/>
   <arg name="agent" default="" doc="the agent whose state the pre-processing publishes (see navigation.launch)"/>
   <arg name="global_costmap" default="true" doc="run the global costmap (see navigation.launch)"/>
   <arg name="localization" default="fake_localization" doc="source of map -> odom (see sinav_sim's sim.launch)"/>
@@ -26,6 +27,7 @@
     <arg name="sectors" value="$(arg sectors)"/>
     <arg name="movers" value="$(arg movers)"/>
     <arg name="nav_profile" value="$(arg nav_profile)"/>
+    <arg name="moving_obstacles" value="$(arg moving_obstacles)"/>
     <arg name="agent" value="$(arg agent)"/>
     <arg name="params" value="$(arg params)"/>
     <arg name="global_costmap" value="$(arg global_costmap)"/>

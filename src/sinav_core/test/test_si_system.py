@@ -241,6 +241,26 @@ def test_rl_intent_memory_keeps_the_last_command_direction_after_it_aged_out(mem
     assert decision.state[:2] == pytest.approx(np.subtract(rl_goal, CENTRE[:2]), abs=1e-5)
 
 
+def test_an_rl_policy_with_mover_features_gets_the_tracks_and_the_si_asks_for_them():
+    """A policy whose state holds tracked movers (sinav_agent4_movers' layout, untrained weights):
+    the decision's state carries the reported person, predicted to the decision's time."""
+    import dataclasses
+
+    from sinav_core.ddpg import DDPG, load_config
+    from sinav_core.si.system import RLProposal
+    from sinav_core.tracking import TrackReport
+
+    config = dataclasses.replace(load_config("sinav_agent4_movers"), actor_hidden=(16,), critic_hidden=(16,))
+    si = SharedIntelligence(P, rl=RLProposal(DDPG(config, seed=0)))
+    assert si.uses_tracks() and not SharedIntelligence(P, rl=_shipped_rl()).uses_tracks()
+    certain = (0.0, 0.0, 0.0, 0.0)
+    person = TrackReport(4, 1.0, 0.5, -0.3, 0.0, certain, certain, 0.25, True, 20, 0.0, 0.0, 0.0, 0.0)
+    decision = si.decide(empty_grid(), CENTRE, 2.5, (2.0, [person]))
+    assert decision.state.shape == (26,)
+    assert decision.state[18:] == pytest.approx([1.0 - 0.15 - CENTRE[0], 0.5 - CENTRE[1], -0.3, 0.0, 2.0, 0, 0, 0])
+    assert si.decide(empty_grid(), CENTRE, 2.5).state[18:] == pytest.approx([2.0, 0, 0, 0, 2.0, 0, 0, 0])
+
+
 def test_without_rl_the_rl_grid_is_uniform():
     decision = SharedIntelligence(P).decide(empty_grid(), CENTRE, 0.0)
     assert np.all(decision.grids["rl"] == 1.0)

@@ -30,6 +30,8 @@ class AgentConfig:
                                               "clusters", at_least=0)
     movers: int = param(StateParams.movers, "> 0: the state also holds the N nearest tracked moving obstacles' "
                                             "(dx, dy, vx, vy) (the tracker runs; state_size + 4 N)", at_least=0)
+    give_way: bool = param(False, "the planner executing the subgoals gives way to tracked moving obstacles (its "
+                                  "moving-obstacle guard; the thesis: no)")
     batch_norm: bool = param(False, "BatchNorm1d after each hidden Linear")
     actor_hidden: tuple[int, ...] = param((400, 400, 400), "the actor's hidden layer sizes", above=0, min_items=1)
     critic_hidden: tuple[int, ...] = param((400, 400, 400), "the critic's hidden layer sizes", above=0, min_items=1)

@@ -28,7 +28,7 @@ reads: states, rewards and outcomes are the same with and without it.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from typing import TYPE_CHECKING
 
 import gymnasium as gym
@@ -65,7 +65,8 @@ class SubgoalEnv(gym.Env):
                  recorder: BagRecorder | None = None) -> None:
         self.config = config
         self.sim = Simulator(world or config.world, seed=seed)
-        self.stack = NavStack(self.sim, nav_params=SUBGOAL_NAV, track=config.movers > 0)
+        nav_params = replace(SUBGOAL_NAV, moving_obstacles=config.give_way)
+        self.stack = NavStack(self.sim, nav_params=nav_params, track=config.movers > 0 or config.give_way)
         self.clusters = clusters or ClusterParams()
         self.step_time_limit = step_time_limit
         # Offsets stay within the reachable window (goal) or l_max (clusters); 10 m bounds them all.

@@ -8,7 +8,9 @@ writes the run directory ``~out`` exactly as ``sinav train`` does (episodes.csv,
 checkpoint.pt every ``~checkpoint_every`` episodes and on Ctrl-C / SIGTERM, best_actor.pt,
 actors/, TensorBoard) and continues it with ``~resume true``; ``~mode infer`` runs the policy of
 ``~checkpoint`` without exploration and writes episodes.csv. Episodes are seeded by (``~seed``,
-episode) as in fast mode.
+episode) as in fast mode. An agent runs on the navigation it was trained on: one whose config has
+``give_way`` needs move_base giving way to moving obstacles (``ddpg_sim.launch give_way:=true``),
+one without it needs move_base not to; the node checks ``/move_base/moving_obstacles`` at start.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import rospy
 from sinav_core.ddpg.env import STEP_TIME_LIMIT
 from sinav_core.ddpg.train import TrainArgs
 from sinav_core.params import ParamsError, param
+from sinav_core.planner import SUBGOAL_NAV
 from sinav_core.ros.params import private_params
 
 __all__ = ["LiveParams", "main", "run"]
@@ -66,6 +69,10 @@ def run(params: LiveParams) -> None:
     overrides = {"max_actions": params.max_actions or None}
     agent = load_agent(params.checkpoint, **overrides) if params.mode == "infer" else None
     config = agent.config if agent is not None else load_config(params.config, **overrides)
+    giving_way = bool(rospy.get_param("/move_base/moving_obstacles", SUBGOAL_NAV.moving_obstacles))
+    if giving_way != config.give_way:     # the agent runs on the navigation it was trained on
+        raise ValueError(f"agent {config.name} has give_way {config.give_way}, but move_base's moving_obstacles is "
+                         f"{giving_way}: launch ddpg_sim.launch with give_way:={str(config.give_way).lower()}")
     env = RosSubgoalEnv(config, world=params.world or None, step_time_limit=params.step_time_limit)
     env.wait_for_graph()
     if params.mode == "train":
