@@ -48,8 +48,8 @@ from sinav_core.paths import WORKSPACE_ROOT
 from sinav_core.preprocessing import ClusterParams, PreprocessingError, StateParams, find_clusters, rl_state
 from sinav_core.preprocessing.state import L_MAX
 from sinav_core.si.params import SIParams
-from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence, Tracks
-from sinav_core.tracking import TrackReport
+from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence
+from sinav_core.tracking import TrackReport, Tracks
 from sinav_sim.robot import BASE_FRAME
 from sinav_sim.se2 import compose, quaternion_to_yaw, relative
 

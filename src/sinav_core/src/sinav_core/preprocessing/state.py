@@ -33,7 +33,7 @@ import numpy as np
 from sinav_core.costgrid import CostGrid
 from sinav_core.params import FieldError, param
 from sinav_core.preprocessing.clusters import Cluster, PreprocessingError
-from sinav_core.tracking.tracker import TrackReport
+from sinav_core.tracking.tracker import Tracks
 
 __all__ = ["L_MAX", "MOVER_FEATURES", "N_CLUSTERS", "StateParams", "build_sector_state", "build_state",
            "check_state_size", "mover_features", "rl_state", "sector_ranges"]
@@ -108,7 +108,7 @@ def build_sector_state(robot: tuple[float, float], goal: tuple[float, float], ra
     return np.array([goal[0] - robot[0], goal[1] - robot[1], *ranges], dtype=np.float32)
 
 
-def mover_features(robot: tuple[float, float], now: float, tracks: tuple[float, Sequence[TrackReport]] | None,
+def mover_features(robot: tuple[float, float], now: float, tracks: Tracks | None,
                    count: int, l_max: float = L_MAX) -> np.ndarray:
     """(dx, dy, vx, vy) of the ``count`` moving ``tracks`` (the time of their scan, the reports) nearest
     ``robot`` at ``now``, nearest first, padded with (l_max, 0, 0, 0); see the module docstring."""
@@ -127,7 +127,7 @@ def mover_features(robot: tuple[float, float], now: float, tracks: tuple[float, 
 
 def rl_state(grid: CostGrid, robot: tuple[float, float], goal: tuple[float, float],
              clusters: Sequence[Cluster], state_size: int, sectors: int = 0, movers: int = 0,
-             tracks: tuple[float, Sequence[TrackReport]] | None = None, now: float = 0.0) -> np.ndarray:
+             tracks: Tracks | None = None, now: float = 0.0) -> np.ndarray:
     """The state an agent config asks for: the cluster state (``sectors`` = 0) or the sector state,
     then with ``movers`` > 0 the mover features of ``tracks`` at ``now`` (None: none seen yet)."""
     base_size = state_size - MOVER_FEATURES * movers

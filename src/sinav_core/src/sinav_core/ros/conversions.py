@@ -7,7 +7,7 @@ from nav_msgs.msg import OccupancyGrid
 
 from sinav_core.costgrid import CostGrid
 from sinav_core.planner import MovingObstacles
-from sinav_core.tracking import TrackReport, reported_movers
+from sinav_core.tracking import TrackReport, Tracks, reported_movers
 from sinav_sim.se2 import quaternion_to_yaw, yaw_to_quaternion
 
 __all__ = ["yaw_of", "quaternion_of", "pose_xyyaw", "transform_xyyaw", "costgrid_to_msg", "costgrid_from_msg",
@@ -49,7 +49,7 @@ def costgrid_from_msg(msg: OccupancyGrid) -> CostGrid:
                                    (info.origin.position.x, info.origin.position.y))
 
 
-def track_reports_from_msg(msg, frame: str | None = None) -> tuple[float, list[TrackReport]]:
+def track_reports_from_msg(msg, frame: str | None = None) -> Tracks:
     """The stamp and track reports of a sinav_msgs/TrackedObstacles message (in its header's frame),
     as fast mode reports the tracker's tracks (``NavStack.track_reports``). With ``frame``, a message
     in another frame is a ValueError (the nodes' guard drops and counts it)."""

@@ -29,7 +29,7 @@ from nav_msgs.msg import OccupancyGrid, Odometry
 from sinav_msgs.msg import ObstacleCluster, ObstacleClusters, TrackedObstacles
 
 from sinav_core.preprocessing import L_MAX, ClusterParams, PreprocessingError, StateParams, find_clusters, rl_state
-from sinav_core.tracking import TrackReport
+from sinav_core.tracking import Tracks
 from sinav_core.ros.conversions import costgrid_from_msg, pose_xyyaw, track_reports_from_msg, transform_xyyaw
 from sinav_core.ros.params import private_params
 from sinav_sim.ros.guard import Guard
@@ -54,7 +54,7 @@ class PreprocessingNode:
         self.lock = threading.Lock()
         self.robot: tuple[float, float] | None = None
         self.goal: tuple[float, float] | None = None
-        self.tracks: tuple[float, list[TrackReport]] | None = None
+        self.tracks: Tracks | None = None
         self.tf_buffer = tf2_ros.Buffer(rospy.Duration(10.0))
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.publisher = rospy.Publisher("/sinav/clusters", ObstacleClusters, queue_size=5)

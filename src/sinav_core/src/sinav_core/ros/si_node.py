@@ -39,7 +39,8 @@ from sinav_core.params import ParamsError
 from sinav_core.ros.conversions import costgrid_from_msg, pose_xyyaw, quaternion_of, track_reports_from_msg
 from sinav_core.ros.params import private_params
 from sinav_core.si.params import SIParams
-from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence, SIDecision, SubgoalHandover, Tracks
+from sinav_core.si.system import POLICY_NAMES, RLProposal, SharedIntelligence, SIDecision, SubgoalHandover
+from sinav_core.tracking import Tracks
 from sinav_sim.ros.guard import Guard
 from sinav_sim.validation import check_grid, check_odometry
 

@@ -26,13 +26,10 @@ from sinav_core.preprocessing import ClusterParams, find_clusters, rl_state
 from sinav_core.si.params import SIParams
 from sinav_core.si.policies import (Window, attractor_policy, direction_policy, distance_policy, fuse,
                                     obstacle_policy)
-from sinav_core.tracking import TrackReport, reported_movers
+from sinav_core.tracking import Tracks, reported_movers
 from sinav_sim.se2 import wrap_angle
 
-#: A tracker report: the time of its scan and the tracks (``NavStack.track_reports``, /sinav/tracks).
-Tracks = tuple[float, list[TrackReport]]
-
-__all__ = ["Command", "POLICY_NAMES", "RLProposal", "SharedIntelligence", "SIDecision", "SubgoalHandover", "Tracks",
+__all__ = ["Command", "POLICY_NAMES", "RLProposal", "SharedIntelligence", "SIDecision", "SubgoalHandover",
            "UserIntent", "fuse_policies"]
 
 #: [s] the obstacle policy's predictions of moving obstacles lie this far apart in time

@@ -30,7 +30,8 @@ from sinav_core.params import param
 from sinav_core.planner.moving import MovingObstacles
 from sinav_core.tracking.detection import Detection, ScanView
 
-__all__ = ["Track", "TrackReport", "Tracker", "TrackerParams", "moving_obstacles", "predicted_shape", "reported_movers"]
+__all__ = ["Track", "TrackReport", "Tracker", "TrackerParams", "Tracks", "moving_obstacles", "predicted_shape",
+           "reported_movers"]
 
 #: chi-square 99 % bound with 2 degrees of freedom
 _MANOEUVRE_NIS = 9.21
@@ -354,6 +355,10 @@ class TrackReport(NamedTuple):
                    tuple(map(_f32, o.position_covariance)), tuple(map(_f32, o.velocity_covariance)),
                    _f32(o.radius), bool(o.moving), int(o.hits), _f32(o.box_yaw), _f32(o.box_length),
                    _f32(o.box_width), _f32(o.unseen))
+
+
+#: A tracker report: the time of its scan and the tracks (``NavStack.track_reports``, /sinav/tracks).
+Tracks = tuple[float, list[TrackReport]]
 
 
 def reported_movers(time: float, reports: list[TrackReport]) -> MovingObstacles:
