@@ -444,3 +444,22 @@ def test_sigterm_saves_the_checkpoint_and_resume_continues(tmp_path):
     assert 2 <= saved <= len(csv_path.read_text().splitlines()) - 1
     train(load_config(config), TrainArgs(out=out, episodes=saved + 1, resume=True, tensorboard=False, progress=False))
     assert len(csv_path.read_text().splitlines()) - 1 == saved + 1
+
+
+def test_eval_policy_lists_the_collisions_with_what_was_hit_how_fast_and_from_where(capsys):
+    """Among office_dynamic's walking people the shipped policy's first held-out episodes end in
+    contacts; --collisions lists each with the obstacle, the robot's speed and the bearing."""
+    import json
+
+    from sinav_core.cli import main
+    from sinav_core.ddpg.policy import SHIPPED_POLICY
+
+    assert main(["eval-policy", str(SHIPPED_POLICY), "--world", "office_dynamic", "--episodes", "3",
+                 "--collisions"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    collisions = result["collisions"]
+    assert len(collisions) == round(3 * (1 - result["collision_free_rate"])) > 0
+    for collision in collisions:
+        assert collision["reason"] == f"hit '{collision['obstacle']}'" and collision["obstacle"].startswith("person")
+        assert abs(collision["speed"]) <= 1.0 and -180.0 <= collision["bearing"] <= 180.0
+        assert "mover_in_state" not in collision          # the shipped state has no mover features

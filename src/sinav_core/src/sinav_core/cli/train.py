@@ -111,6 +111,27 @@ def _export(args: argparse.Namespace) -> int:
     return 0
 
 
+class _StateKeeping:
+    """A policy that keeps the last state it acted on: the one a collision's action came from."""
+
+    def __init__(self, agent) -> None:
+        self.agent, self.state = agent, None
+
+    def act(self, state, explore: bool):
+        self.state = state
+        return self.agent.act(state, explore)
+
+
+def _movers_seen(state, movers: int) -> dict:
+    """Whether any tracked mover was in ``state`` (agents with mover features only)."""
+    if not movers:
+        return {}
+    from sinav_core.preprocessing.state import L_MAX, MOVER_FEATURES
+
+    slots = state[-MOVER_FEATURES * movers:].reshape(movers, MOVER_FEATURES)
+    return {"mover_in_state": bool((slots != (L_MAX, 0.0, 0.0, 0.0)).any(axis=1).any())}
+
+
 def _eval_policy(args: argparse.Namespace) -> int:
     import json
 
@@ -126,11 +147,20 @@ def _eval_policy(args: argparse.Namespace) -> int:
     except (ValueError, FileNotFoundError, PolicyFileError) as exc:
         return usage_error(f"sinav eval-policy: {exc}")
     bags = EpisodeBags(Path(args.bag_dir), args.bag_bz2) if args.bag_dir else None
+    policy, collisions = _StateKeeping(agent), []
+
+    def note_collision(episode: int, _reward: float, info: dict) -> None:
+        if args.collisions and info["collision"]:
+            collisions.append({"episode": episode, "reason": info["reason"], **(info["contact"] or {}),
+                               **_movers_seen(policy.state, agent.config.movers)})
+
     with tqdm(total=args.episodes, desc="episodes", unit="ep") as bar:
-        stats = held_out_episodes(agent, agent.config, args.episodes, world=args.world, seed=args.seed, progress=bar,
-                                  bags=bags)
+        stats = held_out_episodes(policy, agent.config, args.episodes, world=args.world, seed=args.seed, progress=bar,
+                                  bags=bags, on_episode=note_collision)
     result = {"policy": str(args.policy), "world": args.world or agent.config.world, "seed": args.seed,
               **stats.as_dict()}
+    if args.collisions:
+        result["collisions"] = collisions
     print(json.dumps(result))
     return 0
 
@@ -225,4 +255,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     score.add_argument("--bag-dir", help="also record every episode as a ROS1 bag DIR/episode_NNNNN.bag; bags are "
                                          "never overwritten")
     score.add_argument("--bag-bz2", action="store_true", help="BZ2-compress those bags")
+    score.add_argument("--collisions", action="store_true",
+                       help="also list each collision: episode, reason, and for a contact the obstacle, the robot's "
+                            "forward speed [m/s] and the contact's bearing from its heading [deg] (a standing robot "
+                            "hit from the side was walked into); with mover features, whether a mover was in the "
+                            "state the last action came from")
     score.set_defaults(handler=_eval_policy)

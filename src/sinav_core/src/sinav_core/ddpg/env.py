@@ -42,6 +42,7 @@ from sinav_core.preprocessing import ClusterParams, find_clusters, rl_state
 from sinav_core.preprocessing.state import L_MAX
 from sinav_core.stack import NavStack
 from sinav_sim.reachability import sample_reachable_goal
+from sinav_sim.se2 import wrap_angle
 from sinav_sim.simulator import Simulator
 
 if TYPE_CHECKING:
@@ -164,7 +165,7 @@ class SubgoalEnv(gym.Env):
         recorder = self.recorder
         if recorder is not None:
             recorder.rl_decision(self.sim.time, self.episode, self.steps, self._state, action, subgoal)
-        collided, reason = False, ""
+        collided, reason, contact = False, "", None
         cost = self.stack.grid.cost_at(*subgoal)
         if INSCRIBED <= cost < UNKNOWN:
             collided, reason = True, f"subgoal in cost {cost}"
@@ -180,6 +181,7 @@ class SubgoalEnv(gym.Env):
                 self.trajectory.append((self.sim.time, *self.sim.pose[:2]))
                 if tick.collisions:
                     collided, reason = True, f"hit '{tick.collisions[0].obstacle}'"
+                    contact = self._contact(tick.collisions[0])
                     break
             navigator.cancel()
             self.sim.set_command(0.0, 0.0)
@@ -191,6 +193,14 @@ class SubgoalEnv(gym.Env):
                 recorder.event(self.sim.time, "GOAL_REACHED", self.sim.pose, f"episode {self.episode}")
             elif result.truncated:
                 recorder.event(self.sim.time, "TIMEOUT", self.sim.pose, f"{self.steps} actions")
-        info = {"collision": collided, "goal_reached": result.goal_reached, "reason": reason,
+        info = {"collision": collided, "goal_reached": result.goal_reached, "reason": reason, "contact": contact,
                 "steps": self.steps, "sim_time": self.sim.time, "subgoal": subgoal}
         return state, result.reward, result.terminated, result.truncated, info
+
+    def _contact(self, event) -> dict:
+        """A physical collision as the step's info reports it: what was hit, the robot's forward speed
+        then [m/s] and the contact's bearing from the robot's heading [deg] (was it driven into, or
+        did it come at a standing robot, and from where)."""
+        x, y, yaw = event.pose
+        bearing = math.degrees(wrap_angle(math.atan2(event.point[1] - y, event.point[0] - x) - yaw))
+        return {"obstacle": event.obstacle, "speed": round(self.sim.velocity[0], 3), "bearing": round(bearing, 1)}

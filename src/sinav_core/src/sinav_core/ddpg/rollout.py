@@ -105,10 +105,12 @@ def run_episodes(agent: Policy, env: SubgoalEnv, episodes: int, seed_of: Callabl
 
 
 def held_out_episodes(agent: Policy, config: AgentConfig, episodes: int, world: str | None = None, seed: int = 0,
-                      progress=None, bags: EpisodeBags | None = None) -> EpisodeStats:
+                      progress=None, bags: EpisodeBags | None = None,
+                      on_episode: Callable[[int, float, dict], None] | None = None) -> EpisodeStats:
     """``sinav eval-policy``: ``episodes`` noise-free episodes with reachable random goals in ``world``
     (default: the config's training world), chosen by ``seed`` alone (held_out_seed), so policies
-    compare on the same goals and never on their own selection episodes."""
+    compare on the same goals and never on their own selection episodes (``on_episode``: as
+    :func:`run_episodes`)."""
     env = evaluation_env(config, world=world, seed=seed)
     return run_episodes(agent, env, episodes, seed_of=functools.partial(held_out_seed, seed), progress=progress,
-                        bags=bags)
+                        bags=bags, on_episode=on_episode)
