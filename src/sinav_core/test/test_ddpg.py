@@ -463,3 +463,17 @@ def test_eval_policy_lists_the_collisions_with_what_was_hit_how_fast_and_from_wh
         assert collision["reason"] == f"hit '{collision['obstacle']}'" and collision["obstacle"].startswith("person")
         assert abs(collision["speed"]) <= 1.0 and -180.0 <= collision["bearing"] <= 180.0
         assert "mover_in_state" not in collision          # the shipped state has no mover features
+
+
+def test_the_shipped_policy_for_moving_obstacles_loads_with_its_options_and_reaches_goals_among_people():
+    """models/sinav_agent4_movers_give_way.pt: motion in the state, trained with the planner giving
+    way; on held-out office_dynamic episodes it reaches most goals (6 of the first 8 here; a torch
+    thread count of its own may flip one)."""
+    from sinav_core.ddpg.policy import SHIPPED_POLICY, load_agent
+    from sinav_core.ddpg.rollout import held_out_episodes
+
+    agent = load_agent(SHIPPED_POLICY.with_name("sinav_agent4_movers_give_way.pt"))
+    config = agent.config
+    assert (config.movers, config.give_way, config.state_size, config.world) == (2, True, 26, "office_dynamic")
+    stats = held_out_episodes(agent, config, 8)
+    assert stats.goal_rate >= 0.5
