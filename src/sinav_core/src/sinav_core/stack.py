@@ -24,7 +24,7 @@ from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import Costmap, CostmapParams, Observation, global_costmap_params, sonar_reading
 from sinav_core.planner import NavParams, NavStatus, Navigator
 from sinav_core.planner.moving import MovingObstacles
-from sinav_core.tracking import ScanView, Tracker, TrackReport, moving_obstacles, scan_detections
+from sinav_core.tracking import ScanView, Tracker, TrackReport, Tracks, moving_obstacles, scan_detections
 from sinav_sim.robot import Pose2D
 from sinav_sim.se2 import path_length, relative
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan
@@ -69,10 +69,15 @@ class NavOutcome:
 
 class NavStack:
     def __init__(self, sim: Simulator, costmap_params: CostmapParams | None = None,
-                 nav_params: NavParams | None = None, profile: bool = False, track: bool | None = None) -> None:
+                 nav_params: NavParams | None = None, profile: bool = False, track: bool | None = None,
+                 keep_costmap_tracks: bool = False) -> None:
         """``track``: run the obstacle tracker (default: when the navigator gives way to moving
-        obstacles); its moving obstacles are :attr:`movers`."""
+        obstacles); its moving obstacles are :attr:`movers`. ``keep_costmap_tracks``: keep the
+        tracker's report at each costmap update (:attr:`costmap_tracks`, for a state with mover
+        features; a report costs ~80 µs, so only when asked)."""
         self.sim = sim
+        self._keep_costmap_tracks = keep_costmap_tracks
+        self.costmap_tracks: Tracks | None = None
         #: Wall seconds of each costmap update and replan, when profiling (for the benchmarks).
         self.timings: dict[str, list[float]] | None = defaultdict(list) if profile else None
         self.costmap = Costmap(costmap_params)
@@ -156,9 +161,11 @@ class NavStack:
         self.grid = self._timed("costmap_update", self.costmap.update, self.sim.odom_pose[:2],
                                 [self._laser, *self._sonars])
         self.costmap_updates += 1
-        #: The latest costmap's simulated time (its message's stamp) and the tracker's report then:
-        #: what the pre-processing node makes the state of that costmap from.
-        self.costmap_time, self.costmap_tracks = self.sim.time, self.track_reports()
+        #: The latest costmap's simulated time (its message's stamp) and, when kept, the tracker's
+        #: report then: what the pre-processing node makes the state of that costmap from.
+        self.costmap_time = self.sim.time
+        if self._keep_costmap_tracks:
+            self.costmap_tracks = self.track_reports()
 
     def update_global_costmap(self) -> None:
         self.global_grid = self._timed("global_costmap_update", self.global_costmap.update,

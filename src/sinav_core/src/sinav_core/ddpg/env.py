@@ -67,7 +67,8 @@ class SubgoalEnv(gym.Env):
         self.config = config
         self.sim = Simulator(world or config.world, seed=seed)
         nav_params = replace(SUBGOAL_NAV, moving_obstacles=config.give_way)
-        self.stack = NavStack(self.sim, nav_params=nav_params, track=config.movers > 0 or config.give_way)
+        self.stack = NavStack(self.sim, nav_params=nav_params, track=config.movers > 0 or config.give_way,
+                              keep_costmap_tracks=config.movers > 0)
         self.clusters = clusters or ClusterParams()
         self.step_time_limit = step_time_limit
         # Offsets stay within the reachable window (goal) or l_max (clusters); 10 m bounds them all.
