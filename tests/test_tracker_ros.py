@@ -1,7 +1,8 @@
 """The obstacle tracker node on a real roscore: in dynamic_1 (people walking around the robot) it
 publishes confirmed moving tracks with velocities near the people's speeds, and RViz markers; the
 messages convert to the moving obstacles move_base gives way to, and the pre-processing node puts
-the nearest ones into the RL state of an agent with mover features (sinav_agent4_movers)."""
+the nearest ones into the RL state of an agent with mover features (sinav_agent4_movers); a
+person walking up behind a standing robot is tracked from the sonars alone."""
 
 from __future__ import annotations
 
@@ -65,3 +66,28 @@ def test_tracker_node_publishes_moving_tracks(rospy_node, roscore, tmp_path):
     movers_seen = [s[18:22] for s in states if s and s[18:22] != [2.0, 0.0, 0.0, 0.0]]
     assert movers_seen, "no mover in any state"
     assert all(math.hypot(dx, dy) <= 2.0 + 1e-6 and 0.0 < math.hypot(vx, vy) < 0.8 for dx, dy, vx, vy in movers_seen)
+
+
+def test_tracker_node_tracks_a_person_walking_up_from_behind_by_the_sonars(rospy_node, roscore, tmp_path):
+    """The person stays outside the laser's view: only the sonars' /sonar_base ranges show them."""
+    from sinav_msgs.msg import TrackedObstacles
+
+    from sinav_core.testing.worlds import from_behind
+
+    tracks = []
+    sub = rospy_node.Subscriber("/sinav/tracks", TrackedObstacles, tracks.append)
+    with RosLaunch(roscore, "sinav_core", "sim_navigation.launch", tmp_path / "launch.log",
+                   world=str(from_behind(tmp_path)), rate=2, seed=0, global_costmap="false") as launch:
+        launch.wait_for_topics("/sinav/tracks", timeout_s=60)
+        deadline = time.monotonic() + 60
+
+        def behind():
+            # the robot stands at the odom frame's origin facing +x: behind it is x < 0
+            return [o for m in tracks[-5:] for o in m.obstacles if o.moving and o.position.x < -0.5
+                    and abs(o.position.y) < 0.4 and o.velocity.x > 0.1]
+        while not behind():
+            assert time.monotonic() < deadline, launch.output()[-3000:]
+            time.sleep(0.2)
+    sub.unregister()
+    (person, *_) = behind()
+    assert abs(person.velocity.x - 0.3) < 0.15 and person.unseen < 0.2, person

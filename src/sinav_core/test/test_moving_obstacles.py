@@ -14,7 +14,8 @@ from sinav_core.costgrid import FREE, LETHAL, CostGrid
 from sinav_core.planner import MovingObstacles, NavParams, NavStatus
 from sinav_core.planner.moving import without_movers
 from sinav_core.stack import NavStack
-from sinav_core.tracking import ScanView, Tracker, moving_obstacles, scan_detections
+from sinav_core.testing.worlds import from_behind
+from sinav_core.tracking import ScanView, Tracker, TrackerParams, moving_obstacles, scan_detections
 from sinav_sim.simulator import Simulator
 from sinav_sim.world import parse_world
 
@@ -159,3 +160,28 @@ def test_a_goal_a_slow_table_covers_all_the_time_is_not_feasible():
     assert not goal_feasible(sim, (-1.6, 0.1), 60.0)     # on the round table's short path
     assert goal_feasible(sim, (3.0, 3.0), 60.0)          # a free corner
     assert goal_feasible(Simulator("static_1", seed=0), (0.0, 0.0), 60.0)
+
+
+@pytest.mark.parametrize("sonars", [True, False])
+def test_a_person_walking_up_from_behind_is_tracked_from_the_sonars(sonars, tmp_path):
+    sim = Simulator(str(from_behind(tmp_path)), seed=0)
+    sim.reset(seed=0, pose=(0.0, 0.0, 0.0))
+    stack = NavStack(sim, track=True)
+    stack.tracker = Tracker(TrackerParams(sonars=sonars))
+    (person,) = sim.world.moving
+    tracked = []
+    while sim.time < 7.5:          # the person is within 1.3 m from t = 5.7 s to its turn at t = 7.5 s
+        tick = stack.step()
+        x, y = person.position(sim.time)
+        if tick.scan is not None and math.hypot(x, y) <= 1.3:
+            near = [t for t in stack.tracker.confirmed if math.dist(t.position, (x, y)) < 0.3]
+            tracked.append(near[0] if near else None)
+    assert len(tracked) >= 15
+    if not sonars:                 # outside the laser's 220 degrees it is never seen
+        assert not any(tracked)
+        return
+    assert all(tracked[5:]), "from the sonars' first echoes on, the person is tracked"
+    last = tracked[-1]
+    assert last.moving and math.dist(last.velocity, (0.3, 0.0)) < 0.12, last
+    # and the navigator is told: a moving obstacle there is given way to
+    assert len(stack.movers) == 1 and stack.movers.vx[0] > 0.15

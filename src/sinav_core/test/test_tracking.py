@@ -1,5 +1,5 @@
 """The obstacle tracker on synthetic detections (constant velocity, crossing tracks, a missed
-detection, a new and a vanished object, time going back), the scan detections on synthetic scans,
+detection, a new and a vanished object, time going back, sonar echoes), the scan detections on synthetic scans,
 and the tracks of the simulator's moving obstacles against their ground truth."""
 
 from __future__ import annotations
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from sinav_core.benchmarks.tracking import bench_tracking
-from sinav_core.tracking import Detection, DetectionParams, Tracker, TrackerParams, scan_detections
+from sinav_core.tracking import (Detection, DetectionParams, SonarReading, Tracker, TrackerParams, scan_detections,
+                                 sonar_detections)
 
 
 def _detection(x: float, y: float) -> Detection:
@@ -189,3 +190,49 @@ def test_a_box_faces_hidden_ends_are_found():
         face_axis = int(detection.extent[1] > detection.extent[0])
         assert sum(detection.open_ends[1 - face_axis]) == 1          # the far side is hidden
         assert sum(detection.open_ends[face_axis]) == face_ends_hidden
+
+
+def test_a_sonar_echo_is_an_object_beyond_it_on_the_cones_axis():
+    readings = [SonarReading((0.0, 0.0), math.pi, 0.5, 0.5, 1.0),        # an echo 0.5 m behind
+                SonarReading((0.0, 0.0), 0.0, math.inf, 0.5, 1.0),       # nothing within range
+                SonarReading((0.0, 0.0), 0.0, 1.0, 0.5, 1.0)]            # at range_max: nothing
+    (echo,) = sonar_detections(readings, DetectionParams(sonar_radius=0.2))
+    assert echo.position == pytest.approx((-0.7, 0.0)) and echo.cone == 0.25
+    # its outline: the arc at the echo's range across the cone, where the surface that echoed lies
+    assert np.hypot(*echo.outline.T) == pytest.approx(np.full(7, 0.5))
+    assert np.degrees(np.ptp(np.arctan2(echo.outline[:, 1], -echo.outline[:, 0]))) == pytest.approx(np.degrees(0.5))
+    # the cone as a view: nearer than the echo anywhere in the cone it saw through; beyond it, or
+    # outside the cone, not
+    view = readings[0].view()
+    points = np.array([[-0.3, 0.0], [-0.3, 0.07], [-0.7, 0.0], [-0.3, 0.1]])
+    assert view.seen_through(points).tolist() == [True, True, False, False]
+    assert readings[1].view().seen_through(np.array([[0.9, 0.0], [0.97, 0.0]])).tolist() == [True, False]
+    with pytest.raises(ValueError, match="sonar reading not usable"):
+        sonar_detections([SonarReading((0.0, math.nan), 0.0, 0.5, 0.5, 1.0)])
+
+
+def test_echoes_of_an_object_the_laser_sees_or_another_sonar_hears_make_no_second_track():
+    tracker = Tracker()
+    person = (-0.8, 0.0)
+    for i in range(10):
+        t = 0.1 * i
+        centre_sonar = sonar_detections([SonarReading((-0.25, 0.0), math.pi, 0.3, 0.5, 1.0)])
+        side_sonar = sonar_detections([SonarReading((-0.22, 0.12), math.radians(150), 0.4, 0.5, 1.0)])
+        laser = [_detection(*person)] if i % 2 else []
+        tracker.update(t, laser + side_sonar + centre_sonar)
+    (track,) = tracker.confirmed
+    assert math.dist(track.position, person) < 0.15
+
+
+def test_an_echo_places_the_object_by_its_tracks_radius_and_is_uncertain_across_the_cone():
+    tracker = Tracker()
+    for i in range(6):           # a person of radius 0.4 seen by the laser, standing 1 m behind the sensor
+        tracker.update(0.1 * i, [Detection((-1.0, 0.0), 0.4, 12)])
+    (track,) = tracker.confirmed
+    echo = sonar_detections([SonarReading((0.0, 0.0), math.pi, 0.6, 0.5, 1.0)])
+    centre, covariance = tracker._measured_centre(track, echo[0])
+    assert centre.ravel() == pytest.approx([-1.0, 0.0], abs=0.02)
+    along, across = covariance[0, 0], covariance[1, 1]     # the cone's axis is -x
+    assert across > 1.5 * along and covariance[0, 1] == pytest.approx(0.0, abs=1e-12)
+    tracker.update(0.6, echo)
+    assert track.misses == 0 and track.radius == pytest.approx(tracker.tracks[0].radius)

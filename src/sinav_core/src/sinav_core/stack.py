@@ -24,12 +24,13 @@ from sinav_core.costgrid import CostGrid
 from sinav_core.costmap import Costmap, CostmapParams, Observation, global_costmap_params, sonar_reading
 from sinav_core.planner import NavParams, NavStatus, Navigator
 from sinav_core.planner.moving import MovingObstacles
-from sinav_core.tracking import ScanView, Tracker, TrackReport, Tracks, moving_obstacles, scan_detections
-from sinav_sim.robot import Pose2D
+from sinav_core.tracking import (Detection, DetectionParams, ScanView, SensorView, SonarReading, Tracker, TrackReport,
+                                 Tracks, moving_obstacles, scan_detections, sonar_detections)
+from sinav_sim.robot import Pose2D, SonarParams
 from sinav_sim.se2 import path_length, relative
 from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan
 
-__all__ = ["NavOutcome", "NavStack", "laser_observation", "sonar_observations"]
+__all__ = ["NavOutcome", "NavStack", "laser_observation", "sonar_observations", "sonar_readings", "tracker_input"]
 
 
 def laser_observation(scan: LaserScan, pose: Pose2D, mount_x: float) -> Observation:
@@ -39,15 +40,29 @@ def laser_observation(scan: LaserScan, pose: Pose2D, mount_x: float) -> Observat
                        scan.angle_increment, scan.ranges, scan.range_min, scan.range_max)
 
 
-def sonar_observations(sonar: SonarScan, pose: Pose2D, yaws, mount_radius: float, fov: float,
-                       range_min: float, range_max: float) -> list[Observation]:
-    """The simulator's sonar readings as costmap observations (see :func:`sonar_reading`)."""
-    observations = []
-    for value, mount_yaw in zip(sonar.ranges, yaws):
+def sonar_readings(sonar: SonarScan, pose: Pose2D, params: SonarParams) -> list[SonarReading]:
+    """The simulator's sonar ranges, each posed in the frame of ``pose`` (the odom frame)."""
+    readings = []
+    for value, mount_yaw in zip(sonar.ranges, params.yaws):
         heading = pose.yaw + mount_yaw
-        origin = (pose.x + mount_radius * math.cos(heading), pose.y + mount_radius * math.sin(heading))
-        observations.extend(sonar_reading(origin, heading, float(value), fov, range_min, range_max))
-    return observations
+        origin = (pose.x + params.mount_radius * math.cos(heading), pose.y + params.mount_radius * math.sin(heading))
+        readings.append(SonarReading(origin, heading, float(value), params.fov, params.range_max))
+    return readings
+
+
+def sonar_observations(readings: list[SonarReading], range_min: float) -> list[Observation]:
+    """Sonar readings as costmap observations (see :func:`sonar_reading`)."""
+    return [observation for r in readings
+            for observation in sonar_reading(r.origin, r.heading, r.range, r.fov, range_min, r.range_max)]
+
+
+def tracker_input(laser: Observation, sonars: list[SonarReading], params: DetectionParams | None = None
+                  ) -> tuple[list[Detection], SensorView]:
+    """What the tracker takes from one update of the sensors: the laser's detections and the
+    sonars' echoes, and the laser and sonar cones as one view (their free space)."""
+    detections = scan_detections(laser.origin, laser.angle_min, laser.angle_increment, laser.ranges, params)
+    view = ScanView(laser.origin, laser.angle_min, laser.angle_increment, laser.ranges, laser.range_max)
+    return detections + sonar_detections(sonars, params), SensorView((view, *(r.view() for r in sonars)))
 
 
 @dataclass
@@ -136,18 +151,19 @@ class NavStack:
     def _sense(self, scan: LaserScan | None, sonar: SonarScan | None) -> None:
         """Turn fresh sensor data into costmap observations, posed at the current odometry."""
         odom, config = self.sim.odom_pose, self.sim.config
+        # the sonars of this tick (the simulator's come with the laser's scans) go to the tracker too
+        readings = sonar_readings(sonar, odom, config.sonar) if sonar is not None else []
+        if sonar is not None:
+            self._sonars = sonar_observations(readings, config.sonar.range_min)
         if scan is not None:
             self._laser = laser_observation(scan, odom, config.laser.mount_x)
             if self.tracker is not None:
-                seen = self._laser
-                detections = scan_detections(seen.origin, seen.angle_min, seen.angle_increment, seen.ranges)
-                view = ScanView(seen.origin, seen.angle_min, seen.angle_increment, seen.ranges, seen.range_max)
-                self._timed("tracking", self.tracker.update, self.sim.time, detections, view)
-                self.movers = moving_obstacles(self.tracker.known, self.sim.time)
-                self.navigator.observe_moving_obstacles(self.movers)
-        if sonar is not None:
-            s = config.sonar
-            self._sonars = sonar_observations(sonar, odom, s.yaws, s.mount_radius, s.fov, s.range_min, s.range_max)
+                self._timed("tracking", self._track, readings if self.tracker.params.sonars else [])
+
+    def _track(self, sonars: list[SonarReading]) -> None:
+        self.tracker.update(self.sim.time, *tracker_input(self._laser, sonars))
+        self.movers = moving_obstacles(self.tracker.known, self.sim.time)
+        self.navigator.observe_moving_obstacles(self.movers)
 
     def _timed(self, name: str, function, *args):
         if self.timings is None:

@@ -1,13 +1,16 @@
 """Tracking quality and speed against the simulator's ground truth: the robot drives through
 random reachable goals in a dynamic world (planner alone), every laser scan goes through the
-detection and the tracker in the odom frame, and the confirmed tracks are matched (Hungarian, 0.5 m
+detection and the tracker in the odom frame (with the sonars' echoes of the same tick, unless
+``sonars`` is off), and the confirmed tracks are matched (Hungarian, 0.5 m
 gate) to the moving obstacles' true centres and velocities.
 
 Reported per world: position and velocity RMSE over matched (track, obstacle) pairs (all confirmed
 tracks, and those at least 1 s old: a velocity from a few 4 cm-noisy positions 0.1 s apart is
 still settling), how many
-scans matched each obstacle while it was within the laser's range, identity switches (an
-obstacle's matched track id changing), and the update time (detections + tracker) per scan; plus
+scans matched each obstacle while it was within the laser's range, the share of scans with an
+obstacle behind the robot within the sonars' reach (outside the laser's field of view) that
+matched a track, identity switches (an obstacle's matched track id changing), and the update time
+(detections + tracker) per scan; plus
 the tracker's update time with 10 synthetic tracks.
 """
 
@@ -20,8 +23,8 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from sinav_core.planner import NavParams
-from sinav_core.stack import NavStack, laser_observation
-from sinav_core.tracking import Detection, ScanView, Tracker, scan_detections
+from sinav_core.stack import NavStack, laser_observation, sonar_readings, tracker_input
+from sinav_core.tracking import Detection, Tracker, TrackerParams
 from sinav_sim.reachability import sample_reachable_goal
 from sinav_sim.se2 import relative
 from sinav_sim.simulator import Simulator
@@ -30,6 +33,9 @@ __all__ = ["bench_tracking", "synthetic_update_ms"]
 
 _MATCH_GATE = 0.5      # [m] a track farther from every obstacle is not that obstacle's
 _CONVERGED = 1.0       # [s] a track this old has had ten scans to settle its velocity
+#: [m] an obstacle centre this near and outside the laser's field of view is behind the robot, in the
+#: sonars' reach (their 1 m range from the base's rim, plus a person's radius)
+_BEHIND_REACH = 1.5
 
 
 def _rmse(squared: list[float]) -> float | None:
@@ -49,15 +55,15 @@ def _truth(sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
     return np.array(centres), np.array(velocities)
 
 
-def _world_run(world: str, seed: int, duration: float) -> dict:
+def _world_run(world: str, seed: int, duration: float, sonar: bool) -> dict:
     sim = Simulator(world, seed=seed)
     start = sim.reset(seed=seed)
     stack = NavStack(sim, nav_params=NavParams(moving_obstacles=False))   # its own tracker is measured
-    tracker = Tracker()
+    tracker = Tracker(TrackerParams(sonars=sonar))
     laser = sim.config.laser
     position_errors, velocity_errors, times, converged_position, converged_velocity = [], [], [], [], []
     last_id: dict[int, int] = {}
-    switches, matched, in_range = 0, 0, 0
+    switches, matched, in_range, behind_scans, behind_matched = 0, 0, 0, 0, 0
     goal = None
     while sim.time < duration:
         if goal is None or not stack.navigator.status.name == "ACTIVE":
@@ -68,14 +74,17 @@ def _world_run(world: str, seed: int, duration: float) -> dict:
             continue
         odom = sim.odom_pose
         begin = time.perf_counter()
-        seen = laser_observation(tick.scan, odom, laser.mount_x)
-        detections = scan_detections(seen.origin, seen.angle_min, seen.angle_increment, seen.ranges)
-        view = ScanView(seen.origin, seen.angle_min, seen.angle_increment, seen.ranges, seen.range_max)
-        tracks = tracker.update(sim.time, detections, view)
+        sonars = sonar_readings(tick.sonar, odom, sim.config.sonar) if tick.sonar is not None and sonar else []
+        tracks = tracker.update(sim.time, *tracker_input(laser_observation(tick.scan, odom, laser.mount_x), sonars))
         times.append(time.perf_counter() - begin)
         centres, velocities = _truth(sim)
-        near = np.hypot(*(centres - np.array(odom[:2])).T) <= 4.0
+        offset = centres - np.array(odom[:2])
+        near = np.hypot(*offset.T) <= 4.0
         in_range += int(near.sum())
+        bearing = np.abs(np.arctan2(np.sin(np.arctan2(offset[:, 1], offset[:, 0]) - odom[2]),
+                                    np.cos(np.arctan2(offset[:, 1], offset[:, 0]) - odom[2])))
+        behind = (np.hypot(*offset.T) <= _BEHIND_REACH) & (bearing > laser.fov / 2)
+        behind_scans += int(behind.sum())
         if not tracks:
             continue
         estimated = np.array([t.position for t in tracks])
@@ -86,6 +95,7 @@ def _world_run(world: str, seed: int, duration: float) -> dict:
                 continue
             track = tracks[row]
             matched += 1
+            behind_matched += int(behind[col])
             if sim.time - track.born >= _CONVERGED:
                 converged_position.append(distance[row, col] ** 2)
                 converged_velocity.append(float(np.sum((np.array(track.velocity) - velocities[col]) ** 2)))
@@ -95,7 +105,9 @@ def _world_run(world: str, seed: int, duration: float) -> dict:
                 switches += 1
             last_id[col] = track.id
     del start
-    return {"world": world, "scans": len(times), "matched_pairs": matched, "obstacle_scans_within_4m": in_range,
+    return {"world": world, "sonars": sonar, "scans": len(times), "matched_pairs": matched,
+            "obstacle_scans_within_4m": in_range,
+            "behind_scans": behind_scans, "behind_tracked": round(behind_matched / behind_scans, 4) if behind_scans else None,
             "position_rmse_m": _rmse(position_errors), "velocity_rmse_mps": _rmse(velocity_errors),
             "position_rmse_converged_m": _rmse(converged_position),
             "velocity_rmse_converged_mps": _rmse(converged_velocity),
@@ -117,6 +129,6 @@ def synthetic_update_ms(tracks: int = 10, scans: int = 300) -> float:
 
 
 def bench_tracking(worlds: tuple[str, ...] = ("dynamic_1", "dynamic_2"), duration: float = 60.0,
-                   seed: int = 0) -> dict:
-    return {"duration_s": duration, "seed": seed, "worlds": [_world_run(w, seed, duration) for w in worlds],
+                   seed: int = 0, sonars: bool = True) -> dict:
+    return {"duration_s": duration, "seed": seed, "worlds": [_world_run(w, seed, duration, sonars) for w in worlds],
             "tracker_update_ms_median_10_tracks": synthetic_update_ms()}

@@ -84,7 +84,8 @@ def _fusion(args: argparse.Namespace) -> int:
 def _tracking(args: argparse.Namespace) -> int:
     from sinav_core.benchmarks.tracking import bench_tracking
 
-    return _print(bench_tracking(tuple(args.worlds.split(",")), args.seconds, args.seed), args.json)
+    return _print(bench_tracking(tuple(args.worlds.split(",")), args.seconds, args.seed, not args.no_sonars),
+                  args.json)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -176,14 +177,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tracking = _bench(
         bench_sub, "tracking", _tracking,
         help="moving-obstacle tracking against ground truth (position / velocity RMSE, identity switches, time)",
-        description="Drive the planner through random goals in each world while every laser scan goes through the "
+        description="Drive the planner through random goals in each world while every laser scan (with the sonars of its tick) goes through the "
                     "detection and the Kalman tracker; match the confirmed tracks to the moving obstacles' true "
                     "centres and velocities and report position_rmse_m, velocity_rmse_mps (all confirmed tracks and "
-                    "those at least 1 s old), identity_switches, the per-scan update time, and the tracker's update "
-                    "time with 10 synthetic tracks.")
+                    "those at least 1 s old), identity_switches, behind_tracked (the share of scans with an obstacle "
+                    "behind the robot within 1.5 m, outside the laser's view, that a track matched), the per-scan "
+                    "update time, and the tracker's update time with 10 synthetic tracks.")
     tracking.add_argument("--worlds", default="dynamic_1,dynamic_2", help="comma-separated worlds with moving obstacles")
     tracking.add_argument("--seconds", type=positive_float, default=60.0, help="simulated seconds per world")
     tracking.add_argument("--seed", type=int, default=0)
+    tracking.add_argument("--no-sonars", action="store_true",
+                          help="feed the tracker the laser alone (behind_tracked: what the sonars add)")
     bags = _bench(
         bench_sub, "bags", _bags,
         help="offline training speed: reading episode bags into transitions, TD3+BC updates per second",

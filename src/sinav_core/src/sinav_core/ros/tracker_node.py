@@ -1,14 +1,17 @@
-"""Obstacle tracker node: /scan (posed through tf in the odom frame) -> /sinav/tracks
+"""Obstacle tracker node: /scan and /sonar_base (posed through tf in the odom frame) -> /sinav/tracks
 (sinav_msgs/TrackedObstacles: id, position, velocity, covariances, radius, box, moving, and how
 long unseen: the confirmed tracks, and the lost ones still kept, where their prediction puts them;
 move_base gives way to the moving ones) and
 /sinav/tracks/markers (visualization_msgs/MarkerArray for RViz: a cylinder per track, an arrow
 for its velocity, red when moving).
 
+Each scan is one tracker update, with the sonar readings that came since the last one (each used
+once, if stamped at most SONAR_AGE before the scan; ~sonars false leaves them out).
+
 Parameters (private): every field of sinav_core.tracking.DetectionParams and TrackerParams under
 its own name (docs/design.md, "Tracking"), ~odom_frame ("odom"). A RESET on /sinav/event or ROS
-time moving backwards forgets every track. Scans are checked and invalid ones dropped, counted and
-reported on /diagnostics (sinav_sim.ros.guard).
+time moving backwards forgets every track. Scans and ranges are checked and invalid ones dropped,
+counted and reported on /diagnostics (sinav_sim.ros.guard).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import numpy as np
 import rospy
 import tf2_ros
 from geometry_msgs.msg import Point, Vector3
-from sensor_msgs.msg import LaserScan
+from sensor_msgs.msg import LaserScan, Range
 from sinav_msgs.msg import Event, TrackedObstacle, TrackedObstacles
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
@@ -28,13 +31,17 @@ from visualization_msgs.msg import Marker, MarkerArray
 from sinav_core.params import ParamsError
 from sinav_core.ros.conversions import transform_xyyaw
 from sinav_core.ros.params import private_params
-from sinav_core.tracking import DetectionParams, ScanView, Track, Tracker, TrackerParams, TrackReport, scan_detections
+from sinav_core.tracking import (DetectionParams, ScanView, SensorView, SonarReading, Track, Tracker, TrackerParams,
+                                 TrackReport, scan_detections, sonar_detections)
 from sinav_sim.ros.guard import Guard
-from sinav_sim.validation import check_scan
+from sinav_sim.validation import check_range, check_scan
 
 __all__ = ["TrackerNode", "main"]
 
 _MOVING, _STATIC = ColorRGBA(0.9, 0.1, 0.1, 0.8), ColorRGBA(0.3, 0.3, 0.9, 0.5)
+#: [s] a sonar reading stamped longer than this before a scan is not taken in with it (the sonars
+#: and the laser run at the same rate: a reading is at most one scan period old)
+SONAR_AGE = 0.25
 
 
 class TrackerNode:
@@ -50,6 +57,10 @@ class TrackerNode:
         self._shown: set[int] = set()
         self.guard = Guard(rospy.get_name())
         self.guard.subscribe("/scan", LaserScan, self._on_scan, check_scan)
+        #: the latest reading of each sonar not yet taken in, with its stamp [s]
+        self.sonars: dict[str, tuple[float, SonarReading]] = {}
+        if self.tracker.params.sonars:
+            self.guard.subscribe("/sonar_base", Range, self._on_sonar, check_range, queue_size=6)
         self.guard.subscribe("/sinav/event", Event, self._on_event, queue_size=10)
         self.guard.on_time_jump(self._on_time_jump)
 
@@ -62,18 +73,34 @@ class TrackerNode:
         """After a RESET or ROS time moving backwards: no track survives."""
         with self.lock:
             self.tracker.reset()
+            self.sonars = {}
 
     def _on_event(self, msg: Event) -> None:
         if msg.type == Event.RESET:
             self._forget()
 
-    def _on_scan(self, msg: LaserScan) -> None:
+    def _sensor_pose(self, frame: str, stamp: rospy.Time) -> tuple[float, float, float] | None:
         try:
-            t = self.tf_buffer.lookup_transform(self.frame, msg.header.frame_id, msg.header.stamp, rospy.Duration(0.2))
+            t = self.tf_buffer.lookup_transform(self.frame, frame, stamp, rospy.Duration(0.2))
         except tf2_ros.TransformException as exc:
-            rospy.logwarn_throttle(5.0, f"tracker: no transform {self.frame} -> {msg.header.frame_id}: {exc}")
+            rospy.logwarn_throttle(5.0, f"tracker: no transform {self.frame} -> {frame}: {exc}")
+            return None
+        return transform_xyyaw(t.transform)
+
+    def _on_sonar(self, msg: Range) -> None:
+        pose = self._sensor_pose(msg.header.frame_id, msg.header.stamp)
+        if pose is None:
             return
-        x, y, yaw = transform_xyyaw(t.transform)
+        reading = SonarReading(pose[:2], pose[2], float(msg.range), float(msg.field_of_view), float(msg.max_range))
+        sonar_detections([reading], self.detection)   # a ValueError for a reading it cannot use: dropped here
+        with self.lock:
+            self.sonars[msg.header.frame_id] = (msg.header.stamp.to_sec(), reading)
+
+    def _on_scan(self, msg: LaserScan) -> None:
+        pose = self._sensor_pose(msg.header.frame_id, msg.header.stamp)
+        if pose is None:
+            return
+        x, y, yaw = pose
         stamp = msg.header.stamp.to_sec()
         # A ValueError (a scan the detection cannot use, a stamp older than the tracks) is a drop the
         # guard counts; time moving backwards as a whole resets the tracker (on_time_jump).
@@ -81,7 +108,10 @@ class TrackerNode:
         detections = scan_detections((x, y), yaw + msg.angle_min, msg.angle_increment, ranges, self.detection)
         view = ScanView((x, y), yaw + msg.angle_min, msg.angle_increment, ranges, msg.range_max)
         with self.lock:
-            self.tracker.update(stamp, detections, view)
+            sonars = [r for at, r in self.sonars.values() if stamp - SONAR_AGE <= at <= stamp + SONAR_AGE]
+            self.sonars = {}
+            self.tracker.update(stamp, detections + sonar_detections(sonars, self.detection),
+                                SensorView((view, *(r.view() for r in sonars))))
             tracks = self.tracker.known
         self._publish(tracks, msg.header.stamp)
 

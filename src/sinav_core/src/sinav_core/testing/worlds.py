@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from sinav_core.si.experiment import ExperimentParams, RunResult
 
-__all__ = ["PACING_HALL", "SMALL_ROOM", "pacing_hall", "record_small_room", "small_room"]
+__all__ = ["FROM_BEHIND", "PACING_HALL", "SMALL_ROOM", "from_behind", "pacing_hall", "record_small_room",
+           "small_room"]
 
 #: A 6 x 4 m room with one box and two targets 2.0 and 2.6 m apart: the shared-intelligence
 #: experiment reaches both without a collision in about 10 s of simulated time.
@@ -47,6 +48,30 @@ start: {center: [-2.5, 0.0], size: [0.01, 0.01], yaw: [0.0, 0.0]}
 targets:
   - [2.5, 0.0]
 """
+
+
+#: A 6 x 4 m room, the robot at the origin facing +x and a person walking up behind it along -x at
+#: 0.3 m/s (from x = -3 to -0.75, then back): outside the laser's 220 degrees, within the sonars'
+#: 1 m from t = 5.2 s to the turn at t = 7.5 s.
+FROM_BEHIND = """\
+name: from_behind
+description: a person walks up behind a standing robot and back
+walls:
+  - {name: wall_south, from: [-4, -2], to: [2, -2]}
+  - {name: wall_north, from: [-4, 2], to: [2, 2]}
+  - {name: wall_west, from: [-4, -2], to: [-4, 2]}
+  - {name: wall_east, from: [2, -2], to: [2, 2]}
+moving:
+  - {name: person, shape: cylinder, radius: 0.25, path: [[-3.0, 0.05], [-0.75, 0.05]], speed: 0.3, mode: pingpong}
+start: {center: [0.0, 0.0], size: [0.0, 0.0], yaw: [0.0, 0.0]}
+"""
+
+
+def from_behind(folder: Path) -> Path:
+    """FROM_BEHIND written to ``folder/from_behind.yaml``."""
+    path = folder / "from_behind.yaml"
+    path.write_text(FROM_BEHIND)
+    return path
 
 
 def pacing_hall(folder: Path) -> Path:

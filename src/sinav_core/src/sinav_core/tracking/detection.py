@@ -12,6 +12,11 @@ shown, to place the centre of a box seen in part.
 
 Segments longer than ``max_extent`` are walls, not objects, and are dropped.
 
+A sonar echo (:func:`sonar_detections`) is the nearest surface somewhere in the sonar's cone: it
+is taken for the near side of an object of ``sonar_radius`` on the cone's axis, uncertain across
+the cone (the tracker places it by the radius its track has shown). The sonars look behind the
+robot, outside the laser's field of view: a person walking up from behind is tracked from them.
+
 A :class:`ScanView` keeps a scan's geometry, to ask later whether it saw *through* a place
 (:meth:`ScanView.seen_through`): the laser's beam towards it went on beyond it. Points of an object
 where an earlier scan saw free space are the free-space violation evidence of motion (Wang, Thorpe
@@ -28,7 +33,8 @@ import numpy as np
 
 from sinav_core.params import param
 
-__all__ = ["Detection", "DetectionParams", "ScanView", "scan_detections"]
+__all__ = ["ConeView", "Detection", "DetectionParams", "ScanView", "SensorView", "SonarReading", "scan_detections",
+           "sonar_detections"]
 
 #: [m] a beam must reach this far beyond a place to have seen through it (5 x the range noise)
 _SEEN_THROUGH_MARGIN = 0.05
@@ -43,10 +49,12 @@ class DetectionParams:
     min_radius: float = param(0.1, "smallest footprint radius the fit may give [m]")
     max_radius: float = param(0.6, "largest radius a segment may have to be fitted as a circle [m]")
     circle_rms: float = param(0.015, "a segment is a circle when its points lie this close to the fit [m] (RMS)")
+    sonar_radius: float = param(0.25, "a sonar echo is taken for the near side of an object this big on the "
+                                      "cone's axis, until its track has shown its size [m]")
 
     def __post_init__(self) -> None:
-        if self.gap <= 0 or self.max_extent <= 0 or self.max_range <= 0:
-            raise ValueError("parameters 'gap', 'max_extent' and 'max_range' must be > 0")
+        if min(self.gap, self.max_extent, self.max_range, self.sonar_radius) <= 0:
+            raise ValueError("parameters 'gap', 'max_extent', 'max_range' and 'sonar_radius' must be > 0")
         if not 0 < self.min_radius <= self.max_radius:
             raise ValueError(f"need 0 < min_radius <= max_radius, got {self.min_radius}, {self.max_radius}")
         if self.min_points < 2:
@@ -64,6 +72,7 @@ class Detection:
     # per axis (yaw, yaw + pi/2): whether the box may reach beyond the seen points at its (lower, upper) end
     open_ends: tuple[tuple[bool, bool], tuple[bool, bool]] = ((False, False), (False, False))
     outline: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), compare=False, repr=False)   # the points
+    cone: float = 0.0               # a sonar echo: its cone's half opening [rad]; 0 for a laser detection
 
 
 class ScanView(NamedTuple):
@@ -92,6 +101,85 @@ class ScanView(NamedTuple):
         ranges = np.minimum(ranges, self.max_range)
         near = np.clip(beam[:, None] + np.arange(-1, 2)[None], 0, count - 1)
         return inside & (ranges[near].min(axis=1) > distance + _SEEN_THROUGH_MARGIN)
+
+
+class ConeView(NamedTuple):
+    """A sonar reading's geometry in the odom frame: nothing nearer than ``range`` (or
+    ``range_max``, without an echo) anywhere in the cone of ``fov`` around ``heading``."""
+
+    origin: tuple[float, float]
+    heading: float
+    fov: float
+    range: float
+    max_range: float
+
+    def seen_through(self, points: np.ndarray) -> np.ndarray:
+        """For points (K, 2): whether each lies inside the cone, nearer than its echo by
+        ``_SEEN_THROUGH_MARGIN``."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        offset = points - np.asarray(self.origin)
+        distance = np.hypot(offset[:, 0], offset[:, 1])
+        bearing = np.arctan2(offset[:, 1], offset[:, 0]) - self.heading
+        inside = np.abs(np.arctan2(np.sin(bearing), np.cos(bearing))) <= self.fov / 2 + 1e-9
+        free = self.range if math.isfinite(self.range) and self.range > 0 else math.inf
+        return inside & (distance + _SEEN_THROUGH_MARGIN < min(free, self.max_range))
+
+
+class SensorView(NamedTuple):
+    """Several scans taken together (the laser and the sonars of one update): a place is seen
+    through when any of them saw through it."""
+
+    scans: tuple[ScanView | ConeView, ...]
+
+    def seen_through(self, points: np.ndarray) -> np.ndarray:
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        seen = np.zeros(len(points), dtype=bool)
+        for scan in self.scans:
+            seen |= scan.seen_through(points)
+        return seen
+
+
+class SonarReading(NamedTuple):
+    """One sonar's range in the odom frame: the nearest echo inside a cone of ``fov`` around
+    ``heading`` from ``origin``; not finite, not positive or at least ``range_max``: none."""
+
+    origin: tuple[float, float]
+    heading: float
+    range: float
+    fov: float
+    range_max: float
+
+    @property
+    def echo(self) -> bool:
+        return math.isfinite(self.range) and 0 < self.range < self.range_max
+
+    def view(self) -> ConeView:
+        return ConeView(self.origin, self.heading, self.fov, self.range, self.range_max)
+
+
+#: points on a sonar echo's arc (its outline)
+_ECHO_ARC_POINTS = 7
+
+
+def sonar_detections(readings: list[SonarReading], params: DetectionParams | None = None) -> list[Detection]:
+    """One round detection per sonar echo (see the module): centred ``sonar_radius`` beyond the
+    echo on the cone's axis. Its outline is the arc at the echo's range across the cone: the
+    surface that echoed lies somewhere on it, so only an arc that an earlier scan saw through
+    everywhere is evidence that something moved there."""
+    radius = (params or DetectionParams()).sonar_radius
+    detections = []
+    for r in readings:
+        if not (math.isfinite(r.origin[0]) and math.isfinite(r.origin[1]) and math.isfinite(r.heading)
+                and math.isfinite(r.fov) and 0 < r.fov < math.pi):
+            raise ValueError(f"sonar reading not usable: origin {r.origin}, heading {r.heading}, fov {r.fov}")
+        if not r.echo:
+            continue
+        angles = r.heading + np.linspace(-r.fov / 2, r.fov / 2, _ECHO_ARC_POINTS)
+        arc = np.asarray(r.origin) + r.range * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        centre = np.asarray(r.origin) + (r.range + radius) * np.array([math.cos(r.heading), math.sin(r.heading)])
+        detections.append(Detection((float(centre[0]), float(centre[1])), radius, 1, r.origin,
+                                    outline=arc, cone=r.fov / 2))
+    return detections
 
 
 #: a segment's end point within this of a side of its rectangle lies on that side [m]

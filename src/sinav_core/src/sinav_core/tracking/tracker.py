@@ -28,7 +28,7 @@ from scipy.optimize import linear_sum_assignment
 
 from sinav_core.params import param
 from sinav_core.planner.moving import MovingObstacles
-from sinav_core.tracking.detection import Detection, ScanView
+from sinav_core.tracking.detection import Detection, ScanView, SensorView
 
 __all__ = ["Track", "TrackReport", "Tracker", "TrackerParams", "Tracks", "moving_obstacles", "predicted_shape",
            "reported_movers"]
@@ -76,6 +76,8 @@ class TrackerParams:
     evidence_lag: float = param(0.8, "the earlier scan for the free-space evidence is at least this old [s]")
     evidence_fraction: float = param(0.3, "a detection is evidence when this share of its points lies in free space")
     static_speed: float = param(0.03, "a moving track becomes static below this speed [m/s]")
+    sonars: bool = param(True, "take in the sonars' echoes with each laser scan: the sonars look behind the "
+                               "robot, where the laser does not (a person walking up from behind)")
 
     def __post_init__(self) -> None:
         if min(self.gate, self.measurement_std, self.acceleration_std, self.initial_velocity_std, self.lost_time) <= 0:
@@ -136,14 +138,14 @@ class Tracker:
         self.params = params or TrackerParams()
         self.tracks: list[Track] = []
         self._next_id = 1
-        self._views: deque[tuple[float, ScanView]] = deque()   # recent scans, for the free-space evidence
+        self._views: deque[tuple[float, ScanView | SensorView]] = deque()   # recent scans, for the free-space evidence
 
     def reset(self) -> None:
         """Forget every track and scan (after a time jump or a reset of the robot's odometry)."""
         self.tracks = []
         self._views.clear()
 
-    def _earlier_view(self, time: float, view: ScanView | None) -> ScanView | None:
+    def _earlier_view(self, time: float, view: ScanView | SensorView | None) -> ScanView | SensorView | None:
         """The newest kept scan at least ``evidence_lag`` older than ``time``; keeps ``view``."""
         lag = self.params.evidence_lag
         while len(self._views) > 1 and time - self._views[1][0] >= lag:
@@ -188,6 +190,8 @@ class Tracker:
         face); with both sides hidden it stays, uncertain by half the unseen length. Remembers
         the largest extents per orientation."""
         std = self.params.measurement_std
+        if detection.cone > 0:
+            return self._echo_centre(track, detection)
         if detection.yaw is None:
             return np.array(detection.position).reshape(2, 1), np.eye(2) * std ** 2
         if track.box is None or abs((detection.yaw - track.box[0] + math.pi / 4) % (math.pi / 2) - math.pi / 4) \
@@ -209,6 +213,21 @@ class Tracker:
             variances.append(std ** 2 + ((whole / 2) ** 2 if lower_open and upper_open else 0.0))
         centre = np.array(detection.position) + axes @ np.array(shifts)
         return centre.reshape(2, 1), axes @ np.diag(variances) @ axes.T
+
+    def _echo_centre(self, track: Track, detection: Detection) -> tuple[np.ndarray, np.ndarray]:
+        """A sonar echo's centre: the track's radius beyond the echo on the cone's axis, uncertain
+        by a quarter of that radius along the axis (the echo may come off the object's flank) and across
+        the cone as by a uniform spread over its width there."""
+        sensor = np.asarray(detection.sensor)
+        axis = np.asarray(detection.position) - sensor
+        axis /= max(float(np.hypot(*axis)), 1e-9)
+        radius = min(max(track.radius, _SMALLEST_HALF_SIDE), _LARGEST_PADDING + _SMALLEST_HALF_SIDE)
+        distance = float(np.hypot(*(detection.outline[len(detection.outline) // 2] - sensor))) + radius
+        along = max(self.params.measurement_std, radius / 4)
+        across = max(self.params.measurement_std, distance * math.sin(detection.cone) / math.sqrt(3))
+        rotation = np.array([[axis[0], -axis[1]], [axis[1], axis[0]]])
+        centre = sensor + distance * axis
+        return centre.reshape(2, 1), rotation @ np.diag([along ** 2, across ** 2]) @ rotation.T
 
     def _predict(self, track: Track, time: float) -> None:
         dt = time - track.time
@@ -249,11 +268,25 @@ class Tracker:
         taken.update(c for _, c in pairs)
         return pairs
 
-    def update(self, time: float, detections: list[Detection], view: ScanView | None = None) -> list[Track]:
+    def _one_per_object(self, detections: list[Detection]) -> list[Detection]:
+        """The detections without the sonar echoes within ``gate`` of a laser detection or of a
+        nearer echo: an object at the edge of the laser's view is seen better by the laser, and
+        one behind the robot often echoes in two sonars; neither must make two tracks."""
+        kept = [d for d in detections if d.cone == 0]
+        if len(kept) == len(detections):
+            return detections
+        for echo in sorted((d for d in detections if d.cone > 0), key=lambda d: math.dist(d.position, d.sensor)):
+            if all(math.dist(echo.position, d.position) > self.params.gate for d in kept):
+                kept.append(echo)
+        return kept
+
+    def update(self, time: float, detections: list[Detection], view: ScanView | SensorView | None = None
+               ) -> list[Track]:
         """Predict every track to ``time``, associate, correct, start and end tracks; returns the
-        confirmed tracks. ``view``, the scan the detections came from, gives the free-space
-        evidence of motion and ends the unmatched tracks it sees through (nothing is where they
-        were predicted). Raises ValueError for a time before the last update (reset first)."""
+        confirmed tracks. ``detections`` may mix the laser's and the sonars' (``sonar_detections``).
+        ``view``, the scan (or the laser and sonars, :class:`SensorView`) the detections came from,
+        gives the free-space evidence of motion and ends the unmatched tracks it sees through
+        (nothing is where they were predicted). Raises ValueError for a time before the last update (reset first)."""
         p = self.params
         if self.tracks and time < max(t.time for t in self.tracks):
             raise ValueError(f"tracker time went back from {max(t.time for t in self.tracks):.3f} to {time:.3f} s "
@@ -261,6 +294,7 @@ class Tracker:
         earlier = self._earlier_view(time, view)
         for track in self.tracks:
             self._predict(track, time)
+        detections = self._one_per_object(detections)
         # Tracks seen lately take their detections first (nearest within the gate); a lost track
         # then takes a detection left over within its predicted covariance, which has grown with
         # the time it was unseen: the object back from behind an occluder keeps its id and velocity.
@@ -275,12 +309,15 @@ class Tracker:
             nis = (kf.y.T @ kf.SI @ kf.y).item()
             if nis > _MANOEUVRE_NIS:
                 track.boost = 10.0
-            track.radius = 0.8 * track.radius + 0.2 * detection.radius
+            if detection.cone == 0:         # (an echo says nothing of the object's size)
+                track.radius = 0.8 * track.radius + 0.2 * detection.radius
             track.hits += 1
             track.misses = 0
             track.seen = time
+            # (an echo's surface lies anywhere on its arc: all of it must have been free)
+            needed = 1.0 if detection.cone > 0 else p.evidence_fraction
             if earlier is not None and len(detection.outline) and \
-                    earlier.seen_through(detection.outline).mean() >= p.evidence_fraction:
+                    earlier.seen_through(detection.outline).mean() >= needed:
                 track.evidence += 1
             matched_tracks.add(row)
         survivors = []
