@@ -7,7 +7,8 @@ gate) to the moving obstacles' true centres and velocities.
 Reported per world: position and velocity RMSE over matched (track, obstacle) pairs (all confirmed
 tracks, and those at least 1 s old: a velocity from a few 4 cm-noisy positions 0.1 s apart is
 still settling), how many
-scans matched each obstacle while it was within the laser's range, the share of scans with an
+scans matched each obstacle while it was within the laser's range, the share of those matches whose
+track was called moving (every obstacle here moves), the share of scans with an
 obstacle behind the robot within the sonars' reach (outside the laser's field of view) that
 matched a track, identity switches (an obstacle's matched track id changing), and the update time
 (detections + tracker) per scan; plus
@@ -63,7 +64,7 @@ def _world_run(world: str, seed: int, duration: float, sonar: bool) -> dict:
     laser = sim.config.laser
     position_errors, velocity_errors, times, converged_position, converged_velocity = [], [], [], [], []
     last_id: dict[int, int] = {}
-    switches, matched, in_range, behind_scans, behind_matched = 0, 0, 0, 0, 0
+    switches, matched, matched_moving, in_range, behind_scans, behind_matched = 0, 0, 0, 0, 0, 0
     goal = None
     while sim.time < duration:
         if goal is None or not stack.navigator.status.name == "ACTIVE":
@@ -95,6 +96,7 @@ def _world_run(world: str, seed: int, duration: float, sonar: bool) -> dict:
                 continue
             track = tracks[row]
             matched += 1
+            matched_moving += int(track.moving)
             behind_matched += int(behind[col])
             if sim.time - track.born >= _CONVERGED:
                 converged_position.append(distance[row, col] ** 2)
@@ -106,7 +108,7 @@ def _world_run(world: str, seed: int, duration: float, sonar: bool) -> dict:
             last_id[col] = track.id
     del start
     return {"world": world, "sonars": sonar, "scans": len(times), "matched_pairs": matched,
-            "obstacle_scans_within_4m": in_range,
+            "obstacle_scans_within_4m": in_range, "matched_moving": round(matched_moving / matched, 4) if matched else None,
             "behind_scans": behind_scans, "behind_tracked": round(behind_matched / behind_scans, 4) if behind_scans else None,
             "position_rmse_m": _rmse(position_errors), "velocity_rmse_mps": _rmse(velocity_errors),
             "position_rmse_converged_m": _rmse(converged_position),

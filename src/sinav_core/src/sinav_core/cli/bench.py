@@ -177,12 +177,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tracking = _bench(
         bench_sub, "tracking", _tracking,
         help="moving-obstacle tracking against ground truth (position / velocity RMSE, identity switches, time)",
-        description="Drive the planner through random goals in each world while every laser scan (with the sonars of its tick) goes through the "
-                    "detection and the Kalman tracker; match the confirmed tracks to the moving obstacles' true "
-                    "centres and velocities and report position_rmse_m, velocity_rmse_mps (all confirmed tracks and "
-                    "those at least 1 s old), identity_switches, behind_tracked (the share of scans with an obstacle "
-                    "behind the robot within 1.5 m, outside the laser's view, that a track matched), the per-scan "
-                    "update time, and the tracker's update time with 10 synthetic tracks.")
+        description="Drive the planner through random goals in each world while every laser scan (with the "
+                    "sonars of its tick) goes through the detection and the Kalman tracker; match the confirmed "
+                    "tracks to the moving obstacles' true centres and velocities and report position_rmse_m, "
+                    "velocity_rmse_mps (all confirmed tracks and those at least 1 s old), matched_moving (the share "
+                    "of matches called moving), identity_switches, behind_tracked (the share of scans with an "
+                    "obstacle behind the robot within 1.5 m, outside the laser's view, that a track matched), the "
+                    "per-scan update time, and the tracker's update time with 10 synthetic tracks.")
     tracking.add_argument("--worlds", default="dynamic_1,dynamic_2", help="comma-separated worlds with moving obstacles")
     tracking.add_argument("--seconds", type=positive_float, default=60.0, help="simulated seconds per world")
     tracking.add_argument("--seed", type=int, default=0)

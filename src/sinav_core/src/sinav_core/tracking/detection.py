@@ -129,7 +129,7 @@ class SensorView(NamedTuple):
     """Several scans taken together (the laser and the sonars of one update): a place is seen
     through when any of them saw through it."""
 
-    scans: tuple[ScanView | ConeView, ...]
+    scans: tuple[ScanView | ConeView | SensorView, ...]
 
     def seen_through(self, points: np.ndarray) -> np.ndarray:
         points = np.asarray(points, dtype=float).reshape(-1, 2)

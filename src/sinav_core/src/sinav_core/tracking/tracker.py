@@ -73,7 +73,9 @@ class TrackerParams:
                                     "but its points stay where earlier scans ended) ...")
     moving_distance: float = param(1.0, "... or, fed detections without their scans, once it is this far from "
                                         "where it was born [m]")
-    evidence_lag: float = param(0.8, "the earlier scan for the free-space evidence is at least this old [s]")
+    evidence_lag: float = param(0.8, "the earlier scan for the free-space evidence is at least this old [s] ...")
+    short_evidence_lag: float = param(0.3, "... or, a second one, this old: a person behind a turning robot lies "
+                                           "where the scans of 0.8 s before did not look [s]")
     evidence_fraction: float = param(0.3, "a detection is evidence when this share of its points lies in free space")
     static_speed: float = param(0.03, "a moving track becomes static below this speed [m/s]")
     sonars: bool = param(True, "take in the sonars' echoes with each laser scan: the sonars look behind the "
@@ -86,6 +88,9 @@ class TrackerParams:
             raise ValueError("need confirm_hits >= 1 and max_misses >= 0")
         if not 0 <= self.static_speed <= self.moving_speed:
             raise ValueError(f"need 0 <= static_speed <= moving_speed, got {self.static_speed}, {self.moving_speed}")
+        if not 0 < self.short_evidence_lag <= self.evidence_lag:
+            raise ValueError(f"need 0 < short_evidence_lag <= evidence_lag, got {self.short_evidence_lag}, "
+                             f"{self.evidence_lag}")
         if self.moving_evidence < 1 or self.evidence_lag <= 0 or not 0 < self.evidence_fraction <= 1:
             raise ValueError(f"need moving_evidence >= 1, evidence_lag > 0 and 0 < evidence_fraction <= 1, got "
                              f"{self.moving_evidence}, {self.evidence_lag}, {self.evidence_fraction}")
@@ -145,15 +150,20 @@ class Tracker:
         self.tracks = []
         self._views.clear()
 
-    def _earlier_view(self, time: float, view: ScanView | SensorView | None) -> ScanView | SensorView | None:
-        """The newest kept scan at least ``evidence_lag`` older than ``time``; keeps ``view``."""
-        lag = self.params.evidence_lag
-        while len(self._views) > 1 and time - self._views[1][0] >= lag:
+    def _earlier_view(self, time: float, view: ScanView | SensorView | None) -> SensorView | None:
+        """The newest kept scans at least ``evidence_lag`` and ``short_evidence_lag`` older than
+        ``time``, taken together (a static surface lies in no earlier scan's free space, whatever
+        its age); keeps ``view``."""
+        p = self.params
+        while len(self._views) > 1 and time - self._views[1][0] >= p.evidence_lag:
             self._views.popleft()
-        earlier = self._views[0][1] if self._views and time - self._views[0][0] >= lag else None
+        earlier = tuple(next((v for t, v in reversed(self._views) if time - t >= lag), None)
+                        for lag in (p.evidence_lag, p.short_evidence_lag))
         if view is not None:
             self._views.append((time, view))
-        return earlier
+        long, short = earlier
+        scans = tuple(v for v in (long, None if short is long else short) if v is not None)
+        return SensorView(scans) if scans else None
 
     @property
     def confirmed(self) -> list[Track]:
