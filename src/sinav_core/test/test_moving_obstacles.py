@@ -185,3 +185,18 @@ def test_a_person_walking_up_from_behind_is_tracked_from_the_sonars(sonars, tmp_
     assert last.moving and math.dist(last.velocity, (0.3, 0.0)) < 0.12, last
     # and the navigator is told: a moving obstacle there is given way to
     assert len(stack.movers) == 1 and stack.movers.vx[0] > 0.15
+
+
+@pytest.mark.parametrize("short_lag", [0.3, 0.8])
+def test_a_person_coming_into_a_turning_robots_view_is_moving_by_the_shorter_lag(short_lag):
+    """The robot turns towards a person walking up to it: the scans of 0.8 s before looked elsewhere,
+    those of 0.3 s before saw through where the person now is."""
+    tracker = Tracker(TrackerParams(short_evidence_lag=short_lag))
+    for i in range(27):
+        t = 0.1 * i
+        person = ((-2.0 + 0.4 * t, 0.0), 0.25)
+        view = _scan((0.0, 0.0), [person], beams=71, fov=0.7, heading=math.pi + 0.5 * (t - 2.6))
+        known = _track(view, tracker, t)
+    (track,) = known
+    assert math.dist(track.position, (-2.0 + 0.4 * 2.6, 0.0)) < 0.1
+    assert track.moving == (short_lag == 0.3)

@@ -236,3 +236,16 @@ def test_an_echo_places_the_object_by_its_tracks_radius_and_is_uncertain_across_
     assert across > 1.5 * along and covariance[0, 1] == pytest.approx(0.0, abs=1e-12)
     tracker.update(0.6, echo)
     assert track.misses == 0 and track.radius == pytest.approx(tracker.tracks[0].radius)
+
+
+def test_an_echo_off_a_box_tracks_face_neither_moves_it_nor_makes_a_track():
+    tracker = Tracker()
+    box = dict(radius=0.7, points=40, sensor=(0.0, 0.0), yaw=0.0, extent=(1.4, 0.8))
+    for i in range(6):              # a trolley 1.4 x 0.8 m centred 1.2 m behind the sensor
+        tracker.update(0.1 * i, [Detection((-1.2, 0.0), **box)])
+    (track,) = tracker.confirmed
+    before = track.position
+    face_echo = sonar_detections([SonarReading((0.0, 0.0), math.radians(170), 0.75, 0.5, 1.0)])
+    for i in range(6, 12):
+        tracker.update(0.1 * i, face_echo)
+    assert tracker.tracks == [track] and track.position == pytest.approx(before, abs=1e-6)
