@@ -238,7 +238,7 @@ def test_an_echo_places_the_object_by_its_tracks_radius_and_is_uncertain_across_
     assert track.misses == 0 and track.radius == pytest.approx(tracker.tracks[0].radius)
 
 
-def test_an_echo_off_a_box_tracks_face_neither_moves_it_nor_makes_a_track():
+def test_an_echo_off_a_long_box_tracks_face_neither_moves_it_nor_makes_a_track():
     tracker = Tracker()
     box = dict(radius=0.7, points=40, sensor=(0.0, 0.0), yaw=0.0, extent=(1.4, 0.8))
     for i in range(6):              # a trolley 1.4 x 0.8 m centred 1.2 m behind the sensor

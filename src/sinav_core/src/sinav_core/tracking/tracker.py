@@ -280,15 +280,18 @@ class Tracker:
 
     def _one_per_object(self, detections: list[Detection]) -> list[Detection]:
         """The detections without the sonar echoes within ``gate`` of a laser detection, of a
-        nearer echo or of a box track's outline: an object at the edge of the laser's view is seen
-        better by the laser, one behind the robot often echoes in two sonars, and the echo of a
-        box (a trolley's face) slides along it as the robot turns, which would give the box a
-        speed it does not have; none of them must make a second track or move one."""
+        nearer echo or of the outline of a box track longer than ``gate``: an object at the edge
+        of the laser's view is seen better by the laser, one behind the robot often echoes in two
+        sonars, and the echo of a long box (a trolley's face) slides along it as the robot turns,
+        farther than an association tolerates, which would give the box a speed it does not
+        have; none of them must make a second track or move one. (A person's track may have a
+        small box from a scan that fitted a rectangle: its echoes count.)"""
         kept = [d for d in detections if d.cone == 0]
         if len(kept) == len(detections):
             return detections
         gate = self.params.gate
-        boxes = [(t.position, math.hypot(*t.box[1]) / 2 + gate) for t in self.tracks if t.box is not None]
+        boxes = [(t.position, math.hypot(*t.box[1]) / 2 + gate) for t in self.tracks
+                 if t.box is not None and max(t.box[1]) > gate]
         for echo in sorted((d for d in detections if d.cone > 0), key=lambda d: math.dist(d.position, d.sensor)):
             if all(math.dist(echo.position, d.position) > gate for d in kept) and \
                     all(math.dist(echo.position, centre) > reach for centre, reach in boxes):
