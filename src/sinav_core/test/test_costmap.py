@@ -129,6 +129,13 @@ def test_no_return_clears_to_raytrace_range():
     assert costmap.update((0.0, 0.0), [empty]).cost_at(1.01, 0.0) == FREE
 
 
+def test_too_close_to_measure_clears_nothing():
+    costmap = Costmap()
+    costmap.update((0.0, 0.0), [wall_scan(1.0)])
+    too_close = Observation((0.0, 0.0), -math.pi / 2, math.pi / 360, np.full(361, -np.inf), 0.05, 10.0)
+    assert costmap.update((0.0, 0.0), [too_close]).cost_at(1.01, 0.0) == LETHAL     # REP 117's -inf
+
+
 def test_marks_only_within_obstacle_range():
     far = Observation((0.0, 0.0), 0.0, 0.01, np.array([3.5]), 0.05, 10.0)
     assert Costmap().update((1.5, 0.0), [far]).cost_at(3.51, 0.0) != LETHAL

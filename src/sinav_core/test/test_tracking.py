@@ -207,6 +207,9 @@ def test_a_sonar_echo_is_an_object_beyond_it_on_the_cones_axis():
     points = np.array([[-0.3, 0.0], [-0.3, 0.07], [-0.7, 0.0], [-0.3, 0.1]])
     assert view.seen_through(points).tolist() == [True, True, False, False]
     assert readings[1].view().seen_through(np.array([[0.9, 0.0], [0.97, 0.0]])).tolist() == [True, False]
+    # REP 117's -inf (too close to measure): neither an object nor free space
+    too_close = SonarReading((0.0, 0.0), math.pi, -math.inf, 0.5, 1.0)
+    assert sonar_detections([too_close]) == [] and not too_close.view().seen_through(np.array([[-0.3, 0.0]]))[0]
     with pytest.raises(ValueError, match="sonar reading not usable"):
         sonar_detections([SonarReading((0.0, math.nan), 0.0, 0.5, 0.5, 1.0)])
 
@@ -234,8 +237,9 @@ def test_an_echo_places_the_object_by_its_tracks_radius_and_is_uncertain_across_
     assert centre.ravel() == pytest.approx([-1.0, 0.0], abs=0.02)
     along, across = covariance[0, 0], covariance[1, 1]     # the cone's axis is -x
     assert across > 1.5 * along and covariance[0, 1] == pytest.approx(0.0, abs=1e-12)
+    radius = track.radius
     tracker.update(0.6, echo)
-    assert track.misses == 0 and track.radius == pytest.approx(tracker.tracks[0].radius)
+    assert track.misses == 0 and track.radius == radius          # an echo says nothing of the size
 
 
 def test_an_echo_off_a_long_box_tracks_face_neither_moves_it_nor_makes_a_track():

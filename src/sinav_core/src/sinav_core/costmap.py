@@ -229,8 +229,9 @@ class Costmap:
         beam = np.rint(wrap_angle(np.arctan2(rel_y, rel_x) - obs.angle_min)
                        / (obs.angle_increment if count > 1 else 1.0)).astype(int)
         in_fan = (beam >= 0) & (beam < count)
-        reach = np.where(np.isfinite(obs.ranges), np.minimum(obs.ranges, clear_max), clear_max)
-        reach = np.where(np.isnan(obs.ranges), 0.0, reach)
+        # +inf: no return, clear all the way; -inf (REP 117: too close to measure) and NaN: nothing
+        reach = np.where(np.isfinite(obs.ranges), np.minimum(obs.ranges, clear_max),
+                         np.where(obs.ranges == np.inf, clear_max, 0.0))
         # A cell takes the shortest reach of its beam and the neighbours on either side: a beam that
         # grazes past an obstacle's corner must not clear the corner's cell (it would erode edges
         # seen at shallow angles, and the robot would cut corners).

@@ -5,8 +5,10 @@ move_base gives way to the moving ones) and
 /sinav/tracks/markers (visualization_msgs/MarkerArray for RViz: a cylinder per track, an arrow
 for its velocity, red when moving).
 
-Each scan is one tracker update, with the sonar readings that came since the last one (each used
-once, if stamped at most SONAR_AGE before the scan; ~sonars false leaves them out).
+Each scan is one tracker update, with the sonar readings that came since the last one and are
+stamped at most SONAR_AGE before it and not after it (each used once; one stamped after the scan
+waits for the next; ~sonars false leaves them out). The simulator publishes a tick's sonars before
+its scan.
 
 Parameters (private): every field of sinav_core.tracking.DetectionParams and TrackerParams under
 its own name (docs/design.md, "Tracking"), ~odom_frame ("odom"). A RESET on /sinav/event or ROS
@@ -59,6 +61,8 @@ class TrackerNode:
         self.guard.subscribe("/scan", LaserScan, self._on_scan, check_scan)
         #: the latest reading of each sonar not yet taken in, with its stamp [s]
         self.sonars: dict[str, tuple[float, SonarReading]] = {}
+        #: readings stamped before this (the last RESET's stamp) describe a robot placed elsewhere [s]
+        self.forgotten_at = -math.inf
         if self.tracker.params.sonars:
             self.guard.subscribe("/sonar_base", Range, self._on_sonar, check_range, queue_size=6)
         self.guard.subscribe("/sinav/event", Event, self._on_event, queue_size=10)
@@ -69,15 +73,16 @@ class TrackerNode:
         self._forget()
         self.tf_buffer.clear()
 
-    def _forget(self) -> None:
-        """After a RESET or ROS time moving backwards: no track survives."""
+    def _forget(self, stamp: float = -math.inf) -> None:
+        """After a RESET (at ``stamp``) or ROS time moving backwards: no track or reading survives."""
         with self.lock:
             self.tracker.reset()
             self.sonars = {}
+            self.forgotten_at = stamp
 
     def _on_event(self, msg: Event) -> None:
         if msg.type == Event.RESET:
-            self._forget()
+            self._forget(msg.header.stamp.to_sec())
 
     def _sensor_pose(self, frame: str, stamp: rospy.Time) -> tuple[float, float, float] | None:
         try:
@@ -92,9 +97,11 @@ class TrackerNode:
         if pose is None:
             return
         reading = SonarReading(pose[:2], pose[2], float(msg.range), float(msg.field_of_view), float(msg.max_range))
-        sonar_detections([reading], self.detection)   # a ValueError for a reading it cannot use: dropped here
+        reading.check()               # a ValueError: the guard drops and counts the message
+        stamp = msg.header.stamp.to_sec()
         with self.lock:
-            self.sonars[msg.header.frame_id] = (msg.header.stamp.to_sec(), reading)
+            if stamp >= self.forgotten_at:
+                self.sonars[msg.header.frame_id] = (stamp, reading)
 
     def _on_scan(self, msg: LaserScan) -> None:
         pose = self._sensor_pose(msg.header.frame_id, msg.header.stamp)
@@ -108,8 +115,10 @@ class TrackerNode:
         detections = scan_detections((x, y), yaw + msg.angle_min, msg.angle_increment, ranges, self.detection)
         view = ScanView((x, y), yaw + msg.angle_min, msg.angle_increment, ranges, msg.range_max)
         with self.lock:
-            sonars = [r for at, r in self.sonars.values() if stamp - SONAR_AGE <= at <= stamp + SONAR_AGE]
-            self.sonars = {}
+            due = {frame for frame, (at, _) in self.sonars.items() if at <= stamp}
+            sonars = [r for frame, (at, r) in self.sonars.items()
+                      if frame in due and at >= max(stamp - SONAR_AGE, self.forgotten_at)]
+            self.sonars = {frame: kept for frame, kept in self.sonars.items() if frame not in due}
             self.tracker.update(stamp, detections + sonar_detections(sonars, self.detection),
                                 SensorView((view, *(r.view() for r in sonars))))
             tracks = self.tracker.known

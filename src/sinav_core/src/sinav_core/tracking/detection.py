@@ -105,7 +105,8 @@ class ScanView(NamedTuple):
 
 class ConeView(NamedTuple):
     """A sonar reading's geometry in the odom frame: nothing nearer than ``range`` (or
-    ``range_max``, without an echo) anywhere in the cone of ``fov`` around ``heading``."""
+    ``max_range``, for +inf: no echo) anywhere in the cone of ``fov`` around ``heading``. A range
+    of -inf (REP 117: something too close to measure), zero or less saw nothing free."""
 
     origin: tuple[float, float]
     heading: float
@@ -121,7 +122,8 @@ class ConeView(NamedTuple):
         distance = np.hypot(offset[:, 0], offset[:, 1])
         bearing = np.arctan2(offset[:, 1], offset[:, 0]) - self.heading
         inside = np.abs(np.arctan2(np.sin(bearing), np.cos(bearing))) <= self.fov / 2 + 1e-9
-        free = self.range if math.isfinite(self.range) and self.range > 0 else math.inf
+        free = math.inf if self.range == math.inf else self.range if math.isfinite(self.range) and self.range > 0 \
+            else 0.0
         return inside & (distance + _SEEN_THROUGH_MARGIN < min(free, self.max_range))
 
 
@@ -141,7 +143,9 @@ class SensorView(NamedTuple):
 
 class SonarReading(NamedTuple):
     """One sonar's range in the odom frame: the nearest echo inside a cone of ``fov`` around
-    ``heading`` from ``origin``; not finite, not positive or at least ``range_max``: none."""
+    ``heading`` from ``origin``. An echo is a finite range in (0, ``range_max``); +inf or at
+    least ``range_max`` is none within range; -inf (too close to measure), zero or less says
+    nothing (no object and no free space: :class:`ConeView`)."""
 
     origin: tuple[float, float]
     heading: float
@@ -152,6 +156,12 @@ class SonarReading(NamedTuple):
     @property
     def echo(self) -> bool:
         return math.isfinite(self.range) and 0 < self.range < self.range_max
+
+    def check(self) -> None:
+        """Raises ValueError for a reading no detection can use (a pose not finite, a cone not in (0, pi))."""
+        if not (math.isfinite(self.origin[0]) and math.isfinite(self.origin[1]) and math.isfinite(self.heading)
+                and math.isfinite(self.fov) and 0 < self.fov < math.pi):
+            raise ValueError(f"sonar reading not usable: origin {self.origin}, heading {self.heading}, fov {self.fov}")
 
     def view(self) -> ConeView:
         return ConeView(self.origin, self.heading, self.fov, self.range, self.range_max)
@@ -169,9 +179,7 @@ def sonar_detections(readings: list[SonarReading], params: DetectionParams | Non
     radius = (params or DetectionParams()).sonar_radius
     detections = []
     for r in readings:
-        if not (math.isfinite(r.origin[0]) and math.isfinite(r.origin[1]) and math.isfinite(r.heading)
-                and math.isfinite(r.fov) and 0 < r.fov < math.pi):
-            raise ValueError(f"sonar reading not usable: origin {r.origin}, heading {r.heading}, fov {r.fov}")
+        r.check()
         if not r.echo:
             continue
         angles = r.heading + np.linspace(-r.fov / 2, r.fov / 2, _ECHO_ARC_POINTS)

@@ -46,6 +46,18 @@ _SMALLEST_HALF_SIDE = 0.2
 _LARGEST_PADDING = 0.25
 
 
+#: an echo places its object by its track's radius up to this (a box track's is half its length) [m]
+_LARGEST_ECHO_RADIUS = 0.45
+
+
+def _to_box(point: tuple[float, float], track: Track) -> float:
+    """The distance from ``point`` to a box track's rectangle (its largest extents seen); 0 inside."""
+    yaw, (length, width) = track.box
+    dx, dy = point[0] - track.position[0], point[1] - track.position[1]
+    c, s = math.cos(yaw), math.sin(yaw)
+    return math.hypot(max(abs(c * dx + s * dy) - length / 2, 0.0), max(abs(c * dy - s * dx) - width / 2, 0.0))
+
+
 @functools.lru_cache(maxsize=64)
 def _motion_model(dt: float, acceleration_var: float) -> tuple[np.ndarray, np.ndarray]:
     """(F, Q) of the constant-velocity model over ``dt`` (scans come at a fixed rate: cached)."""
@@ -74,12 +86,13 @@ class TrackerParams:
     moving_distance: float = param(1.0, "... or, fed detections without their scans, once it is this far from "
                                         "where it was born [m]")
     evidence_lag: float = param(0.8, "the earlier scan for the free-space evidence is at least this old [s] ...")
-    short_evidence_lag: float = param(0.3, "... or, a second one, this old: a person behind a turning robot lies "
-                                           "where the scans of 0.8 s before did not look [s]")
+    short_evidence_lag: float = param(0.3, "... or, a second one, this old (at most evidence_lag): a person behind "
+                                           "a turning robot lies where the scans of 0.8 s before did not look [s]")
     evidence_fraction: float = param(0.3, "a detection is evidence when this share of its points lies in free space")
     static_speed: float = param(0.03, "a moving track becomes static below this speed [m/s]")
-    sonars: bool = param(True, "take in the sonars' echoes with each laser scan: the sonars look behind the "
-                               "robot, where the laser does not (a person walking up from behind)")
+    sonars: bool = param(True, "feed the tracker the sonars' echoes with each laser scan (read by the callers: "
+                               "fast mode, the tracker node, bench tracking): the sonars look behind the robot, "
+                               "where the laser does not (a person walking up from behind)")
 
     def __post_init__(self) -> None:
         if min(self.gate, self.measurement_std, self.acceleration_std, self.initial_velocity_std, self.lost_time) <= 0:
@@ -88,9 +101,8 @@ class TrackerParams:
             raise ValueError("need confirm_hits >= 1 and max_misses >= 0")
         if not 0 <= self.static_speed <= self.moving_speed:
             raise ValueError(f"need 0 <= static_speed <= moving_speed, got {self.static_speed}, {self.moving_speed}")
-        if not 0 < self.short_evidence_lag <= self.evidence_lag:
-            raise ValueError(f"need 0 < short_evidence_lag <= evidence_lag, got {self.short_evidence_lag}, "
-                             f"{self.evidence_lag}")
+        if self.short_evidence_lag <= 0:
+            raise ValueError(f"need short_evidence_lag > 0, got {self.short_evidence_lag}")
         if self.moving_evidence < 1 or self.evidence_lag <= 0 or not 0 < self.evidence_fraction <= 1:
             raise ValueError(f"need moving_evidence >= 1, evidence_lag > 0 and 0 < evidence_fraction <= 1, got "
                              f"{self.moving_evidence}, {self.evidence_lag}, {self.evidence_fraction}")
@@ -158,7 +170,7 @@ class Tracker:
         while len(self._views) > 1 and time - self._views[1][0] >= p.evidence_lag:
             self._views.popleft()
         earlier = tuple(next((v for t, v in reversed(self._views) if time - t >= lag), None)
-                        for lag in (p.evidence_lag, p.short_evidence_lag))
+                        for lag in (p.evidence_lag, min(p.short_evidence_lag, p.evidence_lag)))
         if view is not None:
             self._views.append((time, view))
         long, short = earlier
@@ -231,7 +243,7 @@ class Tracker:
         sensor = np.asarray(detection.sensor)
         axis = np.asarray(detection.position) - sensor
         axis /= max(float(np.hypot(*axis)), 1e-9)
-        radius = min(max(track.radius, _SMALLEST_HALF_SIDE), _LARGEST_PADDING + _SMALLEST_HALF_SIDE)
+        radius = min(max(track.radius, _SMALLEST_HALF_SIDE), _LARGEST_ECHO_RADIUS)
         distance = float(np.hypot(*(detection.outline[len(detection.outline) // 2] - sensor))) + radius
         along = max(self.params.measurement_std, radius / 4)
         across = max(self.params.measurement_std, distance * math.sin(detection.cone) / math.sqrt(3))
@@ -290,11 +302,10 @@ class Tracker:
         if len(kept) == len(detections):
             return detections
         gate = self.params.gate
-        boxes = [(t.position, math.hypot(*t.box[1]) / 2 + gate) for t in self.tracks
-                 if t.box is not None and max(t.box[1]) > gate]
+        boxes = [t for t in self.tracks if t.box is not None and max(t.box[1]) > gate]
         for echo in sorted((d for d in detections if d.cone > 0), key=lambda d: math.dist(d.position, d.sensor)):
             if all(math.dist(echo.position, d.position) > gate for d in kept) and \
-                    all(math.dist(echo.position, centre) > reach for centre, reach in boxes):
+                    all(_to_box(echo.position, t) > gate for t in boxes):
                 kept.append(echo)
         return kept
 

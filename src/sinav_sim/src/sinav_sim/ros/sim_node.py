@@ -208,10 +208,11 @@ class SimNode:
             map_to_odom = compose(truth, inverse(odom)) if self.localization == "fake_localization" else origin
             transforms.insert(0, _transform(stamp, "map", "odom", *map_to_odom))
         self.tf_pub.publish(TFMessage(transforms=transforms))
-        if tick.scan is not None:
-            self._publish_scan(stamp, tick.scan)
+        # the sonars before the scan: the tracker takes a scan with the sonar readings it has then
         if tick.sonar is not None:
             self._publish_sonar(stamp, tick.sonar)
+        if tick.scan is not None:
+            self._publish_scan(stamp, tick.scan)
         for event in tick.collisions:
             self._publish_collision(event)
 
