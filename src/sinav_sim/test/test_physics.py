@@ -169,3 +169,26 @@ def test_sensor_rates():
     quiet = Simulator("static_1", SimConfig(sensors=False), seed=0)
     assert all(t.scan is None and t.sonar is None for t in (quiet.step() for _ in range(100)))
 
+
+
+def test_contacts_do_not_depend_on_other_simulations_in_the_process():
+    """ODE shuffles its constraints with a process-wide generator; each simulator keeps its own, so
+    a run pushing against a wall is the same alone, after another run, and interleaved with one."""
+    def pushing(sim: Simulator):
+        sim.set_command(0.5, 0.0)
+        return sim.step()
+
+    def run(other: Simulator | None = None):
+        sim = Simulator("dynamic_2", seed=4)
+        poses = []
+        for _ in range(600):
+            pushing(sim)
+            if other is not None:
+                pushing(other)
+            poses.append(sim.pose)
+        return poses, sim.collisions
+
+    alone = run()
+    assert alone[1], "the run must make contact for this test to mean anything"
+    assert run() == alone
+    assert run(other=Simulator("office", seed=1)) == alone

@@ -160,14 +160,7 @@ def _drive_dynamic_2(every_geom_every_tick: bool):
 
 def test_far_moving_obstacles_keep_stale_geoms_without_changing_the_run():
     """A moving obstacle's ODE geom is only moved when it could reach the robot; the run equals one
-    that moves every geom every tick. Each run in a process forked from this one: ODE's contact
-    solver draws from a process-wide generator, which both then start from the same state."""
-    import multiprocessing
-
-    runs = []
-    for eager in (False, True):
-        with multiprocessing.get_context("fork").Pool(1) as pool:
-            runs.append(pool.apply(_drive_dynamic_2, (eager,)))
-    (lazy_poses, lazy_hits), (eager_poses, eager_hits) = runs
+    that moves every geom every tick."""
+    (lazy_poses, lazy_hits), (eager_poses, eager_hits) = _drive_dynamic_2(False), _drive_dynamic_2(True)
     assert lazy_poses == eager_poses
     assert lazy_hits == eager_hits and len(lazy_hits) > 0

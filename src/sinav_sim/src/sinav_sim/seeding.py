@@ -17,11 +17,12 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["SELECTION_SEED_BASE", "episode_seed", "evaluation_env_seed", "far_trip_seed", "held_out_seed",
-           "nav_benchmark_seed", "noise_seed", "pilot_map_seed", "run_seed", "selection_seed", "soak_seed", "trial_seed"]
+           "nav_benchmark_seed", "noise_seed", "physics_seed", "pilot_map_seed", "run_seed", "selection_seed", "soak_seed", "trial_seed"]
 
 #: SeedSequence stream numbers of the streams derived that way (one per stream).
 _SOAK_STREAM = 1
 _FAR_TRIP_STREAM = 2
+_PHYSICS_STREAM = 3
 
 #: First reset seed of the selection episodes: training episode seeds stay below it for any
 #: ``--seed`` under ~1000, so training never sees an evaluation episode.
@@ -90,3 +91,9 @@ def far_trip_seed(seed: int, world_index: int, trial: int) -> int:
     """Seed of far trip ``trial`` (start, goal, sensor noise) in the ``world_index``-th world of
     ``sinav bench nav --far-trials``."""
     return int(np.random.SeedSequence([seed, _FAR_TRIP_STREAM, world_index, trial]).generate_state(1)[0]) % 2**31
+
+
+def physics_seed(seed: int) -> int:
+    """Start of the simulator's own stream for ODE's constraint shuffling after ``reset(seed)`` (a
+    32-bit state of ODE's dRand)."""
+    return int(np.random.SeedSequence([seed, _PHYSICS_STREAM]).generate_state(1)[0])

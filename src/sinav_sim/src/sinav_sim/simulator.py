@@ -6,14 +6,16 @@ The base is one rigid cylinder held in the floor plane by an ODE ``Plane2DJoint`
 force, so that ODE resolves contacts and a wall really stops the robot. Obstacles are static ODE
 geoms; moving obstacles are kinematic geoms moved along their paths each tick.
 
-Time advances in fixed ticks (``SimConfig.dt``); the same seed gives the same run bit for bit in a fresh
-process. While the robot stays in contact, ODE's quickstep draws from one process-wide generator
-(pyode does not expose its seed), so such a run also depends on what the process simulated before
-(docs/design.md "Simulator").
+Time advances in fixed ticks (``SimConfig.dt``); the same seed gives the same run bit for bit, whatever
+else the process simulated before or alongside: ODE's quickstep shuffles its constraint rows with one
+process-wide generator (dRand), and each simulator installs its own generator state for the ticks
+with contacts (docs/design.md "Simulator"). Simulators must not step concurrently in two threads.
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import math
 from dataclasses import dataclass, field
 
@@ -22,6 +24,7 @@ import ode
 
 from sinav_sim.geometry import Fan, Scene
 from sinav_sim.robot import Pose2D, SimConfig, SonarParams
+from sinav_sim.seeding import physics_seed
 from sinav_sim.se2 import compose, relative, wrap_angle, yaw_to_quaternion
 from sinav_sim.world import Box, Circle, World, load_world
 
@@ -33,6 +36,14 @@ _PARAM_VEL = ode.ParamVel
 _PARAM_FMAX = 5
 _OBSTACLE_HEIGHT = 1.0
 _GEOM_MARGIN = 0.1   # [m] a moving obstacle's geom is kept current once it is this close to the robot
+# ODE's quickstep shuffles its constraint rows with one process-wide generator (dRand), which pyode
+# does not expose: a contact's outcome would depend on every simulation the process ran before.
+# Each Simulator keeps its own generator state and installs it for the quickStep of a tick with
+# contacts (without them the shuffle does not change the solution: the test below compares runs),
+# through the libode pyode itself is linked against. PyDLL: a call keeps the GIL.
+_LIBODE = ctypes.PyDLL(ctypes.util.find_library("ode") or "libode.so.8")
+_LIBODE.dRandGetSeed.restype = ctypes.c_ulong
+_LIBODE.dRandSetSeed.argtypes = [ctypes.c_ulong]
 
 
 class SimulatorError(RuntimeError):
@@ -187,6 +198,7 @@ class Simulator:
         sampled in the world's start region. ``seed`` re-seeds every random source."""
         if seed is not None:
             self.rng = np.random.default_rng(seed)
+            self._ode_random = physics_seed(seed)
         self.time = 0.0
         self._tick = 0
         self._pose = self._read_pose()
@@ -297,7 +309,12 @@ class Simulator:
         self._move_obstacles()
         touching: dict[str, tuple[float, float]] = {}
         ode.collide2(self._robot_geom, self._obstacle_space, touching, self._near_callback)
-        self._ode_world.quickStep(dt)
+        if touching:
+            _LIBODE.dRandSetSeed(self._ode_random)
+            self._ode_world.quickStep(dt)
+            self._ode_random = _LIBODE.dRandGetSeed()
+        else:
+            self._ode_world.quickStep(dt)
         self._contacts.empty()
         self._pose = self._keep_planar()
         self._integrate_odometry(previous, dt)
