@@ -154,6 +154,12 @@ def test_moving_obstacles_launch_argument_wires_the_tracks_into_si_and_move_base
         assert rospy_node.wait_for_message("/sinav/decision", Decision, timeout=30).source == Decision.SOURCE_SI
         assert rospy_node.get_param("/shared_intelligence/moving_horizon") == pytest.approx(2.0)
         assert rospy_node.get_param("/move_base/moving_obstacles") is True
-        _, subscribers, _ = rosgraph.Master("/test_si_moving").getSystemState()
-        readers = dict(subscribers).get("/sinav/tracks", [])
-        assert {"/shared_intelligence", "/move_base"} <= set(readers), (readers, launch.output()[-2000:])
+        # each node subscribes once it is up; under load move_base can come up after the first decisions
+        deadline = time.monotonic() + 30
+        while True:
+            _, subscribers, _ = rosgraph.Master("/test_si_moving").getSystemState()
+            readers = dict(subscribers).get("/sinav/tracks", [])
+            if {"/shared_intelligence", "/move_base"} <= set(readers):
+                break
+            assert time.monotonic() < deadline, (readers, launch.output()[-2000:])
+            time.sleep(0.5)
