@@ -605,12 +605,13 @@ class _Pipeline:
         return relative(transform[1], pose)[:2]
 
     def _track_candidates(self) -> list[Tracks | None]:
-        """The tracks a node deciding now had: the last recorded; in a ROS recording also the one
-        before it (the latest may not have reached the node yet), or at first none."""
+        """The tracks a node deciding now had: the last recorded; in a ROS recording also the two
+        before it (the latest may not have reached the node yet: a busy tracker lags by up to two
+        scans), or at first none."""
         if not self.tracks:
             return [None]
         if self.ambiguous:
-            return self.tracks[-2:] if len(self.tracks) > 1 else [*self.tracks, None]
+            return self.tracks[-3:] if len(self.tracks) > 1 else [*self.tracks, None]
         return self.tracks[-1:]
 
     def clusters(self, message: Message) -> ClustersItem | str:
