@@ -11,6 +11,7 @@ range are dropped first (the sonars' 1.25 m fan usually sees none).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -72,7 +73,10 @@ class _Rays(NamedTuple):
 class _Placed:
     """Moving shapes placed at new centres without re-deriving them: a box's corners are its corners
     about the origin plus the centre, the same sums :meth:`Box.corners` makes, so the arrays are
-    bit-identical to building them anew."""
+    bit-identical to building them anew. The rays are kept in arrays of their own, with the static
+    obstacles' part filled once, and the moving part overwritten in place by :meth:`rays_at` (at
+    these sizes numpy's per-call cost dominates, and a few slice writes cost less than joining
+    new arrays)."""
 
     def __init__(self, shapes: list[Box | Circle], offset: int, static: _Rays) -> None:
         self.boxes = np.array([i for i, s in enumerate(shapes) if isinstance(s, Box)], dtype=int)
@@ -81,31 +85,38 @@ class _Placed:
         self.template = _shapes([(shapes[i], (0.0, 0.0)) for i in self.boxes],
                                 [(shapes[i], (0.0, 0.0)) for i in self.circles],
                                 list(offset + self.boxes), list(offset + self.circles))
-        self._static = static
-        m = static.start.shape[1]
-        self._owners = np.concatenate([static.owners[:m], self.template.segment_owner, static.owners[m:],
-                                       self.template.circle_owner])
+        m, k = static.start.shape[1], static.circles.shape[1]
+        segments = self.template.segments
         # Every edge of a box lies inside the box's circumscribed circle: its bound in the cast.
         self.box_of_edge = np.repeat(self.boxes, 4)
-        self._edge_bounds = np.zeros((3, len(self.box_of_edge)))
-        self._edge_bounds[2] = np.repeat([math.hypot(*shapes[i].size) / 2 + 1e-9 for i in self.boxes], 4)
-        self._circle_rows = self.template.circles.T.copy()
+        edge_bounds = np.zeros((3, len(self.box_of_edge)))
+        edge_bounds[2] = np.repeat([math.hypot(*shapes[i].size) / 2 + 1e-9 for i in self.boxes], 4)
+        circles = self.template.circles.T
+        self._corner_start = segments[:, :2].T.copy()
+        self._segments = slice(m, m + len(self.box_of_edge))
+        self._circle_columns = slice(k, k + len(self.circles))
+        self._circle_bounds = slice(m + len(self.box_of_edge) + k, None)
+        # Moving an edge does not change its direction: the edges are the template's, set once.
+        self._rays = _Rays(np.concatenate([static.start, self._corner_start], axis=1),
+                           np.concatenate([static.edge, (segments[:, 2:] - segments[:, :2]).T], axis=1),
+                           np.concatenate([static.circles, circles], axis=1),
+                           np.concatenate([static.bounds[:, :m], edge_bounds, static.bounds[:, m:], circles], axis=1),
+                           np.concatenate([static.owners[:m], self.template.segment_owner, static.owners[m:],
+                                           self.template.circle_owner]))
 
     def rays_at(self, centers: np.ndarray) -> _Rays:
-        """The static obstacles' rays and these shapes' at ``centers`` (one row per shape)."""
-        static, m = self._static, self._static.start.shape[1]
-        corner_center = centers[self.box_of_edge]
-        # (edge, end, xy): both ends of every edge moved by its box's centre (numpy's small-array
-        # helpers such as tile and vstack cost more than the sums here).
-        ends = self.template.segments.reshape(-1, 2, 2) + corner_center[:, None, :]
-        circles = self._circle_rows.copy()
-        circles[:2] = centers[self.circles].T
-        edge_bounds = self._edge_bounds.copy()
-        edge_bounds[:2] = corner_center.T
-        bounds = np.concatenate([static.bounds[:, :m], edge_bounds, static.bounds[:, m:], circles], axis=1)
-        return _Rays(np.concatenate([static.start, ends[:, 0].T], axis=1),
-                     np.concatenate([static.edge, (ends[:, 1] - ends[:, 0]).T], axis=1),
-                     np.concatenate([static.circles, circles], axis=1), bounds, self._owners)
+        """The static obstacles' rays and these shapes' at ``centers`` (one row per shape). The
+        arrays are reused: the result is valid until the next call."""
+        rays = self._rays
+        if len(self.boxes):
+            corner_center = centers[self.box_of_edge].T
+            rays.start[:, self._segments] = self._corner_start + corner_center
+            rays.bounds[:2, self._segments] = corner_center
+        if len(self.circles):
+            circle_center = centers[self.circles].T
+            rays.circles[:2, self._circle_columns] = circle_center
+            rays.bounds[:2, self._circle_bounds] = circle_center
+        return rays
 
     def at(self, centers: np.ndarray) -> _Shapes:
         t = self.template
@@ -137,11 +148,9 @@ def _shapes(boxes: list[tuple[Box, tuple[float, float]]], circles: list[tuple[Ci
     )
 
 
-def _wrap_turn(turn: np.ndarray) -> np.ndarray:
-    """:func:`wrap_angle` for differences of two angles in [-pi, pi] (so within one turn of the
-    range), without its range checks: the same arithmetic, bit for bit."""
-    shifted = turn + math.pi
-    return np.where(shifted >= _TWO_PI, shifted - _TWO_PI, np.where(shifted < 0, shifted + _TWO_PI, shifted)) - math.pi
+def _rotation(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
 
 
 class Scene:
@@ -154,6 +163,7 @@ class Scene:
         self._static = self._collect([(s, s.center) for s in statics], offset=0)
         self._static_rays = _Rays.of(self._static)
         self._moving = _Placed([m.shape for m in world.moving], len(statics), self._static_rays)
+        self._directions: dict[tuple[float, int], np.ndarray] = {}
         self.set_time(0.0)
 
     @staticmethod
@@ -211,7 +221,8 @@ class Scene:
         """:meth:`cast` for several fans at once (the laser and the sonars of one tick): one pass over
         the obstacles, so the fixed cost of the numpy calls is paid once."""
         ranges, _ = self._cast(fans, want_owners=False)
-        return np.split(ranges, np.cumsum([f.count for f in fans])[:-1])
+        ends = list(itertools.accumulate(f.count for f in fans))
+        return [ranges[end - f.count:end] for f, end in zip(fans, ends)]
 
     def cast_owners(self, origin: tuple[float, float], angle_min: float, angle_increment: float, count: int,
                     max_range: float) -> tuple[np.ndarray, np.ndarray]:
@@ -222,11 +233,12 @@ class Scene:
         """The rays of all fans, one after the other. Works on (fan, shape) pairs whose shape is within
         the fan's reach: segment pairs first, then circle pairs, each in fan order."""
         rays = self.rays
-        # One row per fan: origin x, origin y, angle_min, angle_increment, count, max_range, offset.
-        table = np.array([(*f.origin, f.angle_min, f.angle_increment, f.count, f.max_range, 0) for f in fans])
-        table[1:, 6] = np.cumsum(table[:-1, 4])
         counts = [f.count for f in fans]
-        ranges = np.full(sum(counts), np.inf)
+        # One row per fan: origin x, origin y, angle_min, angle_increment, count, max_range, offset.
+        table = np.array([(*f.origin, f.angle_min, f.angle_increment, f.count, f.max_range, offset)
+                          for f, offset in zip(fans, itertools.accumulate(counts, initial=0))])
+        ranges = np.empty(sum(counts))
+        ranges.fill(np.inf)
         owners = np.full(len(ranges), -1) if want_owners else None
         (x0, y0), (ex, ey), (cx, cy, r) = rays.start, rays.edge, rays.circles
         m = len(x0)
@@ -246,7 +258,8 @@ class Scene:
         px, py = x0[seg] - ox[:m], y0[seg] - oy[:m]
         cross = px * ey - py * ex
         a0 = np.arctan2(py, px)
-        turn = _wrap_turn(np.arctan2(py + ey, px + ex) - a0)
+        # The signed angle from the edge's start to its end as seen from the origin, in (-pi, pi].
+        turn = np.arctan2(cross, px * (px + ex) + py * (py + ey))
         cx, cy, r = cx[circ] - ox[m:], cy[circ] - oy[m:], r[circ]
         d = np.hypot(cx, cy)
         inside = d <= r
@@ -275,9 +288,11 @@ class Scene:
             return ranges, owners
         sid = np.repeat(shape_id, spans)
         beam = np.repeat((i0 + piece[:, 6]).astype(int) - ends + spans, spans) + np.arange(total)
-        # Directions per beam, then per pair: the same angles as angle_min + beam * angle_increment.
-        theta = np.concatenate([f.angle_min + np.arange(f.count) * f.angle_increment for f in fans])
-        dx, dy = np.cos(theta)[beam], np.sin(theta)[beam]
+        # Directions per beam, then per pair: angle_min + beam * angle_increment, as each fan's
+        # directions about angle 0 rotated by angle_min (cheaper than the cosines and sines).
+        directions = np.concatenate([_rotation(f.angle_min) @ self._fan_directions(f.angle_increment, f.count)
+                                     for f in fans], axis=1)
+        dx, dy = directions[0][beam], directions[1][beam]
         n_seg = int(ends[2 * m - 1]) if m else 0
 
         s_id, s_dx, s_dy = sid[:n_seg], dx[:n_seg], dy[:n_seg]
@@ -301,6 +316,14 @@ class Scene:
             nearest = np.isfinite(t) & (t == ranges[beam])
             owners[beam[nearest]] = rays.owners[np.concatenate([seg, circ + len(x0)])][sid[nearest]]
         return ranges, owners
+
+    def _fan_directions(self, increment: float, count: int) -> np.ndarray:
+        """Unit vectors (2, count) at angles ``i * increment``, made once per fan shape."""
+        key = (increment, count)
+        if key not in self._directions:
+            theta = np.arange(count) * increment
+            self._directions[key] = np.stack([np.cos(theta), np.sin(theta)])
+        return self._directions[key]
 
     # --- clearance -------------------------------------------------------------------------------------
 

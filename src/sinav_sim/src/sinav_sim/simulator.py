@@ -79,12 +79,17 @@ class SonarScan:
     ranges: np.ndarray            # one per sonar; inf when nothing within range_max
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Tick:
     time: float
     collisions: list[CollisionEvent] = field(default_factory=list)
     scan: LaserScan | None = None
     sonar: SonarScan | None = None
+
+
+def _yaw(w: float, z: float) -> float:
+    """The yaw of a rotation about z given by the quaternion (w, 0, 0, z), of any norm."""
+    return math.atan2(2.0 * w * z, w * w - z * z)
 
 
 def _ode_quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -126,6 +131,9 @@ class Simulator:
         self._ticks_per_scan = max(1, round(1.0 / (self.config.laser.rate * self.config.dt)))
         self._ticks_per_sonar = max(1, round(1.0 / (self.config.sonar.rate * self.config.dt)))
         self._sonar_fan = _SonarFan.of(self.config.sonar)
+        noise = self.config.odometry
+        self._exact_odometry = not (noise.linear_std or noise.angular_std or noise.yaw_drift)
+        self._body_z = self.config.robot.height / 2
         self._build_ode()
         self.reset(seed=seed)
 
@@ -240,11 +248,11 @@ class Simulator:
         self._body.setQuaternion(_ode_quaternion(pose.yaw))
         self._body.setLinearVel((0.0, 0.0, 0.0))
         self._body.setAngularVel((0.0, 0.0, 0.0))
-        self._pose = self._read_pose()
+        self._pose = self._previous_pose = self._read_pose()
         self._velocity = (0.0, 0.0)
         self._command = (0.0, 0.0)
-        self.odom_pose = Pose2D(0.0, 0.0, 0.0)
-        self.odom_velocity = (0.0, 0.0)
+        self._odom_pose = Pose2D(0.0, 0.0, 0.0)
+        self._odom_velocity = (0.0, 0.0)
         self._odom_origin = pose
         self._place_all_obstacles()
 
@@ -270,8 +278,8 @@ class Simulator:
 
     def _read_pose(self) -> Pose2D:
         x, y, _ = self._body.getPosition()
-        r = self._body.getRotation()
-        return Pose2D(x, y, math.atan2(r[3], r[0]))
+        w, _, _, z = self._body.getQuaternion()
+        return Pose2D(x, y, _yaw(w, z))
 
     @property
     def velocity(self) -> tuple[float, float]:
@@ -279,6 +287,22 @@ class Simulator:
         vx, vy, _ = self._body.getLinearVel()
         yaw = self.pose.yaw
         return vx * math.cos(yaw) + vy * math.sin(yaw), self._body.getAngularVel()[2]
+
+    @property
+    def odom_pose(self) -> Pose2D:
+        """Wheel odometry: the pose in the odom frame (origin where the robot was last teleported)."""
+        if self._exact_odometry:
+            x, y, yaw = relative(self._odom_origin, self._pose)
+            return Pose2D(x, y, wrap_angle(yaw))
+        return self._odom_pose
+
+    @property
+    def odom_velocity(self) -> tuple[float, float]:
+        """Wheel odometry's (forward speed, yaw rate): the last tick's displacement over dt."""
+        if self._exact_odometry:
+            forward, _, turn = relative(self._previous_pose, self._pose)
+            return forward / self.config.dt, wrap_angle(turn) / self.config.dt
+        return self._odom_velocity
 
     @property
     def odom_origin(self) -> Pose2D:
@@ -290,18 +314,19 @@ class Simulator:
     def step(self) -> Tick:
         """Advance one tick; returns collisions that started in it and any sensor data that fell due."""
         dt, robot = self.config.dt, self.config.robot
-        target = self._command if self.time - self._command_time <= robot.cmd_timeout + 1e-9 else (0.0, 0.0)
-        if self.halted:
-            target = (0.0, 0.0)
+        if self.halted or self.time - self._command_time > robot.cmd_timeout + 1e-9:
+            target_v = target_w = 0.0
+        else:
+            target_v, target_w = self._command
         v, w = self._velocity
-        v += min(max(target[0] - v, -robot.accel_max * dt), robot.accel_max * dt)
-        w += min(max(target[1] - w, -robot.alpha_max * dt), robot.alpha_max * dt)
+        step_v, step_w = robot.accel_max * dt, robot.alpha_max * dt
+        v += min(max(target_v - v, -step_v), step_v)
+        w += min(max(target_w - w, -step_w), step_w)
         self._velocity = (v, w)
 
-        previous = self.pose
-        yaw = previous.yaw
-        self._plane.setXParam(_PARAM_VEL, v * math.cos(yaw))
-        self._plane.setYParam(_PARAM_VEL, v * math.sin(yaw))
+        self._previous_pose = previous = self._pose
+        self._plane.setXParam(_PARAM_VEL, v * math.cos(previous.yaw))
+        self._plane.setYParam(_PARAM_VEL, v * math.sin(previous.yaw))
         self._plane.setAngleParam(_PARAM_VEL, w)
 
         self._tick += 1
@@ -317,14 +342,15 @@ class Simulator:
             self._ode_world.quickStep(dt)
         self._contacts.empty()
         self._pose = self._keep_planar()
-        self._integrate_odometry(previous, dt)
+        if not self._exact_odometry:
+            self._integrate_odometry(dt)
 
-        tick = Tick(self.time, self._collision_events(touching))
+        collisions = self._collision_events(touching) if touching or self._touching else []
         if self.config.sensors:
             laser_due, sonar_due = self._tick % self._ticks_per_scan == 0, self._tick % self._ticks_per_sonar == 0
             if laser_due or sonar_due:
-                tick = Tick(tick.time, tick.collisions, *self._sense(laser_due, sonar_due))
-        return tick
+                return Tick(self.time, collisions, *self._sense(laser_due, sonar_due))
+        return Tick(self.time, collisions)
 
     def advance(self, duration: float) -> list[Tick]:
         """Step for ``duration`` seconds; returns the ticks that carried events or sensor data."""
@@ -370,20 +396,18 @@ class Simulator:
             joint.attach(self._body, None)
 
     def _keep_planar(self) -> Pose2D:
-        """Plane2DJoint does not stop numerical drift of the roll/pitch axes: re-project every tick.
-        Returns the pose after it (the yaw read back from the rotation ODE makes of the quaternion)."""
+        """Plane2DJoint does not stop numerical drift of the roll/pitch axes: re-project every tick
+        (the quaternion's rotation about z, renormalised). Returns the pose after it."""
         body = self._body
         x, y, _ = body.getPosition()
-        r = body.getRotation()
-        body.setQuaternion(_ode_quaternion(math.atan2(r[3], r[0])))
+        w, _, _, z = body.getQuaternion()
+        norm = math.hypot(w, z)
+        body.setQuaternion((w / norm, 0.0, 0.0, z / norm))
         body.setAngularVel((0.0, 0.0, body.getAngularVel()[2]))
-        body.setPosition((x, y, self.config.robot.height / 2))
-        r = body.getRotation()
-        return Pose2D(x, y, math.atan2(r[3], r[0]))
+        body.setPosition((x, y, self._body_z))
+        return Pose2D(x, y, _yaw(w, z))
 
     def _collision_events(self, touching: dict[str, tuple[float, float]]) -> list[CollisionEvent]:
-        if not touching and not self._touching:
-            return []
         events = []
         pose = self.pose
         for name in sorted(set(touching) - self._touching):
@@ -395,11 +419,12 @@ class Simulator:
                 self.halted = True
         return events
 
-    def _integrate_odometry(self, previous: Pose2D, dt: float) -> None:
-        """Wheel odometry: the tick's true displacement in the body frame (what encoders measure),
-        with relative noise and yaw drift, composed onto the odometry pose."""
+    def _integrate_odometry(self, dt: float) -> None:
+        """Noisy wheel odometry: the tick's true displacement in the body frame (what encoders
+        measure), with relative noise and yaw drift, composed onto the odometry pose. (Without noise
+        the composition telescopes to the pose relative to the origin: computed when read.)"""
         noise = self.config.odometry
-        forward, lateral, turn = relative(previous, self.pose)
+        forward, lateral, turn = relative(self._previous_pose, self._pose)
         turn = wrap_angle(turn)
         if noise.linear_std:
             scale = 1.0 + noise.linear_std * self.rng.standard_normal()
@@ -407,9 +432,9 @@ class Simulator:
         if noise.angular_std:
             turn *= 1.0 + noise.angular_std * self.rng.standard_normal()
         turn += noise.yaw_drift * dt
-        x, y, yaw = compose(self.odom_pose, (forward, lateral, turn))
-        self.odom_pose = Pose2D(x, y, wrap_angle(yaw))
-        self.odom_velocity = (forward / dt, turn / dt)
+        x, y, yaw = compose(self._odom_pose, (forward, lateral, turn))
+        self._odom_pose = Pose2D(x, y, wrap_angle(yaw))
+        self._odom_velocity = (forward / dt, turn / dt)
 
     # --- sensors ---------------------------------------------------------------------------------------
 
