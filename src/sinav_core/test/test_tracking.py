@@ -178,6 +178,37 @@ def test_a_box_seen_by_one_face_or_in_part_keeps_its_centre():
         assert math.dist(track.position, (3.0, 0.0)) < 0.03
 
 
+def test_a_box_seen_by_one_face_only_is_taken_box_depth_deep():
+    box = dict(radius=0.7, points=40, sensor=(0.0, 0.0), yaw=0.0)
+    face = Detection((2.6, 0.0), extent=(0.0, 1.4), open_ends=((False, True), (False, False)), **box)
+    for depth in (0.5, 0.0):
+        tracker = Tracker(TrackerParams(box_depth=depth))
+        for i in range(5):
+            tracker.update(0.1 * i, [face])
+        (track,) = tracker.confirmed
+        assert track.position == pytest.approx((2.6 + depth / 2, 0.0), abs=0.01)
+        assert track.box[1] == pytest.approx((max(depth, 0.0), 1.4))
+    # once a scan has shown the depth (0.8 m), that counts
+    tracker.update(0.5, [Detection((3.0, 0.0), extent=(0.8, 1.4), **box)])
+    tracker.update(0.6, [face])
+    assert tracker.confirmed[0].position == pytest.approx((3.0, 0.0), abs=0.03)
+
+
+def test_a_box_coming_into_view_gets_no_speed_from_its_growing_shape():
+    """A standing 2 m cart whose near face comes into view 0.2 m a scan from behind an occluder
+    (its hidden end open): each scan's centre is 0.1 m further on, which is the shape, not motion."""
+    box = dict(points=40, sensor=(0.0, 0.0), yaw=0.0)
+    tracker = Tracker()
+    for i in range(10):
+        seen = 0.2 * (i + 1)          # of the 2 m face along y, from y = -1 upwards; the rest hidden
+        tracker.update(0.1 * i, [Detection((2.0, -1.0 + seen / 2), radius=seen / 2, extent=(0.0, seen),
+                                           open_ends=((False, True), (False, True)), **box)])
+    (track,) = tracker.confirmed
+    assert math.hypot(*track.velocity) < 0.1, track.velocity
+    assert not track.moving
+    assert track.position == pytest.approx((2.25, 0.0), abs=0.03)
+
+
 def test_a_box_faces_hidden_ends_are_found():
     angles = np.linspace(-1.2, 1.2, 400)
     scan = (0.0, 0.0), float(angles[0]), float(angles[1] - angles[0])

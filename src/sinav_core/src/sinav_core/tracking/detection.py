@@ -33,8 +33,8 @@ import numpy as np
 
 from sinav_core.params import param
 
-__all__ = ["ConeView", "Detection", "DetectionParams", "ScanView", "SensorView", "SonarReading", "scan_detections",
-           "sonar_detections"]
+__all__ = ["ONE_FACE", "ConeView", "Detection", "DetectionParams", "ScanView", "SensorView", "SonarReading",
+           "scan_detections", "sonar_detections"]
 
 #: [m] a beam must reach this far beyond a place to have seen through it (5 x the range noise)
 _SEEN_THROUGH_MARGIN = 0.05
@@ -193,7 +193,7 @@ def sonar_detections(readings: list[SonarReading], params: DetectionParams | Non
 #: a segment's end point within this of a side of its rectangle lies on that side [m]
 _ON_SIDE = 0.05
 #: a rectangle seen thinner than this along an axis is one face: its far side is hidden [m]
-_ONE_FACE = 0.1
+ONE_FACE = 0.1
 
 
 def _circle(points: np.ndarray, sensor: np.ndarray, params: DetectionParams) -> tuple[np.ndarray, float] | None:
@@ -250,7 +250,7 @@ def _open_ends(segment: np.ndarray, hidden: tuple[bool, bool], sensor: np.ndarra
     ends = []
     for axis, seen in zip((np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)])), extent):
         along = (segment[[0, -1]] - centre) @ axis
-        if seen < _ONE_FACE:
+        if seen < ONE_FACE:
             far_upper = float((centre - sensor) @ axis) >= 0
             ends.append((not far_upper, far_upper))
             continue

@@ -28,7 +28,7 @@ from scipy.optimize import linear_sum_assignment
 
 from sinav_core.params import param
 from sinav_core.planner.moving import MovingObstacles
-from sinav_core.tracking.detection import Detection, ScanView, SensorView
+from sinav_core.tracking.detection import ONE_FACE, Detection, ScanView, SensorView
 
 __all__ = ["Track", "TrackReport", "Tracker", "TrackerParams", "Tracks", "moving_obstacles", "predicted_shape",
            "reported_movers"]
@@ -89,6 +89,8 @@ class TrackerParams:
     short_evidence_lag: float = param(0.3, "... or, a second one, this old (at most evidence_lag): a person behind "
                                            "a turning robot lies where the scans of 0.8 s before did not look [s]")
     evidence_fraction: float = param(0.3, "a detection is evidence when this share of its points lies in free space")
+    box_depth: float = param(0.5, "a box seen by one face only so far is taken to be this deep, its centre half of "
+                                  "it behind the face (trolleys, carts and tables are 0.4-0.8 m deep); 0: on the face [m]")
     static_speed: float = param(0.03, "a moving track becomes static below this speed [m/s]")
     sonars: bool = param(True, "feed the tracker the sonars' echoes with each laser scan (read by the callers: "
                                "fast mode, the tracker node, bench tracking): the sonars look behind the robot, "
@@ -101,6 +103,8 @@ class TrackerParams:
             raise ValueError("need confirm_hits >= 1 and max_misses >= 0")
         if not 0 <= self.static_speed <= self.moving_speed:
             raise ValueError(f"need 0 <= static_speed <= moving_speed, got {self.static_speed}, {self.moving_speed}")
+        if self.box_depth < 0:
+            raise ValueError(f"need box_depth >= 0, got {self.box_depth}")
         if self.short_evidence_lag <= 0:
             raise ValueError(f"need short_evidence_lag > 0, got {self.short_evidence_lag}")
         if self.moving_evidence < 1 or self.evidence_lag <= 0 or not 0 < self.evidence_fraction <= 1:
@@ -118,7 +122,9 @@ class Track:
     misses: int = 0
     moving: bool = False
     boost: float = field(default=1.0, repr=False)   # process-noise factor for the next step
-    box: tuple[float, tuple[float, float]] | None = None   # a rectangle's yaw and the largest extents seen
+    box: tuple[float, tuple[float, float]] | None = None   # a rectangle's yaw and extents: the largest seen, and
+    #                                                        box_depth for a side never seen deeper than one face
+    box_seen: tuple[float, float] = (0.0, 0.0)              # the largest extents seen [m]
     born: float = 0.0                                       # time of the first detection [s]
     origin: tuple[float, float] = (0.0, 0.0)                # position of the first detection [m]
     evidence: int = 0                                       # detections that lay in earlier free space
@@ -210,7 +216,9 @@ class Tracker:
         axis where the track has shown the box longer than seen now, towards the side that may
         hide the rest (behind a nearer object, out of view, the far side of a box seen by one
         face); with both sides hidden it stays, uncertain by half the unseen length. Remembers
-        the largest extents per orientation."""
+        the largest extents per orientation; a side never seen deeper than one face counts as
+        ``box_depth`` deep. When the box shows more of itself, the track's position moves by
+        the half of it first (:meth:`_reshape`)."""
         std = self.params.measurement_std
         if detection.cone > 0:
             return self._echo_centre(track, detection)
@@ -218,13 +226,18 @@ class Tracker:
             return np.array(detection.position).reshape(2, 1), np.eye(2) * std ** 2
         if track.box is None or abs((detection.yaw - track.box[0] + math.pi / 4) % (math.pi / 2) - math.pi / 4) \
                 > _SAME_ORIENTATION:
-            track.box = (detection.yaw, detection.extent)
-        yaw, size = track.box
+            track.box, track.box_seen = (detection.yaw, detection.extent), detection.extent
+            before = None
+        else:
+            before = track.box[1]
+        yaw, largest = track.box[0], track.box_seen
         # the same box may come with its axes named the other way round (yaw near 0 vs near pi/2)
         swapped = abs(detection.yaw - yaw) > math.pi / 4
         seen = detection.extent[::-1] if swapped else detection.extent
-        size = (min(max(size[0], seen[0]), _LARGEST_SIDE), min(max(size[1], seen[1]), _LARGEST_SIDE))
-        track.box = (yaw, size)
+        largest = (min(max(largest[0], seen[0]), _LARGEST_SIDE), min(max(largest[1], seen[1]), _LARGEST_SIDE))
+        # A side never seen deeper than one face has the assumed depth (a box is not a plane).
+        size = tuple(max(e, self.params.box_depth) if e < ONE_FACE else e for e in largest)
+        track.box, track.box_seen = (yaw, size), largest
         full = size[::-1] if swapped else size           # along the detection's axes
         c, s = math.cos(detection.yaw), math.sin(detection.yaw)
         axes = np.array([[c, -s], [s, c]])               # columns: the detection's axes
@@ -233,8 +246,23 @@ class Tracker:
             unseen = max(whole - part, 0.0)
             shifts.append(0.0 if lower_open == upper_open else (unseen if upper_open else -unseen) / 2)
             variances.append(std ** 2 + ((whole / 2) ** 2 if lower_open and upper_open else 0.0))
-        centre = np.array(detection.position) + axes @ np.array(shifts)
-        return centre.reshape(2, 1), axes @ np.diag(variances) @ axes.T
+        centre = (np.array(detection.position) + axes @ np.array(shifts)).reshape(2, 1)
+        if before is not None:
+            self._reshape(track, centre, axes, np.array(full) - np.array(before[::-1] if swapped else before))
+        return centre, axes @ np.diag(variances) @ axes.T
+
+    @staticmethod
+    def _reshape(track: Track, centre: np.ndarray, axes: np.ndarray, grown: np.ndarray) -> None:
+        """A box seen longer than before along an axis (by ``grown``) had its centre placed up to half
+        of that off: move the track's position towards ``centre`` by up to that much, velocity
+        unchanged, so that the filter does not take the better-known shape for motion (a long
+        cart coming into full view would otherwise get a speed of half its unseen length per
+        scan)."""
+        grown = np.maximum(grown, 0.0)[:, None]
+        if grown.any():
+            position = track.filter.x[[0, 2]]
+            along = axes.T @ (centre - position)          # along the detection's axes
+            track.filter.x[[0, 2]] = position + axes @ np.clip(along, -grown / 2, grown / 2)
 
     def _echo_centre(self, track: Track, detection: Detection) -> tuple[np.ndarray, np.ndarray]:
         """A sonar echo's centre: the track's radius beyond the echo on the cone's axis, uncertain
