@@ -273,6 +273,21 @@ def test_an_echo_places_the_object_by_its_tracks_radius_and_is_uncertain_across_
     assert track.misses == 0 and track.radius == radius          # an echo says nothing of the size
 
 
+def test_a_standing_person_a_turning_robots_sonar_sweeps_across_keeps_a_standing_track():
+    """The echo fixes the distance, not the bearing: as the cone's axis sweeps 0.4 rad across a
+    person standing 1 m behind the sensor (the robot turning), the track stays where the person is."""
+    person, radius = np.array([-1.0, 0.0]), 0.25
+    tracker = Tracker()
+    for i in range(15):
+        heading = math.pi - 0.2 + 0.4 * i / 14         # the cone (0.5 rad wide) keeps the person in it
+        echo = sonar_detections([SonarReading((0.0, 0.0), heading, float(np.hypot(*person)) - radius, 0.5, 1.5)])
+        tracker.update(0.1 * i, echo)
+    (track,) = tracker.confirmed
+    # (born on the first cone's axis, 0.2 m to the side; the cone's edge then pulls it in)
+    assert math.hypot(*track.velocity) < 0.15, track.velocity
+    assert math.dist(track.position, person) < 0.15
+
+
 def test_an_echo_off_a_long_box_tracks_face_neither_moves_it_nor_makes_a_track():
     tracker = Tracker()
     box = dict(radius=0.7, points=40, sensor=(0.0, 0.0), yaw=0.0, extent=(1.4, 0.8))

@@ -265,12 +265,20 @@ class Tracker:
             track.filter.x[[0, 2]] = position + axes @ np.clip(along, -grown / 2, grown / 2)
 
     def _echo_centre(self, track: Track, detection: Detection) -> tuple[np.ndarray, np.ndarray]:
-        """A sonar echo's centre: the track's radius beyond the echo on the cone's axis, uncertain
-        by a quarter of that radius along the axis (the echo may come off the object's flank) and across
-        the cone as by a uniform spread over its width there."""
+        """A sonar echo's centre: the track's radius beyond the echo, at the track's (predicted)
+        bearing clipped to the cone, uncertain by a quarter of that radius along that bearing
+        (the echo may come off the object's flank) and across it as by a uniform spread over the
+        cone's width there. An echo gives the distance, not the bearing: placed on the cone's axis,
+        an object the cone sweeps across as the robot turns would run along with the axis (a person
+        beside the turning robot got a track at 0.8 m/s running away from them)."""
         sensor = np.asarray(detection.sensor)
         axis = np.asarray(detection.position) - sensor
         axis /= max(float(np.hypot(*axis)), 1e-9)
+        to_track = np.asarray(track.position) - sensor
+        bearing = min(max(math.atan2(axis[0] * to_track[1] - axis[1] * to_track[0], float(axis @ to_track)),
+                          -detection.cone), detection.cone)
+        c, s = math.cos(bearing), math.sin(bearing)
+        axis = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1]])
         radius = min(max(track.radius, _SMALLEST_HALF_SIDE), _LARGEST_ECHO_RADIUS)
         distance = float(np.hypot(*(detection.outline[len(detection.outline) // 2] - sensor))) + radius
         along = max(self.params.measurement_std, radius / 4)
