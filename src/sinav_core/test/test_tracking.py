@@ -288,6 +288,20 @@ def test_a_standing_person_a_turning_robots_sonar_sweeps_across_keeps_a_standing
     assert math.dist(track.position, person) < 0.15
 
 
+def test_echoes_do_not_make_a_track_sure_of_a_bearing_no_sensor_saw():
+    """The same echo scan after scan fixes the distance again and again, never the bearing: the
+    track stays as unsure across the cone as its first echo left it."""
+    echo = sonar_detections([SonarReading((0.0, 0.0), math.pi, 0.75, 0.5, 1.5)])
+    tracker = Tracker()
+    tracker.update(0.0, echo)
+    (track,) = tracker.tracks
+    first_across = math.sqrt(track.position_covariance[1, 1])      # the cone's axis is -x
+    for i in range(1, 10):
+        tracker.update(0.1 * i, echo)
+    assert math.sqrt(track.position_covariance[1, 1]) >= first_across
+    assert math.sqrt(track.position_covariance[0, 0]) < 0.1       # the distance is known
+
+
 def test_an_echo_off_a_long_box_tracks_face_neither_moves_it_nor_makes_a_track():
     tracker = Tracker()
     box = dict(radius=0.7, points=40, sensor=(0.0, 0.0), yaw=0.0, extent=(1.4, 0.8))

@@ -46,6 +46,8 @@ _SMALLEST_HALF_SIDE = 0.2
 _LARGEST_PADDING = 0.25
 
 
+#: [m] across-bearing σ of an echo whose cone holds its track's predicted position: no information
+_NO_BEARING_STD = 1.0
 #: an echo places its object by its track's radius up to this (a box track's is half its length) [m]
 _LARGEST_ECHO_RADIUS = 0.45
 
@@ -267,22 +269,28 @@ class Tracker:
     def _echo_centre(self, track: Track, detection: Detection) -> tuple[np.ndarray, np.ndarray]:
         """A sonar echo's centre: the track's radius beyond the echo, at the track's (predicted)
         bearing clipped to the cone, uncertain by a quarter of that radius along that bearing
-        (the echo may come off the object's flank) and across it as by a uniform spread over the
-        cone's width there. An echo gives the distance, not the bearing: placed on the cone's axis,
-        an object the cone sweeps across as the robot turns would run along with the axis (a person
-        beside the turning robot got a track at 0.8 m/s running away from them)."""
+        (the echo may come off the object's flank); across it, as by a uniform spread over the
+        cone's width there when it was clipped (or the track is new), else not known at all. An
+        echo gives the distance, not the bearing: placed on the cone's axis, an object the cone
+        sweeps across as the robot turns would run along with the axis (a person beside the
+        turning robot got a track at 0.8 m/s running away from them)."""
         sensor = np.asarray(detection.sensor)
         axis = np.asarray(detection.position) - sensor
         axis /= max(float(np.hypot(*axis)), 1e-9)
         to_track = np.asarray(track.position) - sensor
-        bearing = min(max(math.atan2(axis[0] * to_track[1] - axis[1] * to_track[0], float(axis @ to_track)),
-                          -detection.cone), detection.cone)
+        unclipped = math.atan2(axis[0] * to_track[1] - axis[1] * to_track[0], float(axis @ to_track))
+        bearing = min(max(unclipped, -detection.cone), detection.cone)
         c, s = math.cos(bearing), math.sin(bearing)
         axis = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1]])
         radius = min(max(track.radius, _SMALLEST_HALF_SIDE), _LARGEST_ECHO_RADIUS)
         distance = float(np.hypot(*(detection.outline[len(detection.outline) // 2] - sensor))) + radius
         along = max(self.params.measurement_std, radius / 4)
         across = max(self.params.measurement_std, distance * math.sin(detection.cone) / math.sqrt(3))
+        if bearing == unclipped and track.hits > 1:
+            # The track's own bearing is no measurement: fed back with the cone's spread as its σ,
+            # it made the filter sure of a bearing no sensor had seen (0.4 m off, 3.5 σ, when the
+            # laser saw the person again: no association, a new tentative track, a contact).
+            across = _NO_BEARING_STD
         rotation = np.array([[axis[0], -axis[1]], [axis[1], axis[0]]])
         centre = sensor + distance * axis
         return centre.reshape(2, 1), rotation @ np.diag([along ** 2, across ** 2]) @ rotation.T
