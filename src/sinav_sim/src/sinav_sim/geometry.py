@@ -149,6 +149,7 @@ def _shapes(boxes: list[tuple[Box, tuple[float, float]]], circles: list[tuple[Ci
 
 
 def _rotation(angle: float) -> np.ndarray:
+    """The 2 x 2 rotation by ``angle``."""
     c, s = math.cos(angle), math.sin(angle)
     return np.array([[c, -s], [s, c]])
 

@@ -124,8 +124,7 @@ class Track:
     misses: int = 0
     moving: bool = False
     boost: float = field(default=1.0, repr=False)   # process-noise factor for the next step
-    box: tuple[float, tuple[float, float]] | None = None   # a rectangle's yaw and extents: the largest seen, and
-    #                                                        box_depth for a side never seen deeper than one face
+    box: tuple[float, tuple[float, float]] | None = None   # a rectangle's yaw and extents (box_seen, box_depth)
     box_seen: tuple[float, float] = (0.0, 0.0)              # the largest extents seen [m]
     born: float = 0.0                                       # time of the first detection [s]
     origin: tuple[float, float] = (0.0, 0.0)                # position of the first detection [m]
