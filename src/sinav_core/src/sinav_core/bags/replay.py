@@ -80,10 +80,14 @@ OUTPUT_TOPICS = (COSTMAP, CLUSTERS, GRIDS, DECISION)
 _ORDER = {topic: i for i, topic in enumerate(
     (RUN_CONFIG, TF_STATIC, TF, ODOM, SCAN, SONAR, TRACKS, GOAL, COMMAND, COSTMAP, CLUSTERS, GRIDS, DECISION, EVENT))}
 _RESET = 6          # sinav_msgs/Event RESET
-#: Odometry messages (50 Hz) a ROS node may lag behind by when it takes a user command: 0.1 s.
+#: Odometry messages (50 Hz) a busy ROS node may lag behind by when it takes a user command or
+#: decides: 0.1 s.
 _ODOM_CANDIDATES = 5
 #: User-intent hypotheses a ROS replay keeps between two decisions.
 _MOST_HYPOTHESES = 32
+#: How far a ROS node's clock may lag the stamps of the messages it has: rosbag play --clock
+#: publishes /clock at 100 Hz, and publishes each message when its bag time comes, between ticks.
+_CLOCK_LAG_NS = 10_000_000
 
 
 class ReplayError(ValueError):
@@ -605,13 +609,12 @@ class _Pipeline:
         return relative(transform[1], pose)[:2]
 
     def _track_candidates(self) -> list[Tracks | None]:
-        """The tracks a node deciding now had: the last recorded; in a ROS recording also the two
-        before it (the latest may not have reached the node yet: a busy tracker lags by up to two
-        scans), or at first none."""
+        """The tracks a node deciding now had: the last recorded; in a ROS recording also the one
+        before it (the latest may not have reached the node yet), or at first none."""
         if not self.tracks:
             return [None]
         if self.ambiguous:
-            return self.tracks[-3:] if len(self.tracks) > 1 else [*self.tracks, None]
+            return self.tracks[-2:] if len(self.tracks) > 1 else [*self.tracks, None]
         return self.tracks[-1:]
 
     def clusters(self, message: Message) -> ClustersItem | str:
@@ -643,7 +646,8 @@ class _Pipeline:
         """The shared intelligence's decision at ``stamp`` (computed once for its grids and decision).
 
         In a ROS recording (``ambiguous``: a costmap or odometry stamped just before the decision
-        may not have reached the node yet) the costmap, odometry and user-intent hypothesis are,
+        may not have reached the node yet, or a busy node may not have taken the last few) the
+        costmap, odometry and user-intent hypothesis are,
         of the candidates, those that explain the recorded decision and policy grids best."""
         if stamp in self._decisions:
             return self._decisions[stamp]
@@ -651,7 +655,7 @@ class _Pipeline:
             self._decisions[stamp] = "no costmap or odometry before it"
             return self._decisions[stamp]
         grids = list(self.costmaps.values())[-2:] if self.ambiguous else [self.latest_costmap]
-        odoms = self.odoms[-2:] if self.ambiguous else [self.odom]
+        odoms = self.odoms[-_ODOM_CANDIDATES:] if self.ambiguous else [self.odom]
         tracks = self._track_candidates() if self.si.uses_tracks() else [None]
         decisions = []
         for intent in self.intents:
@@ -699,18 +703,21 @@ def _message_time(m: Message) -> int:
     return _stamp_ns(header) if header is not None else m.stamp
 
 
-def _schedule(messages: list[Message]) -> list[tuple[int, float, int, str, Message]]:
+def _schedule(messages: list[Message], input_lead: int = 0) -> list[tuple[int, float, int, str, Message]]:
     """(time, order, sequence, what, message) in the order the ROS graph met them, by
     :func:`_message_time`: a recorded costmap is first the costmap node's update, then (right after)
-    its arrival at the pre-processing and shared-intelligence nodes."""
+    its arrival at the pre-processing and shared-intelligence nodes. Inputs come ``input_lead`` ns
+    early: a node whose clock lags may have had them before an output it stamped earlier."""
     events = []
     for sequence, m in enumerate(messages):
         order, time = _ORDER[m.topic], _message_time(m)
         if m.topic == COSTMAP:
             events.append((time, order, sequence, "costmap_update", m))
             events.append((time, order + 0.5, sequence, "costmap_arrival", m))
+        elif m.topic in OUTPUT_TOPICS:
+            events.append((time, order, sequence, "output", m))
         else:
-            events.append((time, order, sequence, "output" if m.topic in OUTPUT_TOPICS else "input", m))
+            events.append((time - input_lead if time >= 0 else time, order, sequence, "input", m))
     events.sort(key=lambda e: e[:3])
     return events
 
@@ -760,7 +767,7 @@ def replay_bag(path: str | Path, overrides: Path | None = None, policy: str | No
         value, a, b = difference(topic, RECORDED_ITEM[topic](recorded_msg), recomputed)
         report.add((stamp - start) / 1e9, value, a, b)
 
-    for stamp, _, _, what, message in _schedule(messages):
+    for stamp, _, _, what, message in _schedule(messages, _CLOCK_LAG_NS if from_ros else 0):
         topic, msg = message.topic, message.msg
         try:
             if what == "input":
