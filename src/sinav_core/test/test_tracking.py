@@ -178,6 +178,25 @@ def test_a_box_seen_by_one_face_or_in_part_keeps_its_centre():
         assert math.dist(track.position, (3.0, 0.0)) < 0.03
 
 
+def test_a_box_centre_counts_as_less_certain_than_a_circle():
+    """A trolley pushed at 0.5 m/s whose fitted rectangle's centre jumps 0.1 m as corners come and
+    go (seen whole, its centre is still the fit of a few points per face): box_measurement_std
+    keeps its velocity steady where the circle's 4 cm would follow every jump."""
+    rng = np.random.default_rng(3)
+    jitter = rng.choice([-0.1, 0.0, 0.1], size=(60, 2))
+    errors = {}
+    for box_std in (0.04, TrackerParams().box_measurement_std):
+        tracker, squared = Tracker(TrackerParams(box_measurement_std=box_std)), []
+        for i in range(60):
+            t = 0.1 * i
+            centre = (2.0 + 0.5 * t + jitter[i, 0], 1.0 + jitter[i, 1])
+            confirmed = tracker.update(t, [Detection(centre, 0.6, 40, yaw=0.0, extent=(1.2, 0.6))])
+            if i >= 20:
+                squared.append(math.dist(confirmed[0].velocity, (0.5, 0.0)) ** 2)
+        errors[box_std] = math.sqrt(float(np.mean(squared)))
+    assert errors[TrackerParams().box_measurement_std] < 0.1 < errors[0.04], errors
+
+
 def test_a_box_seen_by_one_face_only_is_taken_box_depth_deep():
     box = dict(radius=0.7, points=40, sensor=(0.0, 0.0), yaw=0.0)
     face = Detection((2.6, 0.0), extent=(0.0, 1.4), open_ends=((False, True), (False, False)), **box)

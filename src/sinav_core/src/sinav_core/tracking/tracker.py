@@ -72,7 +72,9 @@ def _motion_model(dt: float, acceleration_var: float) -> tuple[np.ndarray, np.nd
 @dataclass(frozen=True)
 class TrackerParams:
     gate: float = param(0.6, "largest distance between a track's predicted position and its detection [m]")
-    measurement_std: float = param(0.04, "standard deviation of a detection's position [m]")
+    measurement_std: float = param(0.04, "standard deviation of a detection's position [m] ...")
+    box_measurement_std: float = param(0.25, "... and of a rectangle's centre, which moves as the robot sees other "
+                                             "parts of the box and its corners [m]")
     acceleration_std: float = param(0.3, "white-noise acceleration of the motion model [m/s^2]")
     initial_velocity_std: float = param(0.8, "velocity uncertainty of a new track [m/s]")
     confirm_hits: int = param(5, "detections before a track is confirmed (reported); the velocity from 3 "
@@ -246,7 +248,7 @@ class Tracker:
         for whole, part, (lower_open, upper_open) in zip(full, detection.extent, detection.open_ends):
             unseen = max(whole - part, 0.0)
             shifts.append(0.0 if lower_open == upper_open else (unseen if upper_open else -unseen) / 2)
-            variances.append(std ** 2 + ((whole / 2) ** 2 if lower_open and upper_open else 0.0))
+            variances.append(self.params.box_measurement_std ** 2 + ((whole / 2) ** 2 if lower_open and upper_open else 0.0))
         centre = (np.array(detection.position) + axes @ np.array(shifts)).reshape(2, 1)
         if before is not None:
             self._reshape(track, centre, axes, np.array(full) - np.array(before[::-1] if swapped else before))
