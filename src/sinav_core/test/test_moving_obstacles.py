@@ -12,17 +12,19 @@ import pytest
 from sinav_core.benchmarks.nav import goal_feasible
 from sinav_core.costgrid import FREE, LETHAL, CostGrid
 from sinav_core.planner import MovingObstacles, NavParams, NavStatus
-from sinav_core.planner.moving import without_movers
+from sinav_core.planner.moving import _LARGEST_SPREAD, without_movers
 from sinav_core.stack import NavStack
 from sinav_core.testing.worlds import from_behind
-from sinav_core.tracking import ScanView, Tracker, TrackerParams, moving_obstacles, scan_detections
+from sinav_core.tracking import (Detection, ScanView, Tracker, TrackerParams, moving_obstacles, predicted_shape,
+                                 scan_detections)
 from sinav_sim.simulator import Simulator
 from sinav_sim.world import parse_world
 
 
 def _movers(*rows, time=0.0) -> MovingObstacles:
-    """MovingObstacles from rows (x, y, vx, vy, yaw, half_length, half_width, radius)."""
-    return MovingObstacles(time, *(np.array(column, dtype=float) for column in zip(*rows)))
+    """MovingObstacles from rows (x, y, vx, vy, yaw, half_length, half_width, radius[, spread]),
+    spread 0 unless given."""
+    return MovingObstacles.of(time, [(*row, 0.0) if len(row) == 8 else row for row in rows])
 
 
 def _scan(origin, circles=(), boxes=(), beams=667, fov=math.radians(220.0), heading=0.0) -> ScanView:
@@ -61,6 +63,23 @@ def test_predicted_outlines_are_circles_and_rectangles_moved_on_in_time():
     assert movers.distance(0.0, np.zeros(1), np.array([[5.8]]), np.array([[0.0]]))[0, 0] == pytest.approx(0.3)
     assert movers.distance(0.0, np.zeros(1), np.array([[5.0]]), np.array([[1.5]]))[0, 0] == pytest.approx(0.5)
     assert movers.distance(0.0, np.zeros(1), np.array([[5.0]]), np.array([[0.0]]))[0, 0] <= 0   # inside
+
+
+def test_a_prediction_grows_with_its_velocitys_uncertainty_up_to_a_cap():
+    """A person who may have turned back (velocity σ 0.3 m/s: the tracker's filter after a
+    manoeuvre) is given room growing 0.3 m per second ahead, up to _LARGEST_SPREAD; one tracked
+    steadily (σ 0) keeps its outline."""
+    sure, doubtful = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.25, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.25, 0.3)
+    t, px, py = np.array([0.0, 0.5, 3.0]), np.full((1, 3), 2.0), np.zeros((1, 3))
+    assert _movers(sure).distance(0.0, t, px, py)[0] == pytest.approx([1.75] * 3)
+    assert _movers(doubtful).distance(0.0, t, px, py)[0] == pytest.approx([1.75, 1.6, 1.75 - _LARGEST_SPREAD])
+    # the tracker's spread: its velocity's σ, which grows when a person walking at 0.5 m/s turns back
+    tracker, x, spreads = Tracker(), 1.0, []
+    for i in range(34):
+        x += (0.5 if i < 30 else -0.5) * 0.1
+        (track,) = tracker.update(0.1 * i, [Detection((x, 0.0), 0.25, 12)]) or tracker.tracks
+        spreads.append(predicted_shape(track.radius, None, track.position_covariance, track.velocity_covariance)[4])
+    assert 0.03 < spreads[29] < 0.1 and spreads[33] > 1.5 * spreads[29], spreads
 
 
 def test_a_scan_sees_through_free_space_but_not_behind_what_it_hits():

@@ -229,7 +229,7 @@ def test_the_cells_a_mover_will_sweep_count_as_obstacles():
     from sinav_core.planner.moving import MovingObstacles, occupied_by_movers
 
     # a 0.1 m person at (0.5, -0.8) walking +y at 0.5 m/s: over 2 s it sweeps x = 0.5, y in [-0.8, 0.2]
-    person = MovingObstacles.of(10.0, [(0.5, -0.8, 0.0, 0.5, 0.0, 0.0, 0.0, 0.1)])
+    person = MovingObstacles.of(10.0, [(0.5, -0.8, 0.0, 0.5, 0.0, 0.0, 0.0, 0.1, 0.0)])
     g = grid()
     swept = occupied_by_movers(g, person, 10.0, 0.0, tuple(np.arange(0.0, 2.01, 0.25)))
     here = occupied_by_movers(g, person, 10.0, 0.0)

@@ -45,6 +45,8 @@ _FUTURE_TOLERANCE = 0.05
 #: target speeds and turn rates the guard tries (besides the command itself)
 _SPEED_SAMPLES = 9
 _TURN_SAMPLES = 11
+#: [m] the most a prediction grows by its velocity's uncertainty (``MovingObstacles.spread``)
+_LARGEST_SPREAD = 0.3
 #: headings (relative to the robot's) the guard tries turning to before driving off [rad]
 _ESCAPE_HEADINGS = np.radians([45.0, 90.0, 135.0, 180.0, -45.0, -90.0, -135.0])
 #: a turn to a heading drives off once this close to it [rad]
@@ -55,7 +57,10 @@ _HEADING_TOLERANCE = 0.3
 class MovingObstacles:
     """Moving obstacles at ``time`` in the navigator's (odom) frame, to be predicted at constant
     velocity: each is a rounded rectangle — half extents along ``yaw`` and across it, grown by
-    ``radius`` (a circle has half extents 0). Arrays of equal length N."""
+    ``radius`` (a circle has half extents 0), and further, ``spread`` [m/s] per second ahead up to
+    ``_LARGEST_SPREAD``: its velocity's standard deviation, so that a track whose velocity is in
+    doubt (just after a person turned back) is given more room the further ahead it is predicted.
+    Arrays of equal length N."""
 
     time: float
     x: np.ndarray
@@ -66,16 +71,17 @@ class MovingObstacles:
     half_length: np.ndarray
     half_width: np.ndarray
     radius: np.ndarray
+    spread: np.ndarray
 
     @classmethod
     def none(cls, time: float = 0.0) -> "MovingObstacles":
         empty = np.zeros(0)
-        return cls(time, *(empty,) * 8)
+        return cls(time, *(empty,) * 9)
 
     @classmethod
     def of(cls, time: float, rows: list[tuple[float, ...]]) -> "MovingObstacles":
-        """From rows (x, y, vx, vy, yaw, half_length, half_width, radius), one per obstacle."""
-        columns = np.array(rows, dtype=float).reshape(-1, 8).T
+        """From rows (x, y, vx, vy, yaw, half_length, half_width, radius, spread), one per obstacle."""
+        columns = np.array(rows, dtype=float).reshape(-1, 9).T
         return cls(time, *columns)
 
     def __len__(self) -> int:
@@ -93,7 +99,7 @@ class MovingObstacles:
     def distance(self, at: float, t: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
         """The smallest distance from the points (px, py) [(S, T)] to any obstacle's outline,
         each point at ``at`` + ``t`` [(T,)] seconds and every obstacle moved on to that time
-        (at most 0 inside one)."""
+        and grown by its spread (at most 0 inside one)."""
         ahead = (at - self.time) + t                                         # (T,)
         cx = self.x[:, None] + self.vx[:, None] * ahead[None]                # (N, T)
         cy = self.y[:, None] + self.vy[:, None] * ahead[None]
@@ -101,7 +107,8 @@ class MovingObstacles:
         c, s = np.cos(self.yaw)[:, None, None], np.sin(self.yaw)[:, None, None]
         along = np.maximum(np.abs(c * dx + s * dy) - self.half_length[:, None, None], 0.0)
         across = np.maximum(np.abs(c * dy - s * dx) - self.half_width[:, None, None], 0.0)
-        return (np.hypot(along, across) - self.radius[:, None, None]).min(axis=0)
+        grown = self.radius[:, None] + np.minimum(self.spread[:, None] * np.maximum(ahead, 0.0)[None], _LARGEST_SPREAD)
+        return (np.hypot(along, across) - grown[:, None, :]).min(axis=0)
 
 
 def without_movers(grid: CostGrid, movers: MovingObstacles, now: float, reach: float) -> CostGrid:
@@ -123,7 +130,7 @@ def occupied_by_movers(grid: CostGrid, movers: MovingObstacles, now: float, reac
     occupied = np.zeros((rows, cols), dtype=bool)
     for i in range(len(movers)):
         one = movers.subset(slice(i, i + 1))
-        extent = reach + movers.radius[i] + math.hypot(movers.half_length[i], movers.half_width[i])
+        extent = reach + movers.radius[i] + _LARGEST_SPREAD + math.hypot(movers.half_length[i], movers.half_width[i])
         for t in ahead:
             late = now + t - movers.time
             x, y = movers.x[i] + movers.vx[i] * late, movers.y[i] + movers.vy[i] * late
@@ -194,7 +201,7 @@ class MovingObstacleGuard:
         ahead = now - movers.time
         cx, cy = movers.x + movers.vx * ahead, movers.y + movers.vy * ahead
         reach = (np.hypot(movers.vx, movers.vy) + p.max_vel_x) * p.moving_obstacle_horizon + p.robot_radius \
-            + p.moving_obstacle_clearance + movers.radius + np.hypot(movers.half_length, movers.half_width)
+            + p.moving_obstacle_clearance + movers.radius + _LARGEST_SPREAD + np.hypot(movers.half_length, movers.half_width)
         near = np.hypot(cx - robot[0], cy - robot[1]) <= reach
         if not near.any():
             return None

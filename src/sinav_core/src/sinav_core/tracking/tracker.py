@@ -414,17 +414,25 @@ class Tracker:
         return self.confirmed
 
 
+def _std(covariance: np.ndarray) -> float:
+    """The standard deviation along an average direction of a 2 x 2 covariance."""
+    return math.sqrt(max(float(np.trace(covariance)) / 2, 0.0))
+
+
 def predicted_shape(radius: float, box: tuple[float, tuple[float, float]] | None,
-                    position_covariance: np.ndarray) -> tuple[float, float, float, float]:
+                    position_covariance: np.ndarray, velocity_covariance: np.ndarray
+                    ) -> tuple[float, float, float, float, float]:
     """How the navigator predicts a track's outline (see :class:`~sinav_core.planner.MovingObstacles`):
-    (yaw, half length, half width, radius) — a box track as its rectangle of the largest extents
-    seen, its sides at least ``_SMALLEST_HALF_SIDE``, any other as its circle; grown by the
-    position's standard deviation up to ``_LARGEST_PADDING`` (a track unseen for a while is less sure)."""
-    padding = min(math.sqrt(max(float(np.trace(position_covariance)) / 2, 0.0)), _LARGEST_PADDING)
+    (yaw, half length, half width, radius, spread) — a box track as its rectangle of the largest
+    extents seen, its sides at least ``_SMALLEST_HALF_SIDE``, any other as its circle; grown by the
+    position's standard deviation up to ``_LARGEST_PADDING`` (a track unseen for a while is less
+    sure), and over time by the velocity's (``spread``)."""
+    padding = min(_std(position_covariance), _LARGEST_PADDING)
+    spread = _std(velocity_covariance)
     if box is None:
-        return 0.0, 0.0, 0.0, radius + padding
+        return 0.0, 0.0, 0.0, radius + padding, spread
     yaw, (length, width) = box
-    return yaw, max(length / 2, _SMALLEST_HALF_SIDE), max(width / 2, _SMALLEST_HALF_SIDE), padding
+    return yaw, max(length / 2, _SMALLEST_HALF_SIDE), max(width / 2, _SMALLEST_HALF_SIDE), padding, spread
 
 
 def _f32(value: float) -> float:
@@ -479,7 +487,8 @@ def reported_movers(time: float, reports: list[TrackReport]) -> MovingObstacles:
     for r in (r for r in reports if r.moving):
         box = (r.box_yaw, (r.box_length, r.box_width)) if r.box_length > 0 else None
         rows.append((r.x, r.y, r.vx, r.vy,
-                     *predicted_shape(r.radius, box, np.asarray(r.position_covariance, dtype=float).reshape(2, 2))))
+                     *predicted_shape(r.radius, box, np.asarray(r.position_covariance, dtype=float).reshape(2, 2),
+                                      np.asarray(r.velocity_covariance, dtype=float).reshape(2, 2))))
     return MovingObstacles.of(time, rows)
 
 
@@ -491,5 +500,5 @@ def moving_obstacles(tracks: list[Track], time: float) -> MovingObstacles:
         (x, y), (vx, vy) = track.position, track.velocity
         ahead = time - track.time
         rows.append((x + vx * ahead, y + vy * ahead, vx, vy,
-                     *predicted_shape(track.radius, track.box, track.position_covariance)))
+                     *predicted_shape(track.radius, track.box, track.position_covariance, track.velocity_covariance)))
     return MovingObstacles.of(time, rows)
