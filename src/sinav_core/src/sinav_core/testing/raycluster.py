@@ -61,6 +61,10 @@ class RayCluster:
         return text
 
     def start(self) -> RayCluster:
+        # Ray's token authentication, where on, makes `ray start` refuse to run without a token;
+        # the nodes on this machine share ~/.ray/auth_token (made once, kept if it exists).
+        subprocess.run([str(Path(sys.executable).parent / "ray"), "get-auth-token", "--generate"],
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False, timeout=60)
         try:
             text = self._start_node(0, ["--head", "--port", str(free_port()), "--include-dashboard", "false",
                                         "--ray-client-server-port", str(free_port())])
