@@ -17,7 +17,9 @@ pytestmark = pytest.mark.ros
 @pytest.fixture(scope="module")
 def navigation(roscore, tmp_path_factory):
     log = tmp_path_factory.mktemp("nav_launch") / "roslaunch.log"
-    with RosLaunch(roscore, "sinav_core", "sim_navigation.launch", log, world="static_1", rate=4, seed=0) as launch:
+    # Real-time factor 2: at 4 on a busy 2-core machine the graph lagged (scans dropped for want of
+    # a transform) and the far-goal trip failed 3 times in 4 for "no progress", before and after 2026-12-22.
+    with RosLaunch(roscore, "sinav_core", "sim_navigation.launch", log, world="static_1", rate=2, seed=0) as launch:
         launch.wait_for_topics("/move_base/local_costmap/costmap", "/move_base/status", timeout_s=60)
         yield launch
 
