@@ -66,9 +66,8 @@ def test_predicted_outlines_are_circles_and_rectangles_moved_on_in_time():
 
 
 def test_a_prediction_grows_with_its_velocitys_uncertainty_up_to_a_cap():
-    """A person who may have turned back (velocity σ 0.3 m/s: the tracker's filter after a
-    manoeuvre) is given room growing 0.3 m per second ahead, up to _LARGEST_SPREAD; one tracked
-    steadily (σ 0) keeps its outline."""
+    """A person whose velocity is in doubt (σ 0.3 m/s) is given room growing 0.3 m per second
+    ahead, up to _LARGEST_SPREAD; one whose velocity is sure (σ 0) keeps its outline."""
     sure, doubtful = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.25, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.25, 0.3)
     t, px, py = np.array([0.0, 0.5, 3.0]), np.full((1, 3), 2.0), np.zeros((1, 3))
     assert _movers(sure).distance(0.0, t, px, py)[0] == pytest.approx([1.75] * 3)

@@ -107,7 +107,8 @@ class MovingObstacles:
         c, s = np.cos(self.yaw)[:, None, None], np.sin(self.yaw)[:, None, None]
         along = np.maximum(np.abs(c * dx + s * dy) - self.half_length[:, None, None], 0.0)
         across = np.maximum(np.abs(c * dy - s * dx) - self.half_width[:, None, None], 0.0)
-        grown = self.radius[:, None] + np.minimum(self.spread[:, None] * np.maximum(ahead, 0.0)[None], _LARGEST_SPREAD)
+        spread = np.minimum(self.spread[:, None] * np.maximum(ahead, 0.0)[None], _LARGEST_SPREAD)    # (N, T)
+        grown = self.radius[:, None] + spread
         return (np.hypot(along, across) - grown[:, None, :]).min(axis=0)
 
 
@@ -201,7 +202,8 @@ class MovingObstacleGuard:
         ahead = now - movers.time
         cx, cy = movers.x + movers.vx * ahead, movers.y + movers.vy * ahead
         reach = (np.hypot(movers.vx, movers.vy) + p.max_vel_x) * p.moving_obstacle_horizon + p.robot_radius \
-            + p.moving_obstacle_clearance + movers.radius + _LARGEST_SPREAD + np.hypot(movers.half_length, movers.half_width)
+            + p.moving_obstacle_clearance + movers.radius + _LARGEST_SPREAD \
+            + np.hypot(movers.half_length, movers.half_width)
         near = np.hypot(cx - robot[0], cy - robot[1]) <= reach
         if not near.any():
             return None

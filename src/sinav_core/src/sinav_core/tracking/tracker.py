@@ -244,11 +244,11 @@ class Tracker:
         full = size[::-1] if swapped else size           # along the detection's axes
         c, s = math.cos(detection.yaw), math.sin(detection.yaw)
         axes = np.array([[c, -s], [s, c]])               # columns: the detection's axes
-        shifts, variances = [], []
+        shifts, variances, box_std = [], [], self.params.box_measurement_std
         for whole, part, (lower_open, upper_open) in zip(full, detection.extent, detection.open_ends):
             unseen = max(whole - part, 0.0)
             shifts.append(0.0 if lower_open == upper_open else (unseen if upper_open else -unseen) / 2)
-            variances.append(self.params.box_measurement_std ** 2 + ((whole / 2) ** 2 if lower_open and upper_open else 0.0))
+            variances.append(box_std ** 2 + ((whole / 2) ** 2 if lower_open and upper_open else 0.0))
         centre = (np.array(detection.position) + axes @ np.array(shifts)).reshape(2, 1)
         if before is not None:
             self._reshape(track, centre, axes, np.array(full) - np.array(before[::-1] if swapped else before))
