@@ -91,6 +91,20 @@ def test_a_lost_track_does_not_take_an_object_far_from_its_prediction():
     assert track.misses > 0 and len(tracker.tracks) == 2
 
 
+def test_a_lost_track_takes_up_no_detection_beyond_reacquire_distance():
+    """Unseen for 1.8 s, a track's covariance may span metres (here under a process noise of
+    1 m/s^2): another person's detection 1.2 m off its prediction must start a track of its own,
+    not pull the lost one (and its velocity) over to it."""
+    for reach, tracks in ((1.0, 2), (2.0, 1)):
+        tracker = Tracker(TrackerParams(reacquire_distance=reach, acceleration_std=1.0))
+        for i in range(20):
+            tracker.update(0.1 * i, [_detection(0.4 * 0.1 * i, 0.0)])
+        for i in range(20, 38):
+            tracker.update(0.1 * i, [])
+        tracker.update(3.8, [_detection(0.4 * 3.8 + 1.2, 0.0)])
+        assert len(tracker.tracks) == tracks, reach
+
+
 def test_a_new_object_gets_a_new_track_and_clutter_dies():
     tracker = Tracker()
     for i in range(10):
@@ -133,6 +147,34 @@ def test_a_circle_is_detected_at_its_centre_not_its_near_side():
     nearest = min(detections, key=lambda d: math.dist(d.position, (2.0, 0.5)))
     assert math.dist(nearest.position, (2.0, 0.5)) < 0.04 and nearest.yaw is None
     assert nearest.radius == pytest.approx(0.25, abs=0.05)
+
+
+def test_a_large_circles_centre_is_not_pulled_towards_the_sensor():
+    """An algebraic (Kasa) fit's radius comes out short on a part of the near arc (here cut by
+    the edge of the field of view), and the centre as much too near the sensor: a 0.5 m table's
+    by 6 cm. The geometric fit's does not."""
+    radii, ranges_off = [], []
+    for seed in range(20):
+        origin, angle_min, increment, ranges = _scan_of_circles([((1.2, 0.35), 0.5)], beams=122,
+                                                                fov=math.radians(40.0), noise=0.01, seed=seed)
+        (detection,) = scan_detections(origin, angle_min, increment, ranges)
+        radii.append(detection.radius)
+        ranges_off.append(math.hypot(*detection.position) - math.hypot(1.2, 0.35))
+    assert abs(np.mean(radii) - 0.5) < 0.015 and abs(np.mean(ranges_off)) < 0.015
+
+
+def test_a_circles_covariance_comes_from_its_fit():
+    """A short arc (a person far off) places the centre less surely than a long one, above all
+    along the range, where the radius's uncertainty goes."""
+    covariances = {}
+    for distance in (1.0, 4.0):
+        origin, angle_min, increment, ranges = _scan_of_circles([((distance, 0.0), 0.25)], noise=0.01)
+        (detection,) = scan_detections(origin, angle_min, increment, ranges)
+        covariances[distance] = detection.covariance
+    near, far = covariances[1.0], covariances[4.0]
+    assert np.all(np.linalg.eigvalsh(near) > 0) and np.trace(far) > 2 * np.trace(near)
+    assert far[0, 0] > far[1, 1]                      # along the range (x) more than across
+    assert math.sqrt(np.trace(near)) < 0.02
 
 
 def test_a_wall_is_not_an_object_and_a_box_face_is_a_rectangle():

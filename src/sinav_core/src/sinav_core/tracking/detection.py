@@ -49,12 +49,14 @@ class DetectionParams:
     min_radius: float = param(0.1, "smallest footprint radius the fit may give [m]")
     max_radius: float = param(0.6, "largest radius a segment may have to be fitted as a circle [m]")
     circle_rms: float = param(0.015, "a segment is a circle when its points lie this close to the fit [m] (RMS)")
+    range_std: float = param(0.01, "the laser's range noise: a circle's centre is no surer than its fit at this "
+                                   "residual [m]")
     sonar_radius: float = param(0.25, "a sonar echo is taken for the near side of an object this big on the "
                                       "cone's axis, until its track has shown its size [m]")
 
     def __post_init__(self) -> None:
-        if min(self.gap, self.max_extent, self.max_range, self.sonar_radius) <= 0:
-            raise ValueError("parameters 'gap', 'max_extent', 'max_range' and 'sonar_radius' must be > 0")
+        if min(self.gap, self.max_extent, self.max_range, self.sonar_radius, self.range_std) <= 0:
+            raise ValueError("parameters 'gap', 'max_extent', 'max_range', 'sonar_radius' and 'range_std' must be > 0")
         if not 0 < self.min_radius <= self.max_radius:
             raise ValueError(f"need 0 < min_radius <= max_radius, got {self.min_radius}, {self.max_radius}")
         if self.min_points < 2:
@@ -73,6 +75,8 @@ class Detection:
     open_ends: tuple[tuple[bool, bool], tuple[bool, bool]] = ((False, False), (False, False))
     outline: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), compare=False, repr=False)   # the points
     cone: float = 0.0               # a sonar echo: its cone's half opening [rad]; 0 for a laser detection
+    # a circle's: its centre's 2 x 2 covariance from the fit; None: the tracker's measurement_std
+    covariance: np.ndarray | None = field(default=None, compare=False, repr=False)
 
 
 class ScanView(NamedTuple):
@@ -196,10 +200,13 @@ _ON_SIDE = 0.05
 ONE_FACE = 0.1
 
 
-def _circle(points: np.ndarray, sensor: np.ndarray, params: DetectionParams) -> tuple[np.ndarray, float] | None:
-    """(centre, radius) when the points lie on a circle of a plausible radius, else None.
-    Algebraic fit (Kasa) for the radius, then the centre refined at that radius (Gauss-Newton),
-    started behind the points' mean as seen from the sensor."""
+def _circle(points: np.ndarray, sensor: np.ndarray, params: DetectionParams
+            ) -> tuple[np.ndarray, float, np.ndarray] | None:
+    """(centre, radius, the centre's 2 x 2 covariance) when the points lie on a circle of a
+    plausible radius, else None. Algebraic fit (Kasa) to start, then the geometric fit of centre
+    and radius together (Gauss-Newton), started behind the points' mean as seen from the sensor:
+    the algebraic fit's radius comes out short on the arc a laser sees, more so the noisier and
+    shorter the arc (a 0.5 m table's by 7 cm, its centre as much too near), the geometric one's not."""
     x, y = points[:, 0], points[:, 1]
     design = np.stack([x, y, np.ones_like(x)], axis=1)
     (a, b, c), *_ = np.linalg.lstsq(design, x * x + y * y, rcond=None)
@@ -209,17 +216,24 @@ def _circle(points: np.ndarray, sensor: np.ndarray, params: DetectionParams) -> 
     mean = points.mean(axis=0)
     away = mean - sensor
     centre = mean + away / max(float(np.hypot(*away)), 1e-9) * radius * 0.6
-    for _ in range(5):
+    for _ in range(8):
         offset = centre - points
         distance = np.maximum(np.hypot(offset[:, 0], offset[:, 1]), 1e-9)
-        step, *_ = np.linalg.lstsq(offset / distance[:, None], radius - distance, rcond=None)
-        centre = centre + step
-        if float(np.hypot(*step)) < 1e-4:
+        jacobian = np.concatenate([offset / distance[:, None], -np.ones((len(points), 1))], axis=1)
+        step, *_ = np.linalg.lstsq(jacobian, radius - distance, rcond=None)
+        centre, radius = centre + step[:2], radius + float(step[2])
+        if float(np.linalg.norm(step)) < 1e-4:
             break
-    residual = np.hypot(*(points - centre).T) - radius
-    if float(np.sqrt(np.mean(residual ** 2))) > params.circle_rms:
+    if not params.min_radius <= radius <= params.max_radius:
         return None
-    return centre, radius
+    residual = np.hypot(*(points - centre).T) - radius
+    rms = float(np.sqrt(np.mean(residual ** 2)))
+    if rms > params.circle_rms:
+        return None
+    # The fit's covariance, sigma^2 (J^T J)^-1, at the residuals' RMS (no better than the range
+    # noise): a short arc leaves the radius, and with it the centre's range, uncertain.
+    covariance = max(rms, params.range_std) ** 2 * np.linalg.pinv(jacobian.T @ jacobian)[:2, :2]
+    return centre, radius, covariance
 
 
 #: Orientations tried by the rectangle fit: 2 degree steps over a quarter turn.
@@ -294,9 +308,10 @@ def scan_detections(origin: tuple[float, float], angle_min: float, angle_increme
             continue
         circle = _circle(segment, sensor, params)
         if circle is not None:
-            centre, radius = circle
+            centre, radius, covariance = circle
             detections.append(Detection((float(centre[0]), float(centre[1])), radius, len(segment),
-                                        (float(sensor[0]), float(sensor[1])), outline=segment))
+                                        (float(sensor[0]), float(sensor[1])), outline=segment,
+                                        covariance=covariance))
             continue
         centre, yaw, extent = _rectangle(segment)
         first, last = int(index[start]), int(index[end - 1])

@@ -72,13 +72,18 @@ def _motion_model(dt: float, acceleration_var: float) -> tuple[np.ndarray, np.nd
 @dataclass(frozen=True)
 class TrackerParams:
     gate: float = param(0.6, "largest distance between a track's predicted position and its detection [m]")
-    measurement_std: float = param(0.04, "standard deviation of a detection's position [m] ...")
+    measurement_std: float = param(0.04, "standard deviation of a detection's position without a covariance of "
+                                         "its own [m] ...")
+    circle_std: float = param(0.01, "... added to a fitted circle's covariance: a person is no perfect cylinder [m]")
     box_measurement_std: float = param(0.25, "... and of a rectangle's centre, which moves as the robot sees other "
                                              "parts of the box and its corners [m]")
     acceleration_std: float = param(0.3, "white-noise acceleration of the motion model [m/s^2]")
     initial_velocity_std: float = param(0.8, "velocity uncertainty of a new track [m/s]")
     confirm_hits: int = param(5, "detections before a track is confirmed (reported); the velocity from 3 "
                                      "detections of an object coming into view is often 0.5-1 m/s off")
+    reacquire_distance: float = param(1.0, "a lost track takes up a detection within its grown covariance and no "
+                                           "farther than this from its prediction (after 2 s unseen its covariance "
+                                           "spans metres, and it took another person's detection) [m]")
     max_misses: int = param(5, "scans without a detection a confirmed track is still reported (coasting)")
     lost_time: float = param(2.0, "a confirmed track unseen this long is deleted; until then it is kept (lost: "
                                   "not confirmed, but known), to take up its object again after an occlusion [s]")
@@ -107,6 +112,9 @@ class TrackerParams:
             raise ValueError("need confirm_hits >= 1 and max_misses >= 0")
         if not 0 <= self.static_speed <= self.moving_speed:
             raise ValueError(f"need 0 <= static_speed <= moving_speed, got {self.static_speed}, {self.moving_speed}")
+        if self.circle_std < 0 or self.reacquire_distance <= 0:
+            raise ValueError(f"need circle_std >= 0 and reacquire_distance > 0, got {self.circle_std}, "
+                             f"{self.reacquire_distance}")
         if self.box_depth < 0:
             raise ValueError(f"need box_depth >= 0, got {self.box_depth}")
         if self.short_evidence_lag <= 0:
@@ -226,7 +234,10 @@ class Tracker:
         if detection.cone > 0:
             return self._echo_centre(track, detection)
         if detection.yaw is None:
-            return np.array(detection.position).reshape(2, 1), np.eye(2) * std ** 2
+            covariance = np.eye(2) * std ** 2
+            if detection.covariance is not None:
+                covariance = detection.covariance + np.eye(2) * self.params.circle_std ** 2
+            return np.array(detection.position).reshape(2, 1), covariance
         if track.box is None or abs((detection.yaw - track.box[0] + math.pi / 4) % (math.pi / 2) - math.pi / 4) \
                 > _SAME_ORIENTATION:
             track.box, track.box_seen = (detection.yaw, detection.extent), detection.extent
@@ -310,16 +321,15 @@ class Tracker:
         predicted = np.array([t.position for t in tracks])
         return np.hypot(*(predicted[:, None, :] - positions[None, :, :]).transpose(2, 0, 1))
 
-    @staticmethod
-    def _mahalanobis2(tracks: list[Track], positions: np.ndarray) -> np.ndarray:
+    def _mahalanobis2(self, tracks: list[Track], positions: np.ndarray) -> np.ndarray:
         """Squared Mahalanobis distances of ``positions`` under each track's predicted position
-        covariance plus the measurement noise."""
+        covariance plus the measurement noise; infinite beyond ``reacquire_distance``."""
         rows = []
         for track in tracks:
             offset = positions - np.array(track.position)
             inverse = np.linalg.inv(track.position_covariance + track.filter.R)
             rows.append(np.einsum("ni,ij,nj->n", offset, inverse, offset))
-        return np.array(rows)
+        return np.where(self._distances(tracks, positions) <= self.params.reacquire_distance, np.array(rows), np.inf)
 
     def _associate(self, rows: list[int], detections: list[Detection], taken: set[int], cost_of, gate: float
                    ) -> list[tuple[int, int]]:
@@ -380,8 +390,7 @@ class Tracker:
             track, detection = self.tracks[row], detections[col]
             kf = track.filter
             kf.update(*self._measured_centre(track, detection))
-            nis = (kf.y.T @ kf.SI @ kf.y).item()
-            if nis > _MANOEUVRE_NIS:
+            if (kf.y.T @ kf.SI @ kf.y).item() > _MANOEUVRE_NIS:
                 track.boost = 10.0
             if detection.cone == 0:         # (an echo says nothing of the object's size)
                 track.radius = 0.8 * track.radius + 0.2 * detection.radius
