@@ -210,7 +210,7 @@ def test_a_box_seen_by_one_face_or_in_part_keeps_its_centre():
     box = dict(radius=0.7, points=40, sensor=(0.0, 0.0), yaw=0.0)
     for i in range(5):               # seen whole (two faces): 0.8 m along x, 1.4 m along y, centre (3, 0)
         tracker.update(0.1 * i, [Detection((3.0, 0.0), extent=(0.8, 1.4), **box)])
-    (track,) = tracker.confirmed
+    (track,) = tracker.tracks
     # only its near face (x = 2.6): the far side is hidden, the centre lies half the depth behind
     one_face = Detection((2.6, 0.0), extent=(0.0, 1.4), open_ends=((False, True), (False, False)), **box)
     # the near face's upper 0.6 m hidden behind a nearer object: the rest lies on that side
@@ -239,6 +239,28 @@ def test_a_box_centre_counts_as_less_certain_than_a_circle():
     assert errors[TrackerParams().box_measurement_std] < 0.1 < errors[0.04], errors
 
 
+def test_a_track_is_reported_once_its_velocity_is_known():
+    """Five detections give a fitted circle's velocity to a few cm/s, but not a box's, whose
+    centre jumps as corners come and go: the person is reported after confirm_hits, the trolley
+    once its velocity's σ is within confirm_velocity_std (both off by default: docs/design.md)."""
+    params = TrackerParams(circle_fit_covariance=True, confirm_velocity_std=0.2)
+    rng = np.random.default_rng(3)
+    person, trolley = Tracker(params), Tracker(params)
+    first = {}
+    for i in range(30):
+        t = 0.1 * i
+        circle = Detection((1.0 + 0.5 * t, 0.0), 0.25, 30, covariance=np.eye(2) * 0.01 ** 2)
+        jump = rng.choice([-0.1, 0.0, 0.1], size=2)
+        box = Detection((2.0 + 0.5 * t + jump[0], 1.0 + jump[1]), 0.6, 40, yaw=0.0, extent=(1.2, 0.6))
+        for tracker, detection in ((person, circle), (trolley, box)):
+            if tracker.update(t, [detection]) and tracker not in first:
+                first[tracker] = i + 1
+    assert first[person] == params.confirm_hits
+    assert params.confirm_hits < first[trolley] <= 20
+    (track,) = trolley.confirmed
+    assert math.sqrt(np.trace(track.velocity_covariance) / 2) <= params.confirm_velocity_std
+
+
 def test_a_box_seen_by_one_face_only_is_taken_box_depth_deep():
     box = dict(radius=0.7, points=40, sensor=(0.0, 0.0), yaw=0.0)
     face = Detection((2.6, 0.0), extent=(0.0, 1.4), open_ends=((False, True), (False, False)), **box)
@@ -246,13 +268,13 @@ def test_a_box_seen_by_one_face_only_is_taken_box_depth_deep():
         tracker = Tracker(TrackerParams(box_depth=depth))
         for i in range(5):
             tracker.update(0.1 * i, [face])
-        (track,) = tracker.confirmed
+        (track,) = tracker.tracks
         assert track.position == pytest.approx((2.6 + depth / 2, 0.0), abs=0.01)
         assert track.box[1] == pytest.approx((max(depth, 0.0), 1.4))
     # once a scan has shown the depth (0.8 m), that counts
     tracker.update(0.5, [Detection((3.0, 0.0), extent=(0.8, 1.4), **box)])
     tracker.update(0.6, [face])
-    assert tracker.confirmed[0].position == pytest.approx((3.0, 0.0), abs=0.03)
+    assert tracker.tracks[0].position == pytest.approx((3.0, 0.0), abs=0.03)
 
 
 def test_a_box_coming_into_view_gets_no_speed_from_its_growing_shape():
@@ -264,7 +286,7 @@ def test_a_box_coming_into_view_gets_no_speed_from_its_growing_shape():
         seen = 0.2 * (i + 1)          # of the 2 m face along y, from y = -1 upwards; the rest hidden
         tracker.update(0.1 * i, [Detection((2.0, -1.0 + seen / 2), radius=seen / 2, extent=(0.0, seen),
                                            open_ends=((False, True), (False, True)), **box)])
-    (track,) = tracker.confirmed
+    (track,) = tracker.tracks
     assert math.hypot(*track.velocity) < 0.1, track.velocity
     assert not track.moving
     assert track.position == pytest.approx((2.25, 0.0), abs=0.03)
@@ -368,7 +390,7 @@ def test_an_echo_off_a_long_box_tracks_face_neither_moves_it_nor_makes_a_track()
     box = dict(radius=0.7, points=40, sensor=(0.0, 0.0), yaw=0.0, extent=(1.4, 0.8))
     for i in range(6):              # a trolley 1.4 x 0.8 m centred 1.2 m behind the sensor
         tracker.update(0.1 * i, [Detection((-1.2, 0.0), **box)])
-    (track,) = tracker.confirmed
+    (track,) = tracker.tracks
     before = track.position
     face_echo = sonar_detections([SonarReading((0.0, 0.0), math.radians(170), 0.75, 0.5, 1.0)])
     for i in range(6, 12):

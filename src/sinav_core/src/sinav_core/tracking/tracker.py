@@ -72,15 +72,20 @@ def _motion_model(dt: float, acceleration_var: float) -> tuple[np.ndarray, np.nd
 @dataclass(frozen=True)
 class TrackerParams:
     gate: float = param(0.6, "largest distance between a track's predicted position and its detection [m]")
-    measurement_std: float = param(0.04, "standard deviation of a detection's position without a covariance of "
-                                         "its own [m] ...")
-    circle_std: float = param(0.01, "... added to a fitted circle's covariance: a person is no perfect cylinder [m]")
+    measurement_std: float = param(0.04, "standard deviation of a detection's position [m] ...")
+    circle_fit_covariance: bool = param(False, "... or, for a fitted circle, its fit's covariance (a short arc "
+                                               "places the centre less surely) ...")
+    circle_std: float = param(0.01, "... plus this: a person is no perfect cylinder [m]")
     box_measurement_std: float = param(0.25, "... and of a rectangle's centre, which moves as the robot sees other "
                                              "parts of the box and its corners [m]")
     acceleration_std: float = param(0.3, "white-noise acceleration of the motion model [m/s^2]")
     initial_velocity_std: float = param(0.8, "velocity uncertainty of a new track [m/s]")
     confirm_hits: int = param(5, "detections before a track is confirmed (reported); the velocity from 3 "
                                      "detections of an object coming into view is often 0.5-1 m/s off")
+    confirm_velocity_std: float = param(math.inf, "... and once its velocity is known this well (a box's centre "
+                                                  "jumps as its corners come and go: its velocity from 5 scans can "
+                                                  "be 1 m/s off; with circle_fit_covariance a person's is known at "
+                                                  "once; docs/design.md: why it is off by default) [m/s]")
     reacquire_distance: float = param(1.0, "a lost track takes up a detection within its grown covariance and no "
                                            "farther than this from its prediction (after 2 s unseen its covariance "
                                            "spans metres, and it took another person's detection) [m]")
@@ -112,9 +117,9 @@ class TrackerParams:
             raise ValueError("need confirm_hits >= 1 and max_misses >= 0")
         if not 0 <= self.static_speed <= self.moving_speed:
             raise ValueError(f"need 0 <= static_speed <= moving_speed, got {self.static_speed}, {self.moving_speed}")
-        if self.circle_std < 0 or self.reacquire_distance <= 0:
-            raise ValueError(f"need circle_std >= 0 and reacquire_distance > 0, got {self.circle_std}, "
-                             f"{self.reacquire_distance}")
+        if self.circle_std < 0 or self.reacquire_distance <= 0 or self.confirm_velocity_std <= 0:
+            raise ValueError(f"need circle_std >= 0, reacquire_distance > 0 and confirm_velocity_std > 0, got "
+                             f"{self.circle_std}, {self.reacquire_distance}, {self.confirm_velocity_std}")
         if self.box_depth < 0:
             raise ValueError(f"need box_depth >= 0, got {self.box_depth}")
         if self.short_evidence_lag <= 0:
@@ -132,6 +137,7 @@ class Track:
     radius: float
     hits: int = 1
     misses: int = 0
+    confirmed: bool = False
     moving: bool = False
     boost: float = field(default=1.0, repr=False)   # process-noise factor for the next step
     box: tuple[float, tuple[float, float]] | None = None   # a rectangle's yaw and extents (box_seen, box_depth)
@@ -198,14 +204,14 @@ class Tracker:
     def confirmed(self) -> list[Track]:
         """Confirmed tracks seen within the last ``max_misses`` scans (lost ones are not reported)."""
         p = self.params
-        return [t for t in self.tracks if t.hits >= p.confirm_hits and t.misses <= p.max_misses]
+        return [t for t in self.tracks if t.confirmed and t.misses <= p.max_misses]
 
     @property
     def known(self) -> list[Track]:
         """Confirmed tracks including the lost ones (unseen for more than ``max_misses`` scans,
         kept ``lost_time``): an object that went out of view, behind the robot or an occluder, is
         still where its prediction puts it."""
-        return [t for t in self.tracks if t.hits >= self.params.confirm_hits]
+        return [t for t in self.tracks if t.confirmed]
 
     def _new_track(self, detection: Detection, time: float) -> Track:
         p = self.params
@@ -219,8 +225,18 @@ class Tracker:
         kf.x[[0, 2]] = centre
         kf.P[np.ix_((0, 2), (0, 2))] = covariance
         track.origin = track.position
+        track.confirmed = self._confirms(track, detection)
         self._next_id += 1
         return track
+
+    def _confirms(self, track: Track, detection: Detection) -> bool:
+        """Whether ``detection``, just taken in, confirms the track: ``confirm_hits`` detections and
+        its velocity's σ within ``confirm_velocity_std``. (An echo places its object only across a
+        cone: behind the robot, where only the sonars look, an object is reported on its hits;
+        the prediction's spread covers its velocity.)"""
+        p = self.params
+        return track.hits >= p.confirm_hits and \
+            (_std(track.velocity_covariance) <= p.confirm_velocity_std or detection.cone > 0)
 
     def _measured_centre(self, track: Track, detection: Detection) -> tuple[np.ndarray, np.ndarray]:
         """The detection's centre (2 x 1) and its covariance. A rectangle's centre moves along each
@@ -235,7 +251,7 @@ class Tracker:
             return self._echo_centre(track, detection)
         if detection.yaw is None:
             covariance = np.eye(2) * std ** 2
-            if detection.covariance is not None:
+            if detection.covariance is not None and self.params.circle_fit_covariance:
                 covariance = detection.covariance + np.eye(2) * self.params.circle_std ** 2
             return np.array(detection.position).reshape(2, 1), covariance
         if track.box is None or abs((detection.yaw - track.box[0] + math.pi / 4) % (math.pi / 2) - math.pi / 4) \
@@ -395,6 +411,7 @@ class Tracker:
             if detection.cone == 0:         # (an echo says nothing of the object's size)
                 track.radius = 0.8 * track.radius + 0.2 * detection.radius
             track.hits += 1
+            track.confirmed = track.confirmed or self._confirms(track, detection)
             track.misses = 0
             track.seen = time
             # (an echo's surface lies anywhere on its arc: all of it must have been free)
