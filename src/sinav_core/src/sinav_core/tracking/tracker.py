@@ -1,7 +1,8 @@
 """Multi-object tracking of obstacle detections: one constant-velocity Kalman filter per track
 (``filterpy.kalman.KalmanFilter``, state x, vx, y, vy), association by the Hungarian method
 (``scipy.optimize.linear_sum_assignment``) on the predicted positions within a gate, tracks born
-tentative, confirmed after ``confirm_hits`` detections, reported while unseen for up to
+tentative, confirmed after ``confirm_hits`` detections (and, with ``confirm_velocity_std``, a known
+velocity), reported while unseen for up to
 ``max_misses`` scans, then lost (kept ``lost_time`` to take up its object again after an occlusion,
 within its grown predicted covariance) and deleted, and a moving / static decision with
 hysteresis. The model is costmap_converter's CostmapToDynamicObstacles (Kalman-tracked blobs

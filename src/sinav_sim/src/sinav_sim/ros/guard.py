@@ -88,12 +88,18 @@ class Guard:
 
     def call(self, place: str, function: Callable[..., Any], *args: Any) -> Any:
         """``function(*args)``; a ValueError is a dropped input of ``place``, any other exception is
-        logged with the node and the place. Never raises (returns None then)."""
+        logged with the node and the place (after the node's shutdown began, only at debug level).
+        Never raises (returns None then)."""
         try:
             return function(*args)
         except ValueError as exc:
             self.drop(place, exc)
         except Exception as exc:   # noqa: BLE001 - the point: no exception may end a callback thread
+            if rospy.is_shutdown():
+                # Ctrl-C closes the topics under a running callback ("topic was closed during
+                # publish()"): the end of the node, not an error in it.
+                rospy.logdebug(f"{self.node}: {place} stopped by the shutdown: {exc!r}")
+                return None
             key = f"{place} {type(exc).__name__}"
             with self._lock:
                 self.errors[key] += 1
