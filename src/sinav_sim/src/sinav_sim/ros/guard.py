@@ -95,9 +95,11 @@ class Guard:
         except ValueError as exc:
             self.drop(place, exc)
         except Exception as exc:   # noqa: BLE001 - the point: no exception may end a callback thread
-            if rospy.is_shutdown():
+            if rospy.is_shutdown() or rospy.core.is_shutdown_requested() or \
+                    isinstance(exc, rospy.ROSException) and "closed" in str(exc):
                 # Ctrl-C closes the topics under a running callback ("topic was closed during
-                # publish()"): the end of the node, not an error in it.
+                # publish()", "publish() to a closed topic"), at times before rospy's shutdown
+                # flag is up: the end of the node, not an error in it.
                 rospy.logdebug(f"{self.node}: {place} stopped by the shutdown: {exc!r}")
                 return None
             key = f"{place} {type(exc).__name__}"
