@@ -16,13 +16,16 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["SELECTION_SEED_BASE", "episode_seed", "evaluation_env_seed", "far_trip_seed", "held_out_seed",
+__all__ = ["BENCHMARK_WORLDS", "SELECTION_SEED_BASE", "benchmark_world_index", "episode_seed", "evaluation_env_seed", "far_trip_seed", "held_out_seed",
            "nav_benchmark_seed", "noise_seed", "physics_seed", "pilot_map_seed", "run_seed", "selection_seed", "soak_seed", "trial_seed"]
 
 #: SeedSequence stream numbers of the streams derived that way (one per stream).
 _SOAK_STREAM = 1
 _FAR_TRIP_STREAM = 2
 _PHYSICS_STREAM = 3
+
+#: The test worlds in the order of a full ``sinav bench nav`` run, whose trials' seeds they number.
+BENCHMARK_WORLDS = ("static_1", "static_2", "static_3", "dynamic_1", "dynamic_2")
 
 #: First reset seed of the selection episodes: training episode seeds stay below it for any
 #: ``--seed`` under ~1000, so training never sees an evaluation episode.
@@ -71,9 +74,19 @@ def trial_seed(seed: int, world: str, trial: int) -> int:
     return (seed * 1_000_003 + sum(map(ord, world)) * 7919 + trial) % 2**31
 
 
-def nav_benchmark_seed(seed: int, world_index: int, trial: int) -> int:
-    """Reset seed of trial ``trial`` in the ``world_index``-th world of ``sinav bench nav``."""
-    return seed * 100_000 + world_index * 1000 + trial
+def benchmark_world_index(world: str) -> int:
+    """The number of ``world`` in the benchmarks' seeds: a function of its name alone, so a world's
+    trials are the same whichever other worlds a run includes (``--worlds dynamic_2`` runs the
+    trials of a full run's dynamic_2). A test world keeps its place in :data:`BENCHMARK_WORLDS`;
+    any other world gets a number from 5 to 94 from its name."""
+    if world in BENCHMARK_WORLDS:
+        return BENCHMARK_WORLDS.index(world)
+    return len(BENCHMARK_WORLDS) + sum(map(ord, world)) % 90
+
+
+def nav_benchmark_seed(seed: int, world: str, trial: int) -> int:
+    """Reset seed of trial ``trial`` in ``world`` of ``sinav bench nav``."""
+    return seed * 100_000 + benchmark_world_index(world) * 1000 + trial
 
 
 def pilot_map_seed(seed: int, world_index: int, index: int) -> int:
@@ -87,10 +100,11 @@ def soak_seed(seed: int, episode: int) -> int:
     return int(np.random.SeedSequence([seed, _SOAK_STREAM, episode]).generate_state(1)[0])
 
 
-def far_trip_seed(seed: int, world_index: int, trial: int) -> int:
-    """Seed of far trip ``trial`` (start, goal, sensor noise) in the ``world_index``-th world of
-    ``sinav bench nav --far-trials``."""
-    return int(np.random.SeedSequence([seed, _FAR_TRIP_STREAM, world_index, trial]).generate_state(1)[0]) % 2**31
+def far_trip_seed(seed: int, world: str, trial: int) -> int:
+    """Seed of far trip ``trial`` (start, goal, sensor noise) in ``world`` of ``sinav bench nav
+    --far-trials`` and ``sinav bench nav-ros``: the same trips in fast mode and through ROS."""
+    stream = [seed, _FAR_TRIP_STREAM, benchmark_world_index(world), trial]
+    return int(np.random.SeedSequence(stream).generate_state(1)[0]) % 2**31
 
 
 def physics_seed(seed: int) -> int:

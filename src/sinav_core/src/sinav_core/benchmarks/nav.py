@@ -90,11 +90,11 @@ def _summary(outcomes: list, recoveries: list[int], feasible: list[bool]) -> dic
     }
 
 
-def _far_trips(sim: Simulator, stack: NavStack, seed: int, world_index: int, trials: int, timeout: float, bar) -> dict:
+def _far_trips(sim: Simulator, stack: NavStack, seed: int, trials: int, timeout: float, bar) -> dict:
     """``trials`` far trips (5-8 m behind an obstacle) in ``sim``'s world."""
     outcomes, recoveries, feasible = [], [], []
     for trial in range(trials):
-        rng = np.random.default_rng(far_trip_seed(seed, world_index, trial))
+        rng = np.random.default_rng(far_trip_seed(seed, sim.world.name, trial))
         while True:
             start, goal = sample_far_trip(sim.world, rng)
             try:
@@ -116,12 +116,12 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
     per_world: dict[str, dict] = {}
     far: dict[str, dict] = {}
     bar = tqdm(total=len(worlds) * (trials + far_trials), desc="bench nav", unit="trial", disable=not progress)
-    for world_index, name in enumerate(worlds):
+    for name in worlds:
         sim = Simulator(name, seed=seed)
         stack = NavStack(sim, profile=True)
         outcomes, recoveries, feasible = [], [], []
         for trial in range(trials):
-            start = sim.reset(seed=nav_benchmark_seed(seed, world_index, trial))
+            start = sim.reset(seed=nav_benchmark_seed(seed, name, trial))
             stack.reset_perception()
             goal = sample_reachable_goal(sim.world, start, sim.rng, min_distance=1.0)
             feasible.append(goal_feasible(sim, goal, timeout))
@@ -131,7 +131,7 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
         if trials:
             per_world[name] = _summary(outcomes, recoveries, feasible)
         if far_trials:
-            far[name] = _far_trips(sim, stack, seed, world_index, far_trials, far_timeout, bar)
+            far[name] = _far_trips(sim, stack, seed, far_trials, far_timeout, bar)
         for key in timings:
             timings[key].extend(stack.timings[key])
     bar.close()

@@ -54,7 +54,7 @@ def bench_nav_ros(world: str = "static_1", trips: int = 20, rate: float = 3.0, s
                 raise RuntimeError(f"no move_base action server:\n{launch.output()[-2000:]}")
             outcomes = []
             for trip in range(trips):
-                rng = np.random.default_rng(far_trip_seed(seed, 0, trip))
+                rng = np.random.default_rng(far_trip_seed(seed, loaded.name, trip))
                 while True:
                     start, goal = sample_far_trip(loaded, rng)
                     if teleport(Pose2D(x=start.x, y=start.y, theta=start.yaw)).success:
