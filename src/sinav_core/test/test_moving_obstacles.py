@@ -159,6 +159,24 @@ def test_the_robot_gives_way_to_a_person_crossing_its_path(start_y, speed):
     assert outcomes[True].duration < 20.0
 
 
+def test_waiting_for_a_slow_trolley_to_pass_is_not_being_stuck():
+    """A 1.6 m trolley crossing the robot's way at 0.1 m/s holds it up for ~20 s: longer than
+    ``progress_timeout``, but no reason for recovery behaviours (a costmap reset, a turn in place
+    beside the trolley)."""
+    walls = [{"from": [-4, -2.5], "to": [4, -2.5]}, {"from": [-4, 2.5], "to": [4, 2.5]},
+             {"from": [-4, -2.5], "to": [-4, 2.5]}, {"from": [4, -2.5], "to": [4, 2.5]}]
+    trolley = {"name": "trolley", "shape": "box", "size": [0.6, 1.6], "path": [[0.0, -1.6], [0.0, 1.6]],
+               "speed": 0.1, "mode": "pingpong"}
+    sim = Simulator(parse_world({"walls": walls, "moving": [trolley], "start": {"center": [-2.5, 0.0]}},
+                                "slow_crossing"), seed=0)
+    sim.reset(seed=0, pose=(-2.5, 0.0, 0.0))
+    stack = NavStack(sim)
+    outcome = stack.navigate((2.5, 0.0, 0.0), timeout=60.0)
+    assert outcome.status is NavStatus.SUCCEEDED and not outcome.collisions
+    assert outcome.duration > 10.0 + NavParams().progress_timeout, "the trolley must hold the robot up"
+    assert stack.navigator.recovery_log == []
+
+
 def test_nothing_in_a_static_world_is_given_way_to():
     sim = Simulator("static_3", seed=0)
     stack = NavStack(sim)

@@ -201,9 +201,12 @@ class DwaController:
         self.params = params
         self.guard = guard          # checks arcs against moving obstacles (None: they are not given way to)
         self.stuck_since: float | None = None   # when the best arc last became standing still (or none)
+        #: Whether the last command left out arcs the costmap admits because of moving obstacles.
+        self.gave_way = False
 
     def reset(self) -> None:
         self.stuck_since = None
+        self.gave_way = False
 
     def command(self, grid: CostGrid, now: float, robot: tuple[float, float, float], velocity: tuple[float, float],
                 plan: Plan, goal: tuple[float, float], distance: float,
@@ -229,6 +232,7 @@ class DwaController:
             counted = np.arange(arcs.x.shape[1])[None] < safe_steps[:, None]
             clear = self.guard.clear_of(now, robot, movers, np.where(counted, arcs.x, end_x[:, None]),
                                         np.where(counted, arcs.y, end_y[:, None]))
+            self.gave_way = clear is not None and bool((valid & ~clear).any())
             if clear is not None:
                 valid &= clear
         # Near the goal the look-ahead point would overshoot it: shorten it, to each arc end's

@@ -7,7 +7,8 @@ returns the velocity command, checked against the local costmap's grid it is giv
 the global plan's navigation function. Both take the geometry from the
 :class:`~sinav_core.costgrid.CostGrid`. A failure
 (goal in an obstacle, no path, no progress) runs move_base's recovery behaviours
-(:mod:`sinav_core.planner.recovery`) before the goal is ABORTED with the reason; the other
+(:mod:`sinav_core.planner.recovery`) before the goal is ABORTED with the reason; waiting for a
+tracked moving obstacle (one standing on the goal, or one the robot gives way to) is none; the other
 outcomes are SUCCEEDED and ABORTED on a timeout. A new goal simply replaces the old one, and the
 robot keeps its velocity across the change (no stop-and-go on preemption).
 
@@ -46,6 +47,11 @@ def _check_finite(what: str, values: tuple[float, ...]) -> None:
 #: [m] the global planner plans through moving obstacles: the cells within the robot's radius and
 #: this of one's outline are free for it (planner.moving.without_movers)
 MOVER_PLANNING_MARGIN = 0.15
+
+
+#: [m] a tracked moving obstacle this near the robot's footprint at the goal is why the goal is
+#: blocked (its tracked outline can be smaller than the costmap's): the navigator waits for it
+MOVER_BLOCKING_REACH = 0.3
 
 
 class NavStatus(enum.Enum):
@@ -136,6 +142,14 @@ class Navigator:
         self._goal_free_time = self._last_plan_time = self._progress_time = now
         self._best_remaining = remaining
 
+    def _mover_at(self, now: float, movers: MovingObstacles, point: tuple[float, float]) -> bool:
+        """Whether a moving obstacle's outline is within ``MOVER_BLOCKING_REACH`` of the robot's
+        footprint at ``point`` now: what makes the costmap's cost there."""
+        if not len(movers):
+            return False
+        gap = movers.distance(now, np.zeros(1), np.array([[point[0]]]), np.array([[point[1]]]))
+        return float(gap[0, 0]) <= self.params.robot_radius + MOVER_BLOCKING_REACH
+
     @staticmethod
     def _outside(grid: CostGrid, distance: float) -> str:
         """For an abort: that the goal lies beyond the map planned on, where nothing is known."""
@@ -200,9 +214,12 @@ class Navigator:
                                                 f"{self.params.planner_patience:.1f} s; no plan")
             return
         if attempt.failure == BLOCKED:
-            # A moving obstacle may only pass over the goal: give it a moment before giving up.
+            # A moving obstacle may only pass over the goal: give it a moment before giving up,
+            # and wait as long as a tracked one stands there (it is not the map's obstacle).
             self.plan = None
-            if now - self._goal_free_time >= self.params.goal_blocked_patience:
+            if movers is not None and self._mover_at(now, movers, self.goal[:2]):
+                self._goal_free_time = now
+            elif now - self._goal_free_time >= self.params.goal_blocked_patience:
                 what = "an obstacle" if attempt.goal_cost > INSCRIBED else "the inscribed radius of an obstacle"
                 self._fail(now, robot, f"goal in {what} (cost {attempt.goal_cost}) for "
                                        f"{self.params.goal_blocked_patience:.1f} s; not reachable")
@@ -262,6 +279,8 @@ class Navigator:
         remaining = self._remaining(robot)
         if remaining < self._best_remaining - 0.05:
             self._best_remaining, self._progress_time = remaining, now
+        elif movers is not None and (self.guard.evading or self.controller.gave_way):
+            self._progress_time = now    # waiting for a moving obstacle is not being blocked
         elif now - self._progress_time > p.progress_timeout:
             self._fail(now, robot, f"no progress for {p.progress_timeout:.1f} s (blocked)")
             return (0.0, 0.0) if self.status is not NavStatus.ACTIVE else rotate_in_place(p, 0.0, velocity)
