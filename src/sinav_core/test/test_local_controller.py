@@ -176,7 +176,7 @@ def test_rotate_in_place_brakes_and_turns_towards_the_error():
 
 
 def test_go_to_point_turns_first_then_drives():
-    params = NavParams(direct_range=0.45)
+    params = NavParams(direct_range=0.45, approach_gain=1.2)      # 1.2 x 0.3 m: within one step's acceleration
     v, w = go_to_point(params, (0.0, 0.0, 0.0), (0.0, 0.3), (0.0, 0.0), 0.3)      # goal to the left
     assert v == 0.0 and w > 0.0
     v, w = go_to_point(params, (0.0, 0.0, 0.0), (0.3, 0.01), (0.3, 0.0), 0.3)     # goal ahead

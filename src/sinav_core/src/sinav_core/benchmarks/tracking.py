@@ -56,10 +56,16 @@ def _truth(sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
     return np.array(centres), np.array(velocities)
 
 
+#: The planner that drives the robot: the default navigation as it was when the tracker's figures
+#: in docs/ were measured (the controller's slow approach, before go-to-point), so that they still
+#: compare after the navigation changes; not giving way (its own tracker is measured).
+_DRIVE = NavParams(moving_obstacles=False, direct_range=0.0, approach_gain=1.2, direct_min_vel=0.05)
+
+
 def _world_run(world: str, seed: int, duration: float, sonar: bool) -> dict:
     sim = Simulator(world, seed=seed)
     start = sim.reset(seed=seed)
-    stack = NavStack(sim, nav_params=NavParams(moving_obstacles=False))   # its own tracker is measured
+    stack = NavStack(sim, nav_params=_DRIVE)   # its own tracker is measured
     tracker = Tracker(TrackerParams(sonars=sonar))
     laser = sim.config.laser
     position_errors, velocity_errors, times, converged_position, converged_velocity = [], [], [], [], []

@@ -31,13 +31,13 @@ class NavParams:
     lookahead: float = 0.3               # [m]
     lookahead_to_goal: bool = True       # each rollout's look-ahead point stops at the goal (false: the robot's distance bounds it)
     rotate_to_plan_angle: float = 1.2    # [rad] turn in place first when the plan is further off the heading
-    direct_range: float = 0.0            # [m] go-to-point control for goals this close with a free line (0: off)
+    direct_range: float = 0.45           # [m] go-to-point control for goals this close with a free line (0: off)
     direct_turn_angle: float = 0.35      # [rad] go-to-point: turn in place first beyond this heading error
-    direct_min_vel: float = 0.05         # [m/s] go-to-point: slowest approach speed
+    direct_min_vel: float = 0.1          # [m/s] go-to-point: slowest approach speed
     occdist_scale: float = 0.1           # weight of the highest cost met [m per 252 cost]
     cost_factor: float = 3.0             # planner: how much cost lengthens an edge
     planner_downsample: int = 2          # plan on cells this many costmap cells wide (max-pooled costs)
-    approach_gain: float = 1.2           # speed limit near the goal: v <= gain x distance
+    approach_gain: float = 2.5           # speed limit near the goal: v <= gain x distance
     planner_patience: float = 2.0        # [s] without a path before aborting
     goal_blocked_patience: float = 3.0   # [s] with the goal inside inscribed/lethal cost before aborting
     progress_timeout: float = 8.0        # [s] without 5 cm of progress (along the plan) before aborting
@@ -59,7 +59,7 @@ class NavParams:
 #: Navigator settings for the DDPG agent's subgoals 2..35 cm away (fast-mode training environment
 #: and ``move_base`` with ``~profile subgoal`` in live runs): a tolerance below the smallest offset
 #: (the lower bound exists so that the robot always moves), go-to-point control when the line is
-#: free with a brisk approach (speed 2.5 x distance, at least 0.1 m/s: the default 1.2 x / 0.05 m/s
+#: free with a brisk approach (speed 2.5 x distance, at least 0.1 m/s: LOCAL_NAV's 1.2 x / 0.05 m/s
 #: creep made the last centimetres of each subgoal take most of its time), orientation ignored,
 #: quick give-up (3 s without progress, shorter than the environment's step time limit) without
 #: recovery behaviours, planning on the local window alone (a subgoal lies inside it), no giving
@@ -73,11 +73,12 @@ SUBGOAL_NAV = NavParams(xy_goal_tolerance=0.02, yaw_goal_tolerance=math.pi, prog
 #: shared-intelligence subgoals, 5 per second) and for the evaluation's planner baseline: planned
 #: on the local window alone, without recovery behaviours (which would turn the robot in place while
 #: the user steers), the look-ahead bounded by the robot's distance to the goal, no giving way to
-#: tracked moving obstacles. These and
+#: tracked moving obstacles, and the controller's slow approach (1.2 x distance, no go-to-point)
+#: the default navigation had before it took SUBGOAL_NAV's (docs/design.md, "Navigation"). These and
 #: SUBGOAL_NAV's are the settings the published experiment, evaluation and training results were
 #: made with (docs/shared_intelligence.md, docs/evaluation.md, docs/training.md).
 LOCAL_NAV = NavParams(global_planning=False, recovery_behavior_enabled=False, lookahead_to_goal=False,
-                      moving_obstacles=False)
+                      moving_obstacles=False, direct_range=0.0, approach_gain=1.2, direct_min_vel=0.05)
 
 #: The named settings ``move_base``'s ``~profile`` selects (its other ~parameters override them).
 NAV_PROFILES = {"default": NavParams(), "local": LOCAL_NAV, "subgoal": SUBGOAL_NAV}
