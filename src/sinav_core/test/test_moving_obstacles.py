@@ -104,6 +104,17 @@ def test_an_approaching_person_is_moving_and_a_static_box_seen_from_a_moving_rob
     assert not len(moving_obstacles(tracks, 4.0))
 
 
+def test_a_trolley_going_away_is_moving():
+    """A trolley seen end-on moving away from a standing robot is never in space an earlier scan
+    saw free (its face is always behind the last one); the space it left is seen through now."""
+    tracker = Tracker()
+    for i in range(30):
+        t = 0.1 * i
+        tracks = _track(_scan((0.0, 0.0), boxes=[((2.0 + 0.25 * t, 0.0), (0.7, 0.4))]), tracker, t)
+    assert [track.moving for track in tracks] == [True]
+    assert abs(tracks[0].velocity[0] - 0.25) < 0.05 and tracks[0].evidence >= 2
+
+
 @pytest.mark.parametrize("speed, moving", [(0.08, True), (0.02, False)])
 def test_a_slow_table_is_moving_and_a_creeping_one_is_not(speed, moving):
     """The shared-intelligence hall's tables move at 0.08-0.1 m/s, above moving_speed (0.05): they
@@ -160,12 +171,13 @@ def test_the_robot_gives_way_to_a_person_crossing_its_path(start_y, speed):
 
 
 def test_waiting_for_a_slow_trolley_to_pass_is_not_being_stuck():
-    """A 1.6 m trolley crossing the robot's way at 0.1 m/s holds it up for ~20 s: longer than
-    ``progress_timeout``, but no reason for recovery behaviours (a costmap reset, a turn in place
-    beside the trolley)."""
+    """A 1.6 m trolley passing a door at 0.1 m/s, just beyond it, holds the robot up for ~20 s:
+    longer than ``progress_timeout``, but no reason for recovery behaviours (a costmap reset, a
+    turn in place beside the trolley)."""
     walls = [{"from": [-4, -2.5], "to": [4, -2.5]}, {"from": [-4, 2.5], "to": [4, 2.5]},
-             {"from": [-4, -2.5], "to": [-4, 2.5]}, {"from": [4, -2.5], "to": [4, 2.5]}]
-    trolley = {"name": "trolley", "shape": "box", "size": [0.6, 1.6], "path": [[0.0, -1.6], [0.0, 1.6]],
+             {"from": [-4, -2.5], "to": [-4, 2.5]}, {"from": [4, -2.5], "to": [4, 2.5]},
+             {"from": [0, -2.5], "to": [0, -0.5]}, {"from": [0, 0.5], "to": [0, 2.5]}]   # a 1 m door at x = 0
+    trolley = {"name": "trolley", "shape": "box", "size": [0.6, 1.6], "path": [[0.6, -1.6], [0.6, 1.6]],
                "speed": 0.1, "mode": "pingpong"}
     sim = Simulator(parse_world({"walls": walls, "moving": [trolley], "start": {"center": [-2.5, 0.0]}},
                                 "slow_crossing"), seed=0)
@@ -175,6 +187,22 @@ def test_waiting_for_a_slow_trolley_to_pass_is_not_being_stuck():
     assert outcome.status is NavStatus.SUCCEEDED and not outcome.collisions
     assert outcome.duration > 10.0 + NavParams().progress_timeout, "the trolley must hold the robot up"
     assert stack.navigator.recovery_log == []
+
+
+def test_a_robot_steps_out_of_an_oncoming_trolleys_way():
+    """A 1.4 x 0.8 m trolley comes down a corridor at 0.25 m/s along the robot's line. Reversing
+    (at most 0.2 m/s) only puts the contact off until the wall; the robot must step aside, let it
+    pass and go on to its goal behind it."""
+    walls = [{"from": [-4, -2.5], "to": [4, -2.5]}, {"from": [-4, 2.5], "to": [4, 2.5]},
+             {"from": [-4, -2.5], "to": [-4, 2.5]}, {"from": [4, -2.5], "to": [4, 2.5]}]
+    trolley = {"name": "trolley", "shape": "box", "size": [1.4, 0.8], "path": [[2.0, 0.0], [-3.3, 0.0]],
+               "speed": 0.25, "mode": "pingpong"}
+    sim = Simulator(parse_world({"walls": walls, "moving": [trolley], "start": {"center": [-1.5, 0.0]}},
+                                "oncoming"), seed=0)
+    sim.reset(seed=0, pose=(-1.5, 0.0, 0.0))
+    outcome = NavStack(sim).navigate((2.5, 0.0, 0.0), timeout=60.0)
+    assert outcome.status is NavStatus.SUCCEEDED and not outcome.collisions, outcome.reason
+    assert np.abs(outcome.trajectory[:, 2]).max() > 1.0, "the robot stood aside of the trolley's 0.8 m"
 
 
 def test_nothing_in_a_static_world_is_given_way_to():

@@ -70,6 +70,20 @@ def test_goal_in_an_obstacle_aborts_after_the_patience():
     assert nav.reason.startswith("goal in an obstacle (cost 254)") and "not reachable" in nav.reason
 
 
+def test_waiting_on_a_blocked_goal_it_faces_the_goal():
+    """The cost on the goal may be a mark left behind the robot, where the laser does not look:
+    while it waits, the robot turns to see the goal (here on its left, 90 degrees)."""
+    grid = window(lethal=(slice(18, 22), slice(28, 32)))          # around (1.5, 1.0)
+    nav = Navigator(NO_RECOVERY)
+    nav.set_goal(*GOAL, now=0.0)
+    facing_down = (ROBOT[0], ROBOT[1], -math.pi / 2)
+    nav.replan(0.0, facing_down, grid)
+    assert nav.plan is None and nav.control(0.1, facing_down, (0.0, 0.0), grid)[1] > 0.1
+    assert nav.goal_blocked
+    nav.replan(0.2, facing_down, GRID)                             # the mark is gone: plan again
+    assert not nav.goal_blocked and nav.plan is not None
+
+
 def test_an_enclosed_goal_aborts_for_want_of_a_path():
     grid = window(lethal=(slice(16, 24), slice(26, 34)), free=(slice(18, 22), slice(28, 32)))  # a ring round (1.5, 1.0)
     nav = Navigator(NO_RECOVERY)

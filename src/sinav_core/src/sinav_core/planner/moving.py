@@ -15,8 +15,10 @@ teb_local_planner predicts costmap_converter's dynamic obstacles (:class:`Moving
   command goes out unchanged, so without moving obstacles nearby the navigation is the plain one.
   Otherwise the guard rolls out target velocities over the whole range (reversing down to
   ``evade_vel_x``) and turn-then-drive escapes, each reached within the acceleration limits, held,
-  and stopped by the costmap like the controller's arcs. Of the clear ones it takes the target
-  nearest the command; when none is clear, the one whose first contact comes latest, then the one
+  and stopped by the costmap like the controller's arcs. Of the clear ones it keeps those whose end
+  the robot could stand at longest (out of the obstacles' way, not just ahead of them) and takes
+  the target nearest the command; when the predictions' spread leaves none clear, it judges without
+  it; when still none is clear, it takes the one whose first contact comes latest, then the one
   that keeps the most room: the robot gets out of the way of what would run into it. The command
   sent is the rollout's first step towards that target (one ``sim_step``: the control period with
   the default 10 Hz).
@@ -49,6 +51,11 @@ _TURN_SAMPLES = 11
 _LARGEST_SPREAD = 0.3
 #: headings (relative to the robot's) the guard tries turning to before driving off [rad]
 _ESCAPE_HEADINGS = np.radians([45.0, 90.0, 135.0, 180.0, -45.0, -90.0, -135.0])
+#: how many horizons more an escape's end must stay clear to get the robot out of an obstacle's way
+#: (reversing at 0.2 m/s before a trolley at 0.25 stays clear for 6 s of a 1.3 m gap, not for 9)
+_STAND_HORIZONS = 2
+#: [s] escapes whose ends stay clear this much less long than the best one's count as long
+_STANDING_TIE = 0.5
 #: a turn to a heading drives off once this close to it [rad]
 _HEADING_TOLERANCE = 0.3
 
@@ -95,6 +102,10 @@ class MovingObstacles:
         """The obstacles ``index`` (a boolean mask or a slice) selects."""
         return dataclasses.replace(self, **{f.name: getattr(self, f.name)[index]
                                             for f in dataclasses.fields(self) if f.name != "time"})
+
+    def without_spread(self) -> "MovingObstacles":
+        """The same predictions, not grown by their velocities' doubt."""
+        return dataclasses.replace(self, spread=np.zeros_like(self.spread))
 
     def distance(self, at: float, t: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
         """The smallest distance from the points (px, py) [(S, T)] to any obstacle's outline,
@@ -240,6 +251,17 @@ class MovingObstacleGuard:
         gap = movers.distance(now, self._t, x, y) - self.params.robot_radius
         return (gap >= self.params.moving_obstacle_clearance).all(axis=1)
 
+    def _standing_time(self, now: float, x: np.ndarray, y: np.ndarray, movers: MovingObstacles) -> np.ndarray:
+        """For end points (S,) reached at the horizon: how long [s] the robot standing there keeps
+        ``moving_obstacle_clearance`` from every prediction, up to ``_STAND_HORIZONS`` horizons
+        more, without their spread (the clear check's near-term doubt): the longer, the further
+        out of the obstacles' way."""
+        later = self._t[-1] * np.linspace(1.0, 1.0 + _STAND_HORIZONS, 10 * _STAND_HORIZONS + 1)
+        px, py = np.repeat(x[:, None], len(later), axis=1), np.repeat(y[:, None], len(later), axis=1)
+        touching = movers.without_spread().distance(now, later, px, py) - self.params.robot_radius < self.params.moving_obstacle_clearance
+        first = np.where(touching.any(axis=1), np.argmax(touching, axis=1), len(later))
+        return np.append(later, math.inf)[first] - later[0]
+
     def filter(self, now: float, robot: tuple[float, float, float], velocity: tuple[float, float],
                command: tuple[float, float], grid: CostGrid, movers: MovingObstacles) -> tuple[float, float]:
         """``command`` if it keeps clear of ``movers`` over the horizon, else the evasive command."""
@@ -266,11 +288,23 @@ class MovingObstacleGuard:
         if clear[0]:
             return command
         safe = admitted & clear
+        if not safe.any():
+            # The velocities' doubt (the spread) leaves no way clear: judge by the predictions
+            # themselves before merely putting off the contact (reversing at 0.2 m/s before a
+            # person who follows, until both stop).
+            sure = movers.without_spread()
+            safe = admitted & ((sure.distance(now, self._t, x, y) - p.robot_radius)
+                               >= p.moving_obstacle_clearance).all(axis=1)
         if safe.any():
+            # The escapes whose ends the robot can stand at longest get it out of the obstacles' way;
+            # one that only keeps ahead of an obstacle (reversing at 0.2 m/s before a trolley at 0.25,
+            # running along its path) is caught once it stops.
+            standing = np.where(safe, self._standing_time(now, x[:, -1], y[:, -1], movers), -1.0)
+            lasting = standing >= standing.max() - _STANDING_TIE
             # an escape's turn to its heading counts as much as the difference in velocity
             nearness = np.hypot((v - command[0]) / p.max_vel_x, (w - command[1]) / p.max_vel_theta) \
                 + np.abs(np.nan_to_num(heading)) / math.pi
-            best = int(np.argmin(np.where(safe, nearness, np.inf)))
+            best = int(np.argmin(np.where(lasting, nearness, np.inf)))
         else:
             first_contact = np.where(clear, self._steps, np.argmax(touching, axis=1))
             room = gap.min(axis=1)

@@ -77,6 +77,7 @@ class Navigator:
         self.goal: tuple[float, float, float] | None = None
         self.plan: Plan | None = None
         self.path_xy = np.zeros((0, 2))
+        self.goal_blocked = False     # the last plan failed on the goal's cost
         #: The recovery behaviours run for the current goal: (time, name, the failure that caused it).
         self.recovery_log: list[tuple[float, str, str]] = []
         self._recovery_index = 0      # the next recovery behaviour to try
@@ -127,6 +128,7 @@ class Navigator:
         self.goal = (float(x), float(y), float(yaw))
         self.status, self.reason = NavStatus.ACTIVE, ""
         self.plan, self.path_xy = None, np.zeros((0, 2))
+        self.goal_blocked = False
         self._goal_time = now
         self._recovery_index, self.recovery_log, self._rotation, self._plan_grid = 0, [], None, None
         self._restart_clocks(now, math.inf)
@@ -213,6 +215,7 @@ class Navigator:
                 self._finish(NavStatus.ABORTED, f"robot outside the costmap window for "
                                                 f"{self.params.planner_patience:.1f} s; no plan")
             return
+        self.goal_blocked = attempt.failure == BLOCKED
         if attempt.failure == BLOCKED:
             # A moving obstacle may only pass over the goal: give it a moment before giving up,
             # and wait as long as a tracked one stands there (it is not the map's obstacle).
@@ -287,7 +290,11 @@ class Navigator:
         if distance <= p.direct_range and segment_free(grid, robot, self.goal):
             return go_to_point(p, robot, (gx, gy), velocity, distance)
         if self.plan is None:
-            return rotate_in_place(p, 0.0, velocity)
+            # The cost on a blocked goal may be the mark of something that has moved on where the
+            # laser does not look (behind the robot): face the goal while waiting, so that the scan
+            # clears the mark or shows what is there.
+            turn = wrap_angle(math.atan2(gy - robot[1], gx - robot[0]) - robot[2]) if self.goal_blocked else 0.0
+            return rotate_in_place(p, turn, velocity)
         # Facing away from the plan, every arc looks alike to the critics (the gradient vanishes at
         # the antipode): turn in place towards the plan first, as move_base's planners do.
         heading_error = plan_heading_error(self.path_xy, robot, p.lookahead)

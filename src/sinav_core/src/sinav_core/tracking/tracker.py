@@ -47,6 +47,8 @@ _SMALLEST_HALF_SIDE = 0.2
 _LARGEST_PADDING = 0.25
 
 
+#: points of an outline the tracker keeps for the vacated-space evidence (at most)
+_OUTLINE_POINTS = 24
 #: [m] across-bearing σ of an echo whose cone holds its track's predicted position: no information
 _NO_BEARING_STD = 1.0
 #: an echo places its object by its track's radius up to this (a box track's is half its length) [m]
@@ -96,8 +98,9 @@ class TrackerParams:
     moving_speed: float = param(0.05, "a track becomes moving above this speed [m/s] (the SI hall's tables "
                                       "move at 0.08 and 0.1) ...")
     moving_evidence: int = param(2, "... once this many of its detections lay in free space an earlier scan saw "
-                                    "through (a static box seen from a moving robot shows a drifting centre, "
-                                    "but its points stay where earlier scans ended) ...")
+                                    "through, or came with a scan that saw through its outline of before (a "
+                                    "static box seen from a moving robot shows a drifting centre, but its points "
+                                    "stay where the beams end) ...")
     moving_distance: float = param(1.0, "... or, fed detections without their scans, once it is this far from "
                                         "where it was born [m]")
     evidence_lag: float = param(0.8, "the earlier scan for the free-space evidence is at least this old [s] ...")
@@ -147,6 +150,8 @@ class Track:
     origin: tuple[float, float] = (0.0, 0.0)                # position of the first detection [m]
     evidence: int = 0                                       # detections that lay in earlier free space
     seen: float = 0.0                                       # time of the last detection [s]
+    # recent laser outlines (time, points): where the object was, for the vacated-space evidence
+    outlines: deque[tuple[float, np.ndarray]] = field(default_factory=deque, repr=False)
 
     @property
     def position(self) -> tuple[float, float]:
@@ -227,6 +232,7 @@ class Tracker:
         kf.P[np.ix_((0, 2), (0, 2))] = covariance
         track.origin = track.position
         track.confirmed = self._confirms(track, detection)
+        self._remember_outline(track, time, detection)
         self._next_id += 1
         return track
 
@@ -324,6 +330,29 @@ class Tracker:
         centre = sensor + distance * axis
         return centre.reshape(2, 1), rotation @ np.diag([along ** 2, across ** 2]) @ rotation.T
 
+    @staticmethod
+    def _remember_outline(track: Track, time: float, detection: Detection) -> None:
+        if detection.cone == 0 and len(detection.outline):      # (an echo's arc is no outline)
+            # a share of the points is what counts: a few dozen of them are enough to test
+            track.outlines.append((time, detection.outline[::-(-len(detection.outline) // _OUTLINE_POINTS)]))
+
+    def _vacated(self, track: Track, time: float, view: ScanView | SensorView | None) -> bool:
+        """Whether ``view`` sees through ``evidence_fraction`` of the track's outline of at least
+        ``evidence_lag`` (or ``short_evidence_lag``) before: the object has left where it was. The
+        free-space evidence of an object moving away, whose points lie behind what earlier scans
+        saw (a trolley going away from the robot is never in earlier free space); a static
+        surface's earlier points are where the beams still end. Drops the outlines older than needed."""
+        p, outlines = self.params, track.outlines
+        while len(outlines) > 1 and time - outlines[1][0] >= p.evidence_lag:
+            outlines.popleft()
+        if view is None:
+            return False
+        for lag in (p.evidence_lag, min(p.short_evidence_lag, p.evidence_lag)):
+            earlier = next((points for t, points in reversed(outlines) if time - t >= lag), None)
+            if earlier is not None and view.seen_through(earlier).mean() >= p.evidence_fraction:
+                return True
+        return False
+
     def _predict(self, track: Track, time: float) -> None:
         dt = time - track.time
         if dt <= 0:
@@ -417,9 +446,11 @@ class Tracker:
             track.seen = time
             # (an echo's surface lies anywhere on its arc: all of it must have been free)
             needed = 1.0 if detection.cone > 0 else p.evidence_fraction
-            if earlier is not None and len(detection.outline) and \
+            vacated = self._vacated(track, time, view)
+            if vacated or earlier is not None and len(detection.outline) and \
                     earlier.seen_through(detection.outline).mean() >= needed:
                 track.evidence += 1
+            self._remember_outline(track, time, detection)
             matched_tracks.add(row)
         survivors = []
         for i, track in enumerate(self.tracks):
