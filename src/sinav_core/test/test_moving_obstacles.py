@@ -88,14 +88,15 @@ def test_a_scan_sees_through_free_space_but_not_behind_what_it_hits():
     assert seen.tolist() == [True, False, True, False]
 
 
-def test_an_approaching_person_is_moving_and_a_static_box_seen_from_a_moving_robot_is_not():
-    tracker = Tracker()
+@pytest.mark.parametrize("vacated", [False, True])
+def test_an_approaching_person_is_moving_and_a_static_box_seen_from_a_moving_robot_is_not(vacated):
+    tracker = Tracker(TrackerParams(vacated_evidence=vacated))
     for i in range(30):               # a person walks at 0.4 m/s towards a robot standing at the origin
         t = 0.1 * i
         tracks = _track(_scan((0.0, 0.0), circles=[((3.0 - 0.4 * t, 0.2), 0.25)]), tracker, t)
     assert [track.moving for track in tracks] == [True]
     assert tracks[0].evidence >= 2 and math.dist(tracks[0].position, (3.0 - 0.4 * 2.9, 0.2)) < 0.05
-    tracker = Tracker()
+    tracker = Tracker(TrackerParams(vacated_evidence=vacated))
     for i in range(40):               # the robot drives past a 1 x 0.6 m box: its seen part changes
         t = 0.1 * i
         tracks = _track(_scan((-1.0 + 0.5 * t, -1.5), boxes=[((1.0, 0.5), (0.5, 0.3))], heading=0.6), tracker, t)
@@ -104,15 +105,17 @@ def test_an_approaching_person_is_moving_and_a_static_box_seen_from_a_moving_rob
     assert not len(moving_obstacles(tracks, 4.0))
 
 
-def test_a_trolley_going_away_is_moving():
+@pytest.mark.parametrize("vacated", [True, False])
+def test_a_trolley_going_away_is_moving_by_the_space_it_left(vacated):
     """A trolley seen end-on moving away from a standing robot is never in space an earlier scan
-    saw free (its face is always behind the last one); the space it left is seen through now."""
-    tracker = Tracker()
+    saw free (its face is always behind the last one); the space it left is seen through now
+    (``vacated_evidence``)."""
+    tracker = Tracker(TrackerParams(vacated_evidence=vacated))
     for i in range(30):
         t = 0.1 * i
         tracks = _track(_scan((0.0, 0.0), boxes=[((2.0 + 0.25 * t, 0.0), (0.7, 0.4))]), tracker, t)
-    assert [track.moving for track in tracks] == [True]
-    assert abs(tracks[0].velocity[0] - 0.25) < 0.05 and tracks[0].evidence >= 2
+    assert [track.moving for track in tracks] == [vacated]
+    assert abs(tracks[0].velocity[0] - 0.25) < 0.05 and (tracks[0].evidence >= 2) == vacated
 
 
 @pytest.mark.parametrize("speed, moving", [(0.08, True), (0.02, False)])

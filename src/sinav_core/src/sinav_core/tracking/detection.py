@@ -19,8 +19,8 @@ robot, outside the laser's field of view: a person walking up from behind is tra
 
 A :class:`ScanView` keeps a scan's geometry, to ask later whether it saw *through* a place
 (:meth:`ScanView.seen_through`): the laser's beam towards it went on beyond it. Points of an object
-where an earlier scan saw free space, and an object's earlier points where the scan now sees free
-space, are the free-space violation evidence of motion (Wang, Thorpe and Thrun 2003): a static
+where an earlier scan saw free space (and, optionally, an object's earlier points where the scan
+now sees free space) are the free-space violation evidence of motion (Wang, Thorpe and Thrun 2003): a static
 surface's points always lie on or behind what earlier scans saw, and stay where the beams end.
 """
 

@@ -98,9 +98,11 @@ class TrackerParams:
     moving_speed: float = param(0.05, "a track becomes moving above this speed [m/s] (the SI hall's tables "
                                       "move at 0.08 and 0.1) ...")
     moving_evidence: int = param(2, "... once this many of its detections lay in free space an earlier scan saw "
-                                    "through, or came with a scan that saw through its outline of before (a "
-                                    "static box seen from a moving robot shows a drifting centre, but its points "
-                                    "stay where the beams end) ...")
+                                    "through (a static box seen from a moving robot shows a drifting centre, "
+                                    "but its points stay where the beams end) ...")
+    vacated_evidence: bool = param(False, "... or came with a scan that saw through the track's outline of before "
+                                          "(an object moving away, never in earlier free space, is moving too; "
+                                          "docs/design.md: why it is off by default)")
     moving_distance: float = param(1.0, "... or, fed detections without their scans, once it is this far from "
                                         "where it was born [m]")
     evidence_lag: float = param(0.8, "the earlier scan for the free-space evidence is at least this old [s] ...")
@@ -330,9 +332,8 @@ class Tracker:
         centre = sensor + distance * axis
         return centre.reshape(2, 1), rotation @ np.diag([along ** 2, across ** 2]) @ rotation.T
 
-    @staticmethod
-    def _remember_outline(track: Track, time: float, detection: Detection) -> None:
-        if detection.cone == 0 and len(detection.outline):      # (an echo's arc is no outline)
+    def _remember_outline(self, track: Track, time: float, detection: Detection) -> None:
+        if self.params.vacated_evidence and detection.cone == 0 and len(detection.outline):  # (an echo's arc is none)
             # a share of the points is what counts: a few dozen of them are enough to test
             track.outlines.append((time, detection.outline[::-(-len(detection.outline) // _OUTLINE_POINTS)]))
 
@@ -341,7 +342,8 @@ class Tracker:
         ``evidence_lag`` (or ``short_evidence_lag``) before: the object has left where it was. The
         free-space evidence of an object moving away, whose points lie behind what earlier scans
         saw (a trolley going away from the robot is never in earlier free space); a static
-        surface's earlier points are where the beams still end. Drops the outlines older than needed."""
+        surface's earlier points are where the beams still end. Drops the outlines older than
+        needed. (Outlines are kept with ``vacated_evidence`` only.)"""
         p, outlines = self.params, track.outlines
         while len(outlines) > 1 and time - outlines[1][0] >= p.evidence_lag:
             outlines.popleft()
