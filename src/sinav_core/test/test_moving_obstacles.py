@@ -12,7 +12,7 @@ import pytest
 from sinav_core.benchmarks.nav import goal_feasible
 from sinav_core.costgrid import FREE, LETHAL, CostGrid
 from sinav_core.planner import MovingObstacles, NavParams, NavStatus
-from sinav_core.planner.moving import _LARGEST_SPREAD, without_movers
+from sinav_core.planner.moving import _LARGEST_SPREAD, MovingObstacleGuard, without_movers
 from sinav_core.stack import NavStack
 from sinav_core.testing.worlds import from_behind
 from sinav_core.tracking import (Detection, ScanView, Tracker, TrackerParams, moving_obstacles, predicted_shape,
@@ -106,7 +106,7 @@ def test_an_approaching_person_is_moving_and_a_static_box_seen_from_a_moving_rob
 
 
 @pytest.mark.parametrize("vacated", [True, False])
-def test_a_trolley_going_away_is_moving_by_the_space_it_left(vacated):
+def test_a_trolley_going_away_is_moving_only_with_the_vacated_space_evidence(vacated):
     """A trolley seen end-on moving away from a standing robot is never in space an earlier scan
     saw free (its face is always behind the last one); the space it left is seen through now
     (``vacated_evidence``)."""
@@ -176,7 +176,8 @@ def test_the_robot_gives_way_to_a_person_crossing_its_path(start_y, speed):
 def test_waiting_for_a_slow_trolley_to_pass_is_not_being_stuck():
     """A 1.6 m trolley passing a door at 0.1 m/s, just beyond it, holds the robot up for ~20 s:
     longer than ``progress_timeout``, but no reason for recovery behaviours (a costmap reset, a
-    turn in place beside the trolley)."""
+    turn in place beside the trolley). (The door: in an open room the robot now passes in front of
+    such a trolley, 0.7 m clear of it, instead of waiting.)"""
     walls = [{"from": [-4, -2.5], "to": [4, -2.5]}, {"from": [-4, 2.5], "to": [4, 2.5]},
              {"from": [-4, -2.5], "to": [-4, 2.5]}, {"from": [4, -2.5], "to": [4, 2.5]},
              {"from": [0, -2.5], "to": [0, -0.5]}, {"from": [0, 0.5], "to": [0, 2.5]}]   # a 1 m door at x = 0
@@ -190,6 +191,22 @@ def test_waiting_for_a_slow_trolley_to_pass_is_not_being_stuck():
     assert outcome.status is NavStatus.SUCCEEDED and not outcome.collisions
     assert outcome.duration > 10.0 + NavParams().progress_timeout, "the trolley must hold the robot up"
     assert stack.navigator.recovery_log == []
+
+
+def test_an_escapes_end_is_ranked_by_how_long_the_robot_could_stand_there():
+    """A trolley comes at 0.25 m/s along y = 0: an end point on its line is reached sooner the
+    nearer it is; one 1.5 m aside is never reached. Without the spread: a doubtful velocity
+    does not shrink the time (the clear check over the first horizon has the spread)."""
+    guard = MovingObstacleGuard(NavParams())
+    trolley = _movers((4.0, 0.0, -0.25, 0.0, 0.0, 0.7, 0.4, 0.0, 0.3))
+    ends_x, ends_y = np.array([1.0, 0.0, 1.0]), np.array([0.0, 0.0, 1.5])
+    standing = guard._standing_time(0.0, ends_x, ends_y, trolley)
+    horizon = NavParams().moving_obstacle_horizon
+    # the trolley's front (x = 4 - 0.7) reaches the robot's rim and clearance at 1 + 0.27 + 0.15
+    expected = (4.0 - 0.7 - (1.0 + 0.27 + 0.15)) / 0.25 - horizon
+    assert standing[0] == pytest.approx(expected, abs=0.3)      # (sampled every 0.3 s)
+    assert standing[1] > standing[0] + 3.0 or standing[1] == math.inf
+    assert standing[2] == math.inf
 
 
 def test_a_robot_steps_out_of_an_oncoming_trolleys_way():

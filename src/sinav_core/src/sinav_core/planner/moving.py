@@ -51,7 +51,7 @@ _TURN_SAMPLES = 11
 _LARGEST_SPREAD = 0.3
 #: headings (relative to the robot's) the guard tries turning to before driving off [rad]
 _ESCAPE_HEADINGS = np.radians([45.0, 90.0, 135.0, 180.0, -45.0, -90.0, -135.0])
-#: how many horizons more an escape's end must stay clear to get the robot out of an obstacle's way
+#: how many horizons beyond the first an escape's end is checked for how long it stays clear
 #: (reversing at 0.2 m/s before a trolley at 0.25 stays clear for 6 s of a 1.3 m gap, not for 9)
 _STAND_HORIZONS = 2
 #: [s] escapes whose ends stay clear this much less long than the best one's count as long
@@ -252,10 +252,11 @@ class MovingObstacleGuard:
         return (gap >= self.params.moving_obstacle_clearance).all(axis=1)
 
     def _standing_time(self, now: float, x: np.ndarray, y: np.ndarray, movers: MovingObstacles) -> np.ndarray:
-        """For end points (S,) reached at the horizon: how long [s] the robot standing there keeps
-        ``moving_obstacle_clearance`` from every prediction, up to ``_STAND_HORIZONS`` horizons
-        more, without their spread (the clear check's near-term doubt): the longer, the further
-        out of the obstacles' way."""
+        """For end points (S,) reached at the horizon: how long [s] after it the robot standing
+        there keeps ``moving_obstacle_clearance`` from every prediction, checked for
+        ``_STAND_HORIZONS`` horizons more (inf: clear all that time), without their spread (the
+        clear check's near-term doubt): the longer, the further out of the obstacles' way. Only
+        ``movers`` count: the guard's, those within reach over the first horizon."""
         later = self._t[-1] * np.linspace(1.0, 1.0 + _STAND_HORIZONS, 10 * _STAND_HORIZONS + 1)
         px, py = np.repeat(x[:, None], len(later), axis=1), np.repeat(y[:, None], len(later), axis=1)
         touching = movers.without_spread().distance(now, later, px, py) - self.params.robot_radius < self.params.moving_obstacle_clearance
@@ -300,7 +301,7 @@ class MovingObstacleGuard:
             # one that only keeps ahead of an obstacle (reversing at 0.2 m/s before a trolley at 0.25,
             # running along its path) is caught once it stops.
             standing = np.where(safe, self._standing_time(now, x[:, -1], y[:, -1], movers), -1.0)
-            lasting = standing >= standing.max() - _STANDING_TIE
+            lasting = safe & (standing >= standing.max() - _STANDING_TIE)
             # an escape's turn to its heading counts as much as the difference in velocity
             nearness = np.hypot((v - command[0]) / p.max_vel_x, (w - command[1]) / p.max_vel_theta) \
                 + np.abs(np.nan_to_num(heading)) / math.pi

@@ -199,6 +199,7 @@ class Navigator:
         if self.status is not NavStatus.ACTIVE:
             return
         _check_finite("robot pose", robot)
+        self.goal_blocked = False
         movers = self._fresh_movers(now)
         if movers is not None:
             grid = without_movers(grid, movers, now, self.params.robot_radius + MOVER_PLANNING_MARGIN)
@@ -215,8 +216,8 @@ class Navigator:
                 self._finish(NavStatus.ABORTED, f"robot outside the costmap window for "
                                                 f"{self.params.planner_patience:.1f} s; no plan")
             return
-        self.goal_blocked = attempt.failure == BLOCKED
         if attempt.failure == BLOCKED:
+            self.goal_blocked = True
             # A moving obstacle may only pass over the goal: give it a moment before giving up,
             # and wait as long as a tracked one stands there (it is not the map's obstacle).
             self.plan = None
