@@ -202,6 +202,9 @@ def test_the_simulators_moving_people_are_tracked_with_their_velocities():
     assert world["matched_pairs"] > 300, world
     assert world["position_rmse_converged_m"] < 0.15, world
     assert world["velocity_rmse_converged_mps"] < 0.25, world
+    # away from the paths' instant turns the velocity is better; the turns cost even the truth known late
+    assert world["velocity_rmse_steady_mps"] < world["velocity_rmse_mps"], world
+    assert 0 < world["velocity_rmse_truth_late_mps"] < world["velocity_rmse_mps"], world
     assert result["tracker_update_ms_median_10_tracks"] < 5.0
 
 

@@ -6,7 +6,10 @@ gate) to the moving obstacles' true centres and velocities.
 
 Reported per world: position and velocity RMSE over matched (track, obstacle) pairs (all confirmed
 tracks, and those at least 1 s old: a velocity from a few 4 cm-noisy positions 0.1 s apart is
-still settling), how many
+still settling), the velocity RMSE away from manoeuvres (at least 1 s after the obstacle's true
+velocity last changed: a back-and-forth path turns round at once, which no estimator that sees only
+the positions so far can follow at once) and the RMSE that the true velocity known
+``_FLOOR_LAG`` late would score on the same matches (what the instant turns alone cost), how many
 scans matched each obstacle while it was within the laser's range, the share of those matches whose
 track was called moving (every obstacle here moves), the share of scans with an
 obstacle behind the robot within the sonars' reach (outside the laser's field of view) that
@@ -34,6 +37,9 @@ __all__ = ["bench_tracking", "synthetic_update_ms"]
 
 _MATCH_GATE = 0.5      # [m] a track farther from every obstacle is not that obstacle's
 _CONVERGED = 1.0       # [s] a track this old has had ten scans to settle its velocity
+_MANOEUVRE = 1.0       # [s] a match this soon after its obstacle's velocity changed is in a manoeuvre
+_FLOOR_LAG = 0.3       # [s] three scans: a turn 0.07 m off the straight line in 4 cm noise takes that to show
+_CHANGED = 0.05        # [m/s] a true velocity that moved this much between scans changed
 #: [m] an obstacle centre this near and outside the laser's field of view is behind the robot, in the
 #: sonars' reach (their 1 m range from the base's rim, plus a person's radius)
 _BEHIND_REACH = 1.5
@@ -43,9 +49,9 @@ def _rmse(squared: list[float]) -> float | None:
     return round(math.sqrt(float(np.mean(squared))), 4) if squared else None
 
 
-def _truth(sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
-    """Moving obstacles' centres and velocities now, in the odom frame."""
-    h, t, origin = 1e-3, sim.time, sim.odom_origin
+def _truth(sim: Simulator, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Moving obstacles' centres and velocities at ``t`` (default: now), in the odom frame."""
+    h, t, origin = 1e-3, sim.time if t is None else max(t, 0.0), sim.odom_origin
     centres, velocities = [], []
     for obstacle in sim.world.moving:
         x, y, _ = relative(origin, (*obstacle.position(t), 0.0))
@@ -69,6 +75,8 @@ def _world_run(world: str, seed: int, duration: float, sonar: bool) -> dict:
     tracker = Tracker(TrackerParams(sonars=sonar))
     laser = sim.config.laser
     position_errors, velocity_errors, times, converged_position, converged_velocity = [], [], [], [], []
+    steady_velocity, lagged_velocity = [], []
+    changed, previous = np.zeros(len(sim.world.moving)), None      # when each true velocity last changed
     last_id: dict[int, int] = {}
     switches, matched, matched_moving, in_range, behind_scans, behind_matched = 0, 0, 0, 0, 0, 0
     goal = None
@@ -85,6 +93,9 @@ def _world_run(world: str, seed: int, duration: float, sonar: bool) -> dict:
         tracks = tracker.update(sim.time, *tracker_input(laser_observation(tick.scan, odom, laser.mount_x), sonars))
         times.append(time.perf_counter() - begin)
         centres, velocities = _truth(sim)
+        if previous is not None:
+            changed[np.hypot(*(velocities - previous).T) > _CHANGED] = sim.time
+        previous = velocities
         offset = centres - np.array(odom[:2])
         near = np.hypot(*offset.T) <= 4.0
         in_range += int(near.sum())
@@ -109,6 +120,9 @@ def _world_run(world: str, seed: int, duration: float, sonar: bool) -> dict:
                 converged_velocity.append(float(np.sum((np.array(track.velocity) - velocities[col]) ** 2)))
             position_errors.append(distance[row, col] ** 2)
             velocity_errors.append(float(np.sum((np.array(track.velocity) - velocities[col]) ** 2)))
+            if sim.time - changed[col] >= _MANOEUVRE:
+                steady_velocity.append(velocity_errors[-1])
+            lagged_velocity.append(float(np.sum((_truth(sim, sim.time - _FLOOR_LAG)[1][col] - velocities[col]) ** 2)))
             if col in last_id and last_id[col] != track.id:
                 switches += 1
             last_id[col] = track.id
@@ -119,6 +133,8 @@ def _world_run(world: str, seed: int, duration: float, sonar: bool) -> dict:
             "position_rmse_m": _rmse(position_errors), "velocity_rmse_mps": _rmse(velocity_errors),
             "position_rmse_converged_m": _rmse(converged_position),
             "velocity_rmse_converged_mps": _rmse(converged_velocity),
+            "velocity_rmse_steady_mps": _rmse(steady_velocity),
+            "velocity_rmse_truth_late_mps": _rmse(lagged_velocity),
             "identity_switches": switches,
             "update_ms_median": round(1000 * float(np.median(times)), 3),
             "update_ms_p95": round(1000 * float(np.percentile(times, 95)), 3)}
@@ -138,5 +154,5 @@ def synthetic_update_ms(tracks: int = 10, scans: int = 300) -> float:
 
 def bench_tracking(worlds: tuple[str, ...] = ("dynamic_1", "dynamic_2"), duration: float = 60.0,
                    seed: int = 0, sonars: bool = True) -> dict:
-    return {"duration_s": duration, "seed": seed, "worlds": [_world_run(w, seed, duration, sonars) for w in worlds],
+    return {"duration_s": duration, "seed": seed, "truth_late_s": _FLOOR_LAG, "worlds": [_world_run(w, seed, duration, sonars) for w in worlds],
             "tracker_update_ms_median_10_tracks": synthetic_update_ms()}

@@ -180,7 +180,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Drive the planner through random goals in each world while every laser scan (with the "
                     "sonars of its tick) goes through the detection and the Kalman tracker; match the confirmed "
                     "tracks to the moving obstacles' true centres and velocities and report position_rmse_m, "
-                    "velocity_rmse_mps (all confirmed tracks and those at least 1 s old), matched_moving (the share "
+                    "velocity_rmse_mps (all confirmed tracks and those at least 1 s old), velocity_rmse_steady_mps "
+                    "(at least 1 s after the obstacle's true velocity changed: its back-and-forth paths turn at once) "
+                    "and velocity_rmse_truth_late_mps (the true velocity 0.3 s late, on the same matches: what the "
+                    "instant turns cost an estimator that needs three scans to see one), matched_moving (the share "
                     "of matches called moving), identity_switches, behind_tracked (the share of scans with an "
                     "obstacle behind the robot within 1.5 m, outside the laser's view, that a track matched), the "
                     "per-scan update time, and the tracker's update time with 10 synthetic tracks.")
