@@ -248,8 +248,13 @@ class MovingObstacleGuard:
         stand = self._steps - x.shape[1]
         x = np.concatenate([x, np.repeat(x[:, -1:], stand, axis=1)], axis=1)
         y = np.concatenate([y, np.repeat(y[:, -1:], stand, axis=1)], axis=1)
-        gap = movers.distance(now, self._t, x, y) - self.params.robot_radius
-        return (gap >= self.params.moving_obstacle_clearance).all(axis=1)
+        return ~self._touching(movers, now, self._t, x, y).any(axis=1)
+
+    def _touching(self, movers: MovingObstacles, now: float, t: np.ndarray, x: np.ndarray, y: np.ndarray
+                  ) -> np.ndarray:
+        """For the robot at points (S, T), each at ``now`` + ``t``: whether it comes within
+        ``moving_obstacle_clearance`` of a prediction."""
+        return movers.distance(now, t, x, y) - self.params.robot_radius < self.params.moving_obstacle_clearance
 
     def _standing_time(self, now: float, x: np.ndarray, y: np.ndarray, movers: MovingObstacles) -> np.ndarray:
         """For end points (S,) reached at the horizon: how long [s] after it the robot standing
@@ -259,7 +264,7 @@ class MovingObstacleGuard:
         ``movers`` count: the guard's, those within reach over the first horizon."""
         later = self._t[-1] * np.linspace(1.0, 1.0 + _STAND_HORIZONS, 10 * _STAND_HORIZONS + 1)
         px, py = np.repeat(x[:, None], len(later), axis=1), np.repeat(y[:, None], len(later), axis=1)
-        touching = movers.without_spread().distance(now, later, px, py) - self.params.robot_radius < self.params.moving_obstacle_clearance
+        touching = self._touching(movers.without_spread(), now, later, px, py)
         first = np.where(touching.any(axis=1), np.argmax(touching, axis=1), len(later))
         return np.append(later, math.inf)[first] - later[0]
 
@@ -293,9 +298,7 @@ class MovingObstacleGuard:
             # The velocities' doubt (the spread) leaves no way clear: judge by the predictions
             # themselves before merely putting off the contact (reversing at 0.2 m/s before a
             # person who follows, until both stop).
-            sure = movers.without_spread()
-            safe = admitted & ((sure.distance(now, self._t, x, y) - p.robot_radius)
-                               >= p.moving_obstacle_clearance).all(axis=1)
+            safe = admitted & ~self._touching(movers.without_spread(), now, self._t, x, y).any(axis=1)
         if safe.any():
             # The escapes whose ends the robot can stand at longest get it out of the obstacles' way;
             # one that only keeps ahead of an obstacle (reversing at 0.2 m/s before a trolley at 0.25,
