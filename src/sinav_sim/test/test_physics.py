@@ -84,6 +84,26 @@ def test_stops_when_commands_stop():
     assert speeds[-1][1] == pytest.approx(0.0, abs=1e-3)
 
 
+def test_a_command_reaches_the_motors_after_the_command_latency():
+    sim = simulator(sensors=False, command_latency=0.1)
+    sim.set_command(0.5, 0.0)
+    moving_from = None
+    for _ in range(20):
+        given = sim.time
+        sim.step()
+        if moving_from is None and sim.velocity[0] > 0:
+            moving_from = given
+    assert moving_from == pytest.approx(0.1, abs=1e-9)        # the tick that starts at 0.1 s
+    # a reset or a teleport drops the commands still on their way
+    sim.set_command(1.0, 1.0)
+    sim.teleport((0.0, 0.0, 0.0))
+    for _ in range(10):
+        sim.step()
+    assert sim.velocity == (0.0, 0.0)
+    with pytest.raises(ValueError, match="command_latency"):
+        simulator(command_latency=-0.1)
+
+
 def test_wall_collision_reported_at_place_and_time():
     sim = simulator(sensors=False)
     collisions = [c for tick in drive(sim, 1.0, 0.0, 5.0) for c in tick.collisions]

@@ -90,6 +90,9 @@ class SimConfig:
     sensors: bool = True                       # compute laser and sonar at their rates
     collision_ends_run: bool = False           # halt the robot at its first collision until reset
     start_clearance: float = 0.1               # free space around the footprint for sampled poses [m]
+    # [s] a command reaches the motors this long after it is given: the delay of a ROS graph (sensor
+    # to node to cmd_vel) and of a base controller, which fast mode otherwise does not have
+    command_latency: float = 0.0
 
     def static_frames(self) -> list[tuple[str, str, float, float, float]]:
         """The robot's static tf as (parent, child, x, y, yaw), as on TIAGo: ``base_footprint``

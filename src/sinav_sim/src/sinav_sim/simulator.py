@@ -17,6 +17,7 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import math
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -127,7 +128,11 @@ class Simulator:
     def __init__(self, world: World | str, config: SimConfig | None = None, seed: int = 0) -> None:
         self.world = load_world(world) if isinstance(world, str) else world
         self.config = config or SimConfig()
+        if not (math.isfinite(self.config.command_latency) and self.config.command_latency >= 0):
+            raise ValueError(f"command_latency must be >= 0 s, got {self.config.command_latency}")
         self.scene = Scene(self.world)
+        #: commands given but not yet at the motors: (time they arrive, command), oldest first
+        self._pending: deque[tuple[float, tuple[float, float]]] = deque()
         self._ticks_per_scan = max(1, round(1.0 / (self.config.laser.rate * self.config.dt)))
         self._ticks_per_sonar = max(1, round(1.0 / (self.config.sonar.rate * self.config.dt)))
         self._sonar_fan = _SonarFan.of(self.config.sonar)
@@ -251,6 +256,7 @@ class Simulator:
         self._pose = self._previous_pose = self._read_pose()
         self._velocity = (0.0, 0.0)
         self._command = (0.0, 0.0)
+        self._pending.clear()
         self._odom_pose = Pose2D(0.0, 0.0, 0.0)
         self._odom_velocity = (0.0, 0.0)
         self._odom_origin = pose
@@ -266,8 +272,11 @@ class Simulator:
         robot = self.config.robot
         if not (math.isfinite(linear) and math.isfinite(angular)):
             raise ValueError(f"non-finite velocity command ({linear}, {angular})")
-        self._command = (min(max(linear, robot.v_min), robot.v_max), min(max(angular, -robot.w_max), robot.w_max))
-        self._command_time = self.time
+        command = (min(max(linear, robot.v_min), robot.v_max), min(max(angular, -robot.w_max), robot.w_max))
+        if self.config.command_latency > 0:
+            self._pending.append((self.time + self.config.command_latency, command))
+        else:
+            self._command, self._command_time = command, self.time
 
     # --- state -----------------------------------------------------------------------------------------
 
@@ -314,6 +323,8 @@ class Simulator:
     def step(self) -> Tick:
         """Advance one tick; returns collisions that started in it and any sensor data that fell due."""
         dt, robot = self.config.dt, self.config.robot
+        while self._pending and self._pending[0][0] <= self.time + 1e-9:   # (the timeout counts from arrival)
+            self._command_time, self._command = self._pending.popleft()
         if self.halted or self.time - self._command_time > robot.cmd_timeout + 1e-9:
             target_v = target_w = 0.0
         else:

@@ -24,6 +24,7 @@ from tqdm import tqdm
 from sinav_core.stack import NavStack
 from sinav_sim.reachability import sample_far_trip, sample_reachable_goal
 from sinav_sim.seeding import far_trip_seed, nav_benchmark_seed
+from sinav_sim.robot import SimConfig
 from sinav_sim.simulator import Simulator, SimulatorError
 
 __all__ = ["STATIC_WORLDS", "DYNAMIC_WORLDS", "bench_nav"]
@@ -111,13 +112,14 @@ def _far_trips(sim: Simulator, stack: NavStack, seed: int, trials: int, timeout:
 
 
 def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: int = 20, seed: int = 0,
-              timeout: float = 60.0, progress: bool = True, far_trials: int = 0, far_timeout: float = 90.0) -> dict:
+              timeout: float = 60.0, progress: bool = True, far_trials: int = 0, far_timeout: float = 90.0,
+              command_latency: float = 0.0) -> dict:
     timings: dict[str, list[float]] = {"costmap_update": [], "global_costmap_update": [], "plan": [], "tracking": []}
     per_world: dict[str, dict] = {}
     far: dict[str, dict] = {}
     bar = tqdm(total=len(worlds) * (trials + far_trials), desc="bench nav", unit="trial", disable=not progress)
     for name in worlds:
-        sim = Simulator(name, seed=seed)
+        sim = Simulator(name, SimConfig(command_latency=command_latency), seed=seed)
         stack = NavStack(sim, profile=True)
         outcomes, recoveries, feasible = [], [], []
         for trial in range(trials):
@@ -180,6 +182,7 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
         "far_collisions_dynamic": far_dynamic_collisions,
         "far_trials_dynamic": far_dynamic_trials,
         "collisions_counted_as": "trials with at least one contact",
+        "command_latency_s": command_latency,
         "worlds": per_world,
         "far_worlds": far,
     }

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from sinav_core.cli.types import count, positive_float
+from sinav_core.cli.types import count, non_negative_float, positive_float
 
 __all__ = ["register"]
 
@@ -33,7 +33,8 @@ def _nav(args: argparse.Namespace) -> int:
     from sinav_core.benchmarks.nav import bench_nav
 
     return _print(bench_nav(tuple(args.worlds.split(",")), args.trials, args.seed, args.timeout,
-                            progress=not args.json, far_trials=args.far_trials or 0), args.json)
+                            progress=not args.json, far_trials=args.far_trials or 0,
+                            command_latency=args.command_latency), args.json)
 
 
 def _nav_ros(args: argparse.Namespace) -> int:
@@ -121,6 +122,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     nav.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per trial")
     nav.add_argument("--far-trials", type=count, default=None,
                      help="far trips per world (5-8 m behind an obstacle, 90 s each); none by default")
+    nav.add_argument("--command-latency", type=non_negative_float, default=0.0,
+                     help="seconds from a command to the motors (SimConfig.command_latency: the delay a ROS graph "
+                          "adds, which fast mode has not; 0.1 gave dynamic_1's far trips the contacts they have "
+                          "through ROS); 0 by default")
     nav_ros = _bench(
         bench_sub, "nav-ros", _nav_ros,
         help="far trips through the ROS graph with an ordinary actionlib client",

@@ -7,7 +7,7 @@ import argparse
 import math
 import sys
 
-__all__ = ["count", "positive_float", "ray_address", "usage_error"]
+__all__ = ["count", "non_negative_float", "positive_float", "ray_address", "usage_error"]
 
 
 def usage_error(message: str) -> int:
@@ -35,6 +35,17 @@ def positive_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
     if not math.isfinite(value) or value <= 0:
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    """A finite number >= 0 (delays)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
     return value
 
 
