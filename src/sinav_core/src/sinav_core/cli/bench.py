@@ -124,8 +124,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="far trips per world (5-8 m behind an obstacle, 90 s each); none by default")
     nav.add_argument("--command-latency", type=non_negative_float, default=0.0,
                      help="seconds from a command to the motors (SimConfig.command_latency: the delay a ROS graph "
-                          "adds, which fast mode has not; 0.1 gave dynamic_1's far trips the contacts they have "
-                          "through ROS); 0 by default")
+                          "adds, which fast mode has not; docs/benchmarks.md: what 0.04 and 0.1 cost); 0 by default")
     nav_ros = _bench(
         bench_sub, "nav-ros", _nav_ros,
         help="far trips through the ROS graph with an ordinary actionlib client",
