@@ -93,6 +93,7 @@ def _world_run(world: str, seed: int, duration: float, sonar: bool) -> dict:
         tracks = tracker.update(sim.time, *tracker_input(laser_observation(tick.scan, odom, laser.mount_x), sonars))
         times.append(time.perf_counter() - begin)
         centres, velocities = _truth(sim)
+        late_velocities = _truth(sim, sim.time - _FLOOR_LAG)[1]
         if previous is not None:
             changed[np.hypot(*(velocities - previous).T) > _CHANGED] = sim.time
         previous = velocities
@@ -122,7 +123,7 @@ def _world_run(world: str, seed: int, duration: float, sonar: bool) -> dict:
             velocity_errors.append(float(np.sum((np.array(track.velocity) - velocities[col]) ** 2)))
             if sim.time - changed[col] >= _MANOEUVRE:
                 steady_velocity.append(velocity_errors[-1])
-            lagged_velocity.append(float(np.sum((_truth(sim, sim.time - _FLOOR_LAG)[1][col] - velocities[col]) ** 2)))
+            lagged_velocity.append(float(np.sum((late_velocities[col] - velocities[col]) ** 2)))
             if col in last_id and last_id[col] != track.id:
                 switches += 1
             last_id[col] = track.id

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Callable
 
 __all__ = ["count", "non_negative_float", "positive_float", "ray_address", "usage_error"]
 
@@ -27,26 +28,25 @@ def count(text: str) -> int:
     return value
 
 
-def positive_float(text: str) -> float:
-    """A finite number > 0 (durations, timeouts)."""
+def _finite(text: str, admits: Callable[[float], bool], requirement: str) -> float:
+    """``text`` as a finite number that ``admits``, else the usage error naming ``requirement``."""
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+        raise argparse.ArgumentTypeError(f"expected a number {requirement}, got {text!r}") from None
+    if not math.isfinite(value) or not admits(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number {requirement}, got {text}")
     return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (durations, timeouts)."""
+    return _finite(text, lambda value: value > 0, "> 0")
 
 
 def non_negative_float(text: str) -> float:
     """A finite number >= 0 (delays)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
-    return value
+    return _finite(text, lambda value: value >= 0, ">= 0")
 
 
 def ray_address(text: str) -> str:
