@@ -175,6 +175,13 @@ def test_make_plan_returns_a_plan_around_the_obstacles(rospy_node, navigation):
     goal.pose.orientation.w = 1.0
     start.header.frame_id = "map"
     start.pose.orientation.w = 1.0
+    # Until move_base has its first global costmap it plans on the local window (to the window's edge).
+    deadline = time.monotonic() + 20.0
+    while time.monotonic() < deadline:
+        poses = make_plan(start=PoseStamped(), goal=goal, tolerance=0.0).plan.poses
+        if poses and poses[-1].pose.position.x > 2.0:
+            break
+        time.sleep(0.2)
     for request_start in (PoseStamped(), start):
         plan = make_plan(start=request_start, goal=goal, tolerance=0.0).plan
         assert plan.header.frame_id == "map" and len(plan.poses) > 10

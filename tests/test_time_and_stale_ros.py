@@ -6,7 +6,9 @@ set the clock back (docs/design.md, "Reliability"):
 - scans stop -> the costmap is not current -> move_base stops the robot and aborts with a reason;
   scans back -> a new goal drives again;
 - ROS time moves backwards (a second ``rosbag play``) -> move_base aborts the goal with the reason,
-  both nodes reset and go on; a new goal drives again.
+  both nodes reset and go on; a new goal drives again;
+- the control cycle runs on each /sinav/tracks message (~control_on_tracks), even with the clock
+  held still, and on its timer again when the tracks stop.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ class FakeRobot:
         from tf2_msgs.msg import TFMessage
 
         self.rospy, self.t, self.scans, self.running = rospy, start, True, True
+        self.paused = False            # nothing published, the clock held still
         self.lock = threading.Lock()
         self.pubs = {"clock": rospy.Publisher("/clock", Clock, queue_size=10),
                      "tf": rospy.Publisher("/tf", TFMessage, queue_size=10),
@@ -68,6 +71,9 @@ class FakeRobot:
 
         laser, tick = LaserParams(), 0
         while self.running:
+            if self.paused:
+                time.sleep(0.02)
+                continue
             with self.lock:
                 self.t += 0.02
                 stamp = self.rospy.Time.from_sec(self.t)
@@ -230,4 +236,30 @@ def test_time_moving_backwards_aborts_the_goal_and_the_nodes_go_on(rospy_node, n
     assert rates[0] >= 2.5 and rates[1] >= 2.5, f"costmap / status rates after the jump: {rates} (5 Hz each)"
     assert all(process.poll() is None for process in nodes.processes), nodes.log()
     drive(client, nodes)                        # a new goal after the jump drives as usual
+    client.cancel_goal()
+
+
+def test_the_control_cycle_runs_on_each_tracks_message(rospy_node, nodes, client):
+    """With the clock held still move_base's timer never fires: each new tracks message (a newer
+    stamp) runs one control cycle, a repeated stamp none; the clock going on, the timer takes over."""
+    rospy = rospy_node
+    from sinav_msgs.msg import TrackedObstacles
+
+    tracks = rospy.Publisher("/sinav/tracks", TrackedObstacles, queue_size=10)
+    wait_until(lambda: tracks.get_num_connections() > 0, 10)
+    drive(client, nodes)
+    nodes.paused = True
+    time.sleep(0.5)                            # a timer cycle under way when the clock stopped is done
+    nodes.commands.clear()
+    held = nodes.t
+    for stamp, commands in ((held - 0.3, 1), (held - 0.2, 2), (held - 0.2, 2), (held - 0.1, 3), (held, 4)):
+        msg = TrackedObstacles()
+        msg.header.stamp, msg.header.frame_id = rospy.Time.from_sec(stamp), "odom"
+        tracks.publish(msg)
+        time.sleep(0.5)
+        assert len(nodes.commands) == commands, (stamp - held, len(nodes.commands), nodes.log())
+    nodes.paused = False
+    time.sleep(2.0)
+    assert len(nodes.commands) >= 4 + 10, (len(nodes.commands), nodes.log())   # the timer: 10 Hz of ROS time
+    tracks.unregister()
     client.cancel_goal()

@@ -14,7 +14,7 @@ any NavParams field over them, move_base's own names where it has them (~control
 ~planner_frequency, ~planner_patience, ~recovery_behavior_enabled, ~clearing_rotation_allowed,
 ~conservative_reset_dist, ...), the local planner's (~max_vel_x, ~xy_goal_tolerance, ...) and the
 global planner's (~cost_factor, ...) in the same namespace; ~odom_frame ("odom"); ~costmap_timeout
-and ~odom_timeout (1.0 s of ROS time each). dynamic_reconfigure (rqt_reconfigure, or
+and ~odom_timeout (1.0 s of ROS time each); ~control_on_tracks (true; with ``moving_obstacles``). dynamic_reconfigure (rqt_reconfigure, or
 ``dynamic_reconfigure.client.Client("move_base")``) changes the RECONFIGURABLE ones while it runs,
 the active goal kept.
 
@@ -26,6 +26,13 @@ the costmap node's /move_base/clear_costmaps_beyond) before the goal is aborted.
 reason in their text: SUCCEEDED "goal reached"; ABORTED "no path ...", "goal in an obstacle ...",
 "no progress ...", "timeout ...", with the recovery behaviours tried or that the goal lies outside
 the global costmap.
+
+The control cycle: move_base runs it on a free-running timer at ~controller_frequency. A timer's
+phase against the laser is arbitrary, so the tracks it controls on are up to a scan old, and a
+mover that has just turned is given way to a scan late (docs/benchmarks.md, "ROS far trips"). With
+~control_on_tracks the cycle runs as each /sinav/tracks message arrives instead (at most at
+~controller_frequency), as fast mode runs it on the scan's tick; the timer takes over whenever no
+tracks have come for 1.5 control periods (a tracker that stopped or lags).
 
 Reliability (docs/design.md): costmaps and odometry are checked (sinav_sim.validation) and invalid
 ones dropped, counted and reported on /diagnostics. Goals are checked as move_base does: a named
@@ -101,6 +108,12 @@ class MoveBaseNode:
         self.frame = rospy.get_param("~odom_frame", "odom")
         self.costmap_timeout = float(rospy.get_param("~costmap_timeout", 1.0))
         self.odom_timeout = float(rospy.get_param("~odom_timeout", 1.0))
+        self.control_on_tracks = self.params.moving_obstacles and bool(rospy.get_param("~control_on_tracks", True))
+        self.cycle_lock = threading.Lock()             # one control cycle at a time: the timer's or a track's
+        #: the stamp of the tracks that last ran a control cycle, and the ROS time it ran
+        self.tracks_cycle: tuple[rospy.Time, rospy.Time] | None = None
+        self._cycles = 0
+        self._plan_every = max(1, round(self.params.controller_frequency / self.params.planner_frequency))
         self.grid: CostGrid | None = None               # the latest local costmap
         self.global_grid: CostGrid | None = None        # the latest global costmap
         self.navigator = Navigator(self.params, self._clear_costmaps)
@@ -201,6 +214,8 @@ class MoveBaseNode:
         movers = moving_obstacles_from_msg(msg, self.frame)
         with self.lock:
             self.navigator.observe_moving_obstacles(movers)
+        if self.control_on_tracks:
+            self._control_on_tracks(msg.header.stamp)
 
     def _on_time_jump(self, before: rospy.Time, after: rospy.Time) -> None:
         """Like move_base on a backward jump: the goal is given up, the inputs from before are
@@ -349,9 +364,30 @@ class MoveBaseNode:
     def spin(self) -> None:
         """The control loop at ~controller_frequency (a guarded loop: it survives time jumps and
         any exception of one cycle)."""
-        self._cycles = 0
-        self._plan_every = max(1, round(self.params.controller_frequency / self.params.planner_frequency))
-        self.guard.loop(self.params.controller_frequency, self._cycle, "control").join()
+        self.guard.loop(self.params.controller_frequency, self._control_on_timer, "control").join()
+
+    def _control_on_timer(self, now: rospy.Time) -> None:
+        """The timer's cycle; with ~control_on_tracks only when no tracks ran one for 1.5 periods."""
+        with self.cycle_lock:
+            if self.tracks_cycle is not None and \
+                    0.0 <= (now - self.tracks_cycle[1]).to_sec() < 1.5 / self.params.controller_frequency:
+                return
+            self._cycle(now)
+
+    def _control_on_tracks(self, stamp: rospy.Time) -> None:
+        """A cycle on the tracks of the scan stamped ``stamp``, at most at ~controller_frequency of
+        scan time (a faster laser does not make a faster controller)."""
+        with self.cycle_lock:
+            if self.tracks_cycle is not None and \
+                    0.0 <= (stamp - self.tracks_cycle[0]).to_sec() < 0.9 / self.params.controller_frequency:
+                return
+            now = self.guard.check_time()
+            self.tracks_cycle = (stamp, now)
+            self._cycle(now)
+
+    def _replan(self, now: rospy.Time, robot: tuple[float, float, float]) -> None:
+        self.navigator.replan(now.to_sec(), robot, self.planning_grid)
+        self._publish_plan(now)
 
     def _cycle(self, now: rospy.Time) -> None:
         self._cycles += 1
@@ -367,16 +403,21 @@ class MoveBaseNode:
             return
         with self.lock:
             robot, velocity = self.odom, self.velocity
-            if self._cycles % self._plan_every == 0 or self.navigator.plan is None:
-                self.navigator.replan(now.to_sec(), robot, self.planning_grid)
-                self._publish_plan(now)
+            planned = self.navigator.plan is None
+            if planned:
+                self._replan(now, robot)
             command = self.navigator.control(now.to_sec(), robot, velocity, self.grid)
+        # The command before the cycle's replan: a plan on the global costmap takes tens of
+        # milliseconds, which the command would otherwise wait (the next cycle follows the new plan).
+        self.cmd_pub.publish(Twist(linear=type(Twist().linear)(x=command[0]),
+                                   angular=type(Twist().angular)(z=command[1])))
+        with self.lock:
+            if self._cycles % self._plan_every == 0 and not planned:
+                self._replan(now, robot)
             status, reason = self.navigator.status, self.navigator.reason
             for _, name, failure in self.navigator.recovery_log[self._recoveries_logged:]:
                 rospy.logwarn("move_base: %s: recovery behaviour %s", failure, name)
             self._recoveries_logged = len(self.navigator.recovery_log)
-        self.cmd_pub.publish(Twist(linear=type(Twist().linear)(x=command[0]),
-                                   angular=type(Twist().angular)(z=command[1])))
         if status is NavStatus.SUCCEEDED:
             self.server.set_succeeded(MoveBaseResult(), reason)
         elif status is NavStatus.ABORTED:

@@ -126,8 +126,8 @@ class Guard:
 
     def check_time(self) -> rospy.Time:
         """ROS time now, after running the jump handlers if it went back since the last look."""
-        now = rospy.Time.now()
-        with self._lock:
+        with self._lock:     # read under the lock: two threads' looks must not cross
+            now = rospy.Time.now()
             before, self._last_now = self._last_now, now
         if before is not None and now < before:
             rospy.logwarn(f"{self.node}: ROS time moved backwards from {before.to_sec():.3f} to "
