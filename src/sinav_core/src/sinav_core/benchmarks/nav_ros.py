@@ -23,7 +23,7 @@ from sinav_sim.world import load_world
 __all__ = ["bench_nav_ros"]
 
 
-def bench_nav_ros(world: str = "static_1", trips: int = 20, rate: float = 3.0, seed: int = 0,
+def bench_nav_ros(world: str = "static_1", trips: int = 20, rate: float = 1.0, seed: int = 0,
                   timeout: float = 120.0) -> dict:
     from sinav_core.testing import RosCore, RosLaunch
 

@@ -133,7 +133,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "map frame); success rate, trips with a contact, mean time, the failures' result texts.")
     nav_ros.add_argument("--world", default="static_1", help="world name or path")
     nav_ros.add_argument("--trips", type=count, default=20)
-    nav_ros.add_argument("--rate", type=positive_float, default=3.0, help="simulator real-time factor")
+    nav_ros.add_argument("--rate", type=positive_float, default=1.0,
+                         help="simulator real-time factor: 1 (the launch file's) by default; faster needs the CPU "
+                              "to keep up (on 2 cores the dynamic worlds' graph falls behind at 3: docs/benchmarks.md)")
     nav_ros.add_argument("--seed", type=int, default=0)
     clusters = _bench(
         bench_sub, "clusters", _clusters,

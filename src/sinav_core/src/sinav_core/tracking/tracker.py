@@ -449,7 +449,7 @@ class Tracker:
             # (an echo's surface lies anywhere on its arc: all of it must have been free)
             needed = 1.0 if detection.cone > 0 else p.evidence_fraction
             # (an echo is no laser outline to compare, and the wide sonar cones are no laser view)
-            vacated = detection.cone == 0 and self._vacated(track, time, view)
+            vacated = p.vacated_evidence and detection.cone == 0 and self._vacated(track, time, view)
             if vacated or earlier is not None and len(detection.outline) and \
                     earlier.seen_through(detection.outline).mean() >= needed:
                 track.evidence += 1
