@@ -3,6 +3,9 @@ private roscore and an ordinary actionlib MoveBaseAction client in this process.
 teleports the robot to a start anywhere in the free space (``/sinav_sim/teleport``) and sends a
 goal 5-8 m away with an obstacle on the straight line (the far trips of ``sinav bench nav``, in
 the map frame), then waits for the result; contacts are the simulator's COLLISION events.
+``command_after_tracks_ms_*``: for each /sinav/tracks message during the trips, the simulated time
+from its stamp to the arrival here of the next velocity command (median, p95): how long after a
+scan move_base acts on it (docs/design.md, "The control cycle in ROS").
 
 This process becomes a ROS node (once per process: rospy initialises only once).
 """
@@ -15,7 +18,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
+from sinav_core.benchmarks.nav import _ms
 from sinav_sim.reachability import sample_far_trip
 from sinav_sim.seeding import far_trip_seed
 from sinav_sim.world import load_world
@@ -24,7 +29,7 @@ __all__ = ["bench_nav_ros"]
 
 
 def bench_nav_ros(world: str = "static_1", trips: int = 20, rate: float = 1.0, seed: int = 0,
-                  timeout: float = 120.0) -> dict:
+                  timeout: float = 120.0, progress: bool = True) -> dict:
     from sinav_core.testing import RosCore, RosLaunch
 
     loaded = load_world(world)
@@ -36,10 +41,10 @@ def bench_nav_ros(world: str = "static_1", trips: int = 20, rate: float = 1.0, s
             import actionlib
             import rospy
             from actionlib_msgs.msg import GoalStatus
-            from geometry_msgs.msg import Pose2D
+            from geometry_msgs.msg import Pose2D, Twist
             from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
             from nav_msgs.msg import Odometry
-            from sinav_msgs.msg import Event
+            from sinav_msgs.msg import Event, TrackedObstacles
             from sinav_msgs.srv import Teleport
 
             from sinav_core.ros.clock import wait_for_valid_time
@@ -48,12 +53,26 @@ def bench_nav_ros(world: str = "static_1", trips: int = 20, rate: float = 1.0, s
             wait_for_valid_time()
             contacts: list[Event] = []
             rospy.Subscriber("/sinav/event", Event, lambda m: contacts.append(m) if m.type == Event.COLLISION else None)
+            tracks_stamps: list[float] = []              # during the trips [s]
+            commands: list[float] = []                   # the commands' arrival times [s]
+            during_trip = [False]
+
+            def on_tracks(msg: TrackedObstacles) -> None:
+                if during_trip[0]:
+                    tracks_stamps.append(msg.header.stamp.to_sec())
+
+            def on_command(_: Twist) -> None:
+                if during_trip[0]:
+                    commands.append(rospy.get_time())
+
+            rospy.Subscriber("/sinav/tracks", TrackedObstacles, on_tracks)
+            rospy.Subscriber("/mobile_base_controller/cmd_vel", Twist, on_command)
             teleport = rospy.ServiceProxy("/sinav_sim/teleport", Teleport)
             client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
             if not client.wait_for_server(rospy.Duration(30)):
                 raise RuntimeError(f"no move_base action server:\n{launch.output()[-2000:]}")
             outcomes = []
-            for trip in range(trips):
+            for trip in tqdm(range(trips), desc=f"bench nav-ros {world}", unit="trip", disable=not progress):
                 rng = np.random.default_rng(far_trip_seed(seed, loaded.name, trip))
                 while True:
                     start, goal = sample_far_trip(loaded, rng)
@@ -67,8 +86,10 @@ def bench_nav_ros(world: str = "static_1", trips: int = 20, rate: float = 1.0, s
                 action.target_pose.pose.position.x, action.target_pose.pose.position.y = goal.x, goal.y
                 action.target_pose.pose.orientation.w = 1.0
                 sent = rospy.Time.now()
+                during_trip[0] = True
                 client.send_goal(action)
                 client.wait_for_result(rospy.Duration(timeout))
+                during_trip[0] = False
                 truth = rospy.wait_for_message("/sinav/ground_truth", Odometry, timeout=10).pose.pose.position
                 succeeded = client.get_state() == GoalStatus.SUCCEEDED and \
                     math.hypot(truth.x - goal.x, truth.y - goal.y) < 0.25
@@ -77,10 +98,18 @@ def bench_nav_ros(world: str = "static_1", trips: int = 20, rate: float = 1.0, s
                                  "text": client.get_goal_status_text()})
         rospy.signal_shutdown("bench done")
     done = [o for o in outcomes if o["succeeded"]]
+    # (the next command after each tracks stamp, not the newest tracks before each command: a
+    # command can arrive here before the tracks it was made from)
+    arrivals, stamps = np.sort(commands), np.asarray(tracks_stamps)
+    following = np.searchsorted(arrivals, stamps)
+    lags = list(arrivals[following[following < len(arrivals)]] - stamps[following < len(arrivals)])
     return {
         "world": world, "rate": rate, "trips": trips,
         "success_rate": round(len(done) / trips, 4),
         "trips_with_contact": sum(o["contacts"] > 0 for o in outcomes),
         "mean_time_s": round(float(np.mean([o["time_s"] for o in done])), 2) if done else None,
         "failures": [o["text"] for o in outcomes if not o["succeeded"]],
+        "contact_trips": [i for i, o in enumerate(outcomes) if o["contacts"]],
+        "command_after_tracks_ms_median": _ms(lags, 50),
+        "command_after_tracks_ms_p95": _ms(lags, 95),
     }

@@ -40,7 +40,7 @@ def _nav(args: argparse.Namespace) -> int:
 def _nav_ros(args: argparse.Namespace) -> int:
     from sinav_core.benchmarks.nav_ros import bench_nav_ros
 
-    return _print(bench_nav_ros(args.world, args.trips, args.rate, args.seed), args.json)
+    return _print(bench_nav_ros(args.world, args.trips, args.rate, args.seed, progress=not args.json), args.json)
 
 
 def _clusters(args: argparse.Namespace) -> int:
@@ -130,7 +130,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="far trips through the ROS graph with an ordinary actionlib client",
         description="sim_navigation.launch on a private roscore and a MoveBaseAction client: the far trips of "
                     "bench nav (start teleported anywhere in the free space, goal 5-8 m away behind an obstacle, "
-                    "map frame); success rate, trips with a contact, mean time, the failures' result texts.")
+                    "map frame); success rate, trips with a contact (and which), mean time, the failures' result texts, "
+                    "and how far behind the laser move_base's commands come (command_after_tracks_ms).")
     nav_ros.add_argument("--world", default="static_1", help="world name or path")
     nav_ros.add_argument("--trips", type=count, default=20)
     nav_ros.add_argument("--rate", type=positive_float, default=1.0,

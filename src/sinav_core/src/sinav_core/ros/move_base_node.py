@@ -14,7 +14,8 @@ any NavParams field over them, move_base's own names where it has them (~control
 ~planner_frequency, ~planner_patience, ~recovery_behavior_enabled, ~clearing_rotation_allowed,
 ~conservative_reset_dist, ...), the local planner's (~max_vel_x, ~xy_goal_tolerance, ...) and the
 global planner's (~cost_factor, ...) in the same namespace; ~odom_frame ("odom"); ~costmap_timeout
-and ~odom_timeout (1.0 s of ROS time each); ~control_on_tracks (true; with ``moving_obstacles``). dynamic_reconfigure (rqt_reconfigure, or
+and ~odom_timeout (1.0 s of ROS time each); ~control_on_tracks (true; only with
+``moving_obstacles``). dynamic_reconfigure (rqt_reconfigure, or
 ``dynamic_reconfigure.client.Client("move_base")``) changes the RECONFIGURABLE ones while it runs,
 the active goal kept.
 
@@ -27,12 +28,13 @@ reason in their text: SUCCEEDED "goal reached"; ABORTED "no path ...", "goal in 
 "no progress ...", "timeout ...", with the recovery behaviours tried or that the goal lies outside
 the global costmap.
 
-The control cycle: move_base runs it on a free-running timer at ~controller_frequency. A timer's
-phase against the laser is arbitrary, so the tracks it controls on are up to a scan old, and a
-mover that has just turned is given way to a scan late (docs/benchmarks.md, "ROS far trips"). With
-~control_on_tracks the cycle runs as each /sinav/tracks message arrives instead (at most at
-~controller_frequency), as fast mode runs it on the scan's tick; the timer takes over whenever no
-tracks have come for 1.5 control periods (a tracker that stopped or lags).
+The control cycle (docs/design.md, "The control cycle in ROS"): move_base's own runs on a
+free-running timer at ~controller_frequency, whose phase against the laser is arbitrary, so the
+tracks it decides on are up to a scan old and a mover that has just turned is given way to a scan
+late. With ~control_on_tracks the cycle runs as each /sinav/tracks message arrives (at most at
+~controller_frequency), as fast mode runs it on the scan's tick; the timer stands in whenever no
+tracks have come for 1.5 control periods (a tracker that stopped or lags). Each cycle publishes its
+command before it replans.
 
 Reliability (docs/design.md): costmaps and odometry are checked (sinav_sim.validation) and invalid
 ones dropped, counted and reported on /diagnostics. Goals are checked as move_base does: a named
