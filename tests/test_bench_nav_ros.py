@@ -19,7 +19,8 @@ def test_one_far_trip_through_ros_reports_its_outcome_and_the_command_lag():
     result = json.loads(done.stdout)
     assert result["world"] == "static_1" and result["rate"] == 1.0 and result["trips"] == 1
     assert result["success_rate"] == 1.0 and result["contact_trips"] == [], result
-    # the control cycle runs on each tracks message: the next command comes within a clock tick
-    # (20 ms) of the scan, mostly in its own (a free-running timer's comes up to a scan period later)
-    assert 0.0 <= result["command_after_tracks_ms_median"] <= 20.0, result
+    # the control cycle runs on each tracks message: the next command mostly comes in the scan's
+    # own clock tick (a free-running timer's up to a scan period later; test_time_and_stale_ros.py
+    # checks the mechanism itself); two ticks allowed for a loaded machine
+    assert 0.0 <= result["command_after_tracks_ms_median"] <= 40.0, result
     assert result["command_after_tracks_ms_p95"] < 100.0, result

@@ -240,26 +240,31 @@ def test_time_moving_backwards_aborts_the_goal_and_the_nodes_go_on(rospy_node, n
 
 
 def test_the_control_cycle_runs_on_each_tracks_message(rospy_node, nodes, client):
-    """With the clock held still move_base's timer never fires: each new tracks message (a newer
-    stamp) runs one control cycle, a repeated stamp none; the clock going on, the timer takes over."""
+    """With the clock held still move_base's timer never fires: each new tracks message (a stamp a
+    period newer) runs one control cycle, a repeated or too close stamp none; the clock going on,
+    the timer takes over."""
     rospy = rospy_node
     from sinav_msgs.msg import TrackedObstacles
 
     tracks = rospy.Publisher("/sinav/tracks", TrackedObstacles, queue_size=10)
     wait_until(lambda: tracks.get_num_connections() > 0, 10)
     drive(client, nodes)
-    nodes.paused = True
-    time.sleep(0.5)                            # a timer cycle under way when the clock stopped is done
-    nodes.commands.clear()
-    held = nodes.t
-    for stamp, commands in ((held - 0.3, 1), (held - 0.2, 2), (held - 0.2, 2), (held - 0.1, 3), (held, 4)):
-        msg = TrackedObstacles()
-        msg.header.stamp, msg.header.frame_id = rospy.Time.from_sec(stamp), "odom"
-        tracks.publish(msg)
-        time.sleep(0.5)
-        assert len(nodes.commands) == commands, (stamp - held, len(nodes.commands), nodes.log())
-    nodes.paused = False
-    time.sleep(2.0)
-    assert len(nodes.commands) >= 4 + 10, (len(nodes.commands), nodes.log())   # the timer: 10 Hz of ROS time
-    tracks.unregister()
-    client.cancel_goal()
+    try:
+        nodes.paused = True
+        time.sleep(0.5)                        # a timer cycle under way when the clock stopped is done
+        nodes.commands.clear()
+        held = nodes.t
+        for ago, commands in ((0.3, 1), (0.2, 2), (0.2, 2), (0.15, 2), (0.1, 3), (0.0, 4)):
+            msg = TrackedObstacles()
+            msg.header.stamp, msg.header.frame_id = rospy.Time.from_sec(held - ago), "odom"
+            tracks.publish(msg)
+            time.sleep(0.5)
+            assert len(nodes.commands) == commands, (-ago, len(nodes.commands), nodes.log())
+        nodes.paused = False
+        resumed = nodes.t
+        wait_until(lambda: nodes.t >= resumed + 1.5, 30)                # 1.5 s of ROS time
+        assert len(nodes.commands) >= 4 + 10, (len(nodes.commands), nodes.log())   # the timer: 10 Hz
+    finally:
+        nodes.paused = False
+        tracks.unregister()
+        client.cancel_goal()

@@ -31,10 +31,11 @@ the global costmap.
 The control cycle (docs/design.md, "The control cycle in ROS"): move_base's own runs on a
 free-running timer at ~controller_frequency, whose phase against the laser is arbitrary, so the
 tracks it decides on are up to a scan old and a mover that has just turned is given way to a scan
-late. With ~control_on_tracks the cycle runs as each /sinav/tracks message arrives (at most at
-~controller_frequency), as fast mode runs it on the scan's tick; the timer stands in whenever no
+late. With ~control_on_tracks the cycle runs as each /sinav/tracks message arrives (once per scan,
+tracks stamped less than 0.9 periods after the last cycle's skipped), as fast mode runs it on the
+scan's tick; the timer stands in whenever no
 tracks have come for 1.5 control periods (a tracker that stopped or lags). Each cycle publishes its
-command before it replans.
+command before it replans (but a new goal's first plan comes first).
 
 Reliability (docs/design.md): costmaps and odometry are checked (sinav_sim.validation) and invalid
 ones dropped, counted and reported on /diagnostics. Goals are checked as move_base does: a named
@@ -115,6 +116,7 @@ class MoveBaseNode:
         #: the stamp of the tracks that last ran a control cycle, and the ROS time it ran
         self.tracks_cycle: tuple[rospy.Time, rospy.Time] | None = None
         self._cycles = 0
+        self._first_plan_due = False                    # a new goal is planned before its first command
         self._plan_every = max(1, round(self.params.controller_frequency / self.params.planner_frequency))
         self.grid: CostGrid | None = None               # the latest local costmap
         self.global_grid: CostGrid | None = None        # the latest global costmap
@@ -140,14 +142,14 @@ class MoveBaseNode:
         self.clear_beyond = rospy.ServiceProxy("/move_base/clear_costmaps_beyond", ClearCostmaps)
         self.guard.subscribe("/mobile_base_controller/odom", Odometry, self._on_odom, check_odometry)
         self.guard.subscribe("/move_base_simple/goal", PoseStamped, self._on_simple_goal)
-        if self.params.moving_obstacles:
-            self.guard.subscribe("/sinav/tracks", TrackedObstacles, self._on_tracks)
         self.guard.on_time_jump(self._on_time_jump)
         self.server = actionlib.SimpleActionServer("move_base", MoveBaseAction, auto_start=False)
         self.server.register_goal_callback(lambda: self.guard.call("move_base/goal", self._on_goal))
         self.server.register_preempt_callback(lambda: self.guard.call("move_base/cancel", self._on_preempt))
         self.server.start()
         self._survive_time_jumps(self.server.action_server)
+        if self.params.moving_obstacles:       # (after the server: a tracks message may run a control cycle)
+            self.guard.subscribe("/sinav/tracks", TrackedObstacles, self._on_tracks)
         self.simple_client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
         rospy.Service("/move_base/make_plan", GetPlan,
                       lambda request: self.guard.call("make_plan", self._make_plan, request) or GetPlanResponse())
@@ -318,6 +320,7 @@ class MoveBaseNode:
             target = self._goal_in_odom(goal.target_pose)
             with self.lock:
                 self.navigator.set_goal(*target, now=rospy.Time.now().to_sec())
+                self._first_plan_due = True
                 self._recoveries_logged = 0
         except ValueError as exc:
             text = f"invalid goal: {exc}" if isinstance(exc, InvalidMessage) else str(exc)
@@ -370,9 +373,10 @@ class MoveBaseNode:
 
     def _control_on_timer(self, now: rospy.Time) -> None:
         """The timer's cycle; with ~control_on_tracks only when no tracks ran one for 1.5 periods."""
+        period = 1.0 / self.params.controller_frequency
         with self.cycle_lock:
-            if self.tracks_cycle is not None and \
-                    0.0 <= (now - self.tracks_cycle[1]).to_sec() < 1.5 / self.params.controller_frequency:
+            # (``now`` was read before the lock: a tracks cycle may have run since, a tick later)
+            if self.tracks_cycle is not None and -period < (now - self.tracks_cycle[1]).to_sec() < 1.5 * period:
                 return
             self._cycle(now)
 
@@ -405,8 +409,8 @@ class MoveBaseNode:
             return
         with self.lock:
             robot, velocity = self.odom, self.velocity
-            planned = self.navigator.plan is None
-            if planned:
+            first_plan, self._first_plan_due = self._first_plan_due, False
+            if first_plan:
                 self._replan(now, robot)
             command = self.navigator.control(now.to_sec(), robot, velocity, self.grid)
         # The command before the cycle's replan: a plan on the global costmap takes tens of
@@ -414,7 +418,7 @@ class MoveBaseNode:
         self.cmd_pub.publish(Twist(linear=type(Twist().linear)(x=command[0]),
                                    angular=type(Twist().angular)(z=command[1])))
         with self.lock:
-            if self._cycles % self._plan_every == 0 and not planned:
+            if not first_plan and (self._cycles % self._plan_every == 0 or self.navigator.plan is None):
                 self._replan(now, robot)
             status, reason = self.navigator.status, self.navigator.reason
             for _, name, failure in self.navigator.recovery_log[self._recoveries_logged:]:
