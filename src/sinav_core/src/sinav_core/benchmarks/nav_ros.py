@@ -102,7 +102,8 @@ def bench_nav_ros(world: str = "static_1", trips: int = 20, rate: float = 1.0, s
     # command can arrive here before the tracks it was made from)
     arrivals, stamps = np.sort(commands), np.asarray(tracks_stamps)
     following = np.searchsorted(arrivals, stamps)
-    lags = list(arrivals[following[following < len(arrivals)]] - stamps[following < len(arrivals)])
+    answered = following < len(arrivals)          # (tracks after a trip's last command have none)
+    lags = list(arrivals[following[answered]] - stamps[answered])
     return {
         "world": world, "rate": rate, "trips": trips,
         "success_rate": round(len(done) / trips, 4),
