@@ -80,6 +80,27 @@ def test_an_object_back_from_an_occlusion_keeps_its_track_and_velocity():
     assert math.dist(track.velocity, (0.4, 0.0)) < 0.1
 
 
+def test_a_lost_track_is_taken_up_again_by_a_sonar_echo_off_its_cones_axis():
+    """A person the laser lost walks on behind the robot, where only a sonar hears them, 0.4 m to
+    the side of the cone's axis: the echo places them only across the cone, and so is within the
+    lost track's covariance. (Gated by the laser's 4 cm instead, it started a new track, not
+    moving, and the robot stopped giving way to the person walking into it.)"""
+    tracker = Tracker()
+    for i in range(20):                        # 0.3 m/s along -x, 1.3 m from the sensor at the origin
+        tracker.update(0.1 * i, [_detection(-0.7 - 0.03 * i, 1.3)])
+    (track,) = tracker.confirmed
+    for i in range(20, 27):                    # out of the laser's view, not yet in a sonar's
+        tracker.update(0.1 * i, [])
+    assert tracker.confirmed == [] and tracker.known == [track]
+    person = np.array([-0.7 - 0.03 * 27, 1.3])
+    axis = math.atan2(person[1], person[0]) - 0.4 / float(np.hypot(*person))      # 0.4 m to the side
+    echo = sonar_detections([SonarReading((0.0, 0.0), axis, float(np.hypot(*person)) - 0.25, 0.5, 2.0)])
+    assert math.dist(echo[0].position, person) > 0.3
+    tracker.update(2.7, echo)
+    assert [t.id for t in tracker.tracks] == [track.id] and track.misses == 0
+    assert math.dist(track.velocity, (-0.3, 0.0)) < 0.1
+
+
 def test_a_lost_track_does_not_take_an_object_far_from_its_prediction():
     tracker = Tracker()
     for i in range(20):

@@ -365,19 +365,26 @@ class Tracker:
         track.time, track.boost = time, 1.0
 
     @staticmethod
-    def _distances(tracks: list[Track], positions: np.ndarray) -> np.ndarray:
+    def _distances(tracks: list[Track], detections: list[Detection]) -> np.ndarray:
         predicted = np.array([t.position for t in tracks])
+        positions = np.array([d.position for d in detections])
         return np.hypot(*(predicted[:, None, :] - positions[None, :, :]).transpose(2, 0, 1))
 
-    def _mahalanobis2(self, tracks: list[Track], positions: np.ndarray) -> np.ndarray:
-        """Squared Mahalanobis distances of ``positions`` under each track's predicted position
-        covariance plus the measurement noise; infinite beyond ``reacquire_distance``."""
+    def _mahalanobis2(self, tracks: list[Track], detections: list[Detection]) -> np.ndarray:
+        """Squared Mahalanobis distances of the detections' centres under each track's predicted
+        position covariance plus the detection's own (an echo's across its cone, where it does not
+        place the object: an object gone behind the robot is picked up again by the sonars);
+        infinite beyond ``reacquire_distance``."""
         rows = []
         for track in tracks:
-            offset = positions - np.array(track.position)
-            inverse = np.linalg.inv(track.position_covariance + track.filter.R)
-            rows.append(np.einsum("ni,ij,nj->n", offset, inverse, offset))
-        return np.where(self._distances(tracks, positions) <= self.params.reacquire_distance, np.array(rows), np.inf)
+            row = []
+            for detection in detections:
+                centre, covariance = self._echo_centre(track, detection) if detection.cone > 0 else \
+                    (np.array(detection.position).reshape(2, 1), track.filter.R)
+                offset = centre[:, 0] - np.array(track.position)
+                row.append(float(offset @ np.linalg.solve(track.position_covariance + covariance, offset)))
+            rows.append(row)
+        return np.where(self._distances(tracks, detections) <= self.params.reacquire_distance, np.array(rows), np.inf)
 
     def _associate(self, rows: list[int], detections: list[Detection], taken: set[int], cost_of, gate: float
                    ) -> list[tuple[int, int]]:
@@ -386,8 +393,7 @@ class Tracker:
         cols = [j for j in range(len(detections)) if j not in taken]
         if not rows or not cols:
             return []
-        measured = np.array([detections[j].position for j in cols])
-        cost = cost_of([self.tracks[i] for i in rows], measured)
+        cost = cost_of([self.tracks[i] for i in rows], [detections[j] for j in cols])
         pairs = [(rows[r], cols[c]) for r, c in zip(*linear_sum_assignment(np.where(cost <= gate, cost, 1e6)))
                  if cost[r, c] <= gate]
         taken.update(c for _, c in pairs)
