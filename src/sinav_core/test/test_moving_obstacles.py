@@ -225,6 +225,28 @@ def test_a_robot_steps_out_of_an_oncoming_trolleys_way():
     assert np.abs(outcome.trajectory[:, 2]).max() > 1.0, "the robot stood aside of the trolley's 0.8 m"
 
 
+@pytest.mark.parametrize("x0, speed, v0", [(1.0, 0.35, 0.3), (0.9, 0.35, 0.0), (1.2, 0.45, 0.0)])
+def test_a_person_walking_at_the_robot_faster_than_it_reverses_is_not_touched(x0, speed, v0):
+    """A person comes at the robot, 10 cm off its line, faster than it can reverse (0.2 m/s) and
+    too close for any command to keep the clearance: the guard, asked again every period, takes
+    the command whose contact with the person's outline itself comes latest (here: none), not
+    the one that keeps the clearance longest (reversing, which the person then walks into)."""
+    p = NavParams()
+    guard = MovingObstacleGuard(p)
+    grid = CostGrid(np.full((200, 200), FREE, dtype=np.uint8), 0.05, (-5.0, -5.0))
+    x = y = yaw = w = 0.0
+    v, closest = v0, math.inf
+    for k in range(40):
+        t = k * p.sim_step
+        person = (x0 - speed * t, 0.1)
+        closest = min(closest, math.dist((x, y), person) - 0.25 - p.robot_radius)
+        v, w = guard.filter(t, (x, y, yaw), (v, w), (0.0, 0.0), grid,
+                            _movers((*person, -speed, 0.0, 0.0, 0.0, 0.0, 0.25), time=t))
+        yaw += w * p.sim_step
+        x, y = x + v * p.sim_step * math.cos(yaw), y + v * p.sim_step * math.sin(yaw)
+    assert closest > 0.0
+
+
 def test_nothing_in_a_static_world_is_given_way_to():
     sim = Simulator("static_3", seed=0)
     stack = NavStack(sim)

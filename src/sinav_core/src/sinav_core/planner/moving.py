@@ -18,8 +18,10 @@ teb_local_planner predicts costmap_converter's dynamic obstacles (:class:`Moving
   and stopped by the costmap like the controller's arcs. Of the clear ones it keeps those whose end
   the robot could stand at longest (out of the obstacles' way, not just ahead of them) and takes
   the target nearest the command; when the predictions' spread leaves none clear, it judges without
-  it; when still none is clear, it takes the one whose first contact comes latest, then the one
-  that keeps the most room: the robot gets out of the way of what would run into it. The command
+  it; when still none is clear, it takes the one whose footprint first touches an obstacle's
+  predicted outline itself latest (none best: a person faster than the robot reverses walks into
+  it however long it keeps the clearance), then the one that keeps the most room: the robot gets
+  out of the way of what would run into it. The command
   sent is the rollout's first step towards that target (one ``sim_step``: the control period with
   the default 10 Hz).
 - :func:`without_movers` frees the movers' cells for the global planner; :func:`occupied_by_movers`
@@ -310,7 +312,8 @@ class MovingObstacleGuard:
                 + np.abs(np.nan_to_num(heading)) / math.pi
             best = int(np.argmin(np.where(lasting, nearness, np.inf)))
         else:
-            first_contact = np.where(clear, self._steps, np.argmax(touching, axis=1))
+            body = movers.without_spread().distance(now, self._t, x, y) - p.robot_radius < 0.0
+            first_contact = np.where(body.any(axis=1), np.argmax(body, axis=1), self._steps)
             room = gap.min(axis=1)
             order = np.lexsort((-room, -first_contact))        # latest contact first, then the most room
             best = int(next(i for i in order if admitted[i]))
