@@ -88,14 +88,17 @@ def bench_nav_ros(world: str = "static_1", trips: int = 20, rate: float = 1.0, s
                 sent = rospy.Time.now()
                 during_trip[0] = True
                 client.send_goal(action)
-                client.wait_for_result(rospy.Duration(timeout))
+                finished = client.wait_for_result(rospy.Duration(timeout))
                 during_trip[0] = False
                 truth = rospy.wait_for_message("/sinav/ground_truth", Odometry, timeout=10).pose.pose.position
                 succeeded = client.get_state() == GoalStatus.SUCCEEDED and \
                     math.hypot(truth.x - goal.x, truth.y - goal.y) < 0.25
                 outcomes.append({"succeeded": succeeded, "contacts": len(contacts) - before,
                                  "time_s": round((rospy.Time.now() - sent).to_sec(), 2),
-                                 "text": client.get_goal_status_text()})
+                                 "text": client.get_goal_status_text() if finished else
+                                 f"no result within {timeout:.0f} s (the goal still active, cancelled)"})
+                if not finished:
+                    client.cancel_goal()
         rospy.signal_shutdown("bench done")
     done = [o for o in outcomes if o["succeeded"]]
     # (the next command after each tracks stamp, not the newest tracks before each command: a
