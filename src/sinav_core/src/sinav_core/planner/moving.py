@@ -300,7 +300,8 @@ class MovingObstacleGuard:
             # The velocities' doubt (the spread) leaves no way clear: judge by the predictions
             # themselves before merely putting off the contact (reversing at 0.2 m/s before a
             # person who follows, until both stop).
-            safe = admitted & ~self._touching(movers.without_spread(), now, self._t, x, y).any(axis=1)
+            bare_gap = movers.without_spread().distance(now, self._t, x, y) - p.robot_radius
+            safe = admitted & ~(bare_gap < p.moving_obstacle_clearance).any(axis=1)
         if safe.any():
             # The escapes whose ends the robot can stand at longest get it out of the obstacles' way;
             # one that only keeps ahead of an obstacle (reversing at 0.2 m/s before a trolley at 0.25,
@@ -312,7 +313,7 @@ class MovingObstacleGuard:
                 + np.abs(np.nan_to_num(heading)) / math.pi
             best = int(np.argmin(np.where(lasting, nearness, np.inf)))
         else:
-            body = movers.without_spread().distance(now, self._t, x, y) - p.robot_radius < 0.0
+            body = bare_gap < 0.0           # (set above: no way clear with the spread either)
             first_contact = np.where(body.any(axis=1), np.argmax(body, axis=1), self._steps)
             room = gap.min(axis=1)
             order = np.lexsort((-room, -first_contact))        # latest contact first, then the most room
