@@ -330,6 +330,37 @@ def test_a_box_faces_hidden_ends_are_found():
         assert sum(detection.open_ends[face_axis]) == face_ends_hidden
 
 
+def _scan_of_boxes(boxes, beams=667, fov=math.radians(220.0)):
+    """A scan from the origin of axis-aligned boxes ((xmin, ymin), (xmax, ymax)), by the slab method."""
+    angles = -fov / 2 + fov / (beams - 1) * np.arange(beams)
+    dx, dy = np.cos(angles), np.sin(angles)
+    ranges = np.full(beams, np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for (x0, y0), (x1, y1) in boxes:
+            tx = np.sort(np.stack([x0 / dx, x1 / dx]), axis=0)
+            ty = np.sort(np.stack([y0 / dy, y1 / dy]), axis=0)
+            near, far = np.maximum(tx[0], ty[0]), np.minimum(tx[1], ty[1])
+            ranges = np.where((near <= far) & (near > 0), np.minimum(ranges, near), ranges)
+    return (0.0, 0.0), float(angles[0]), float(angles[1] - angles[0]), ranges
+
+
+def test_two_boxes_meeting_in_a_corner_that_points_away_are_two_objects():
+    """A cart's long face and a trolley's side, meeting in a notch: no single convex object shows
+    that outline. (As one segment they were fitted as one standing box between the two.) A box
+    seen on two faces, its corner towards the sensor, stays one."""
+    cart, trolley = ((-0.5, 1.5), (1.5, 2.2)), ((1.5, 0.6), (2.3, 2.2))
+    detections = scan_detections(*_scan_of_boxes([cart, trolley]))
+    assert len(detections) == 2
+    for (x0, y0), (x1, y1) in (cart, trolley):
+        near = min(detections, key=lambda d: math.dist(d.position, ((x0 + x1) / 2, (y0 + y1) / 2)))
+        seen = near.outline
+        assert np.all((seen[:, 0] >= x0 - 0.02) & (seen[:, 0] <= x1 + 0.02) & (seen[:, 1] >= y0 - 0.02)
+                      & (seen[:, 1] <= y1 + 0.02))
+        assert any(any(ends) for ends in near.open_ends)     # either may hide more of the other
+    (one,) = scan_detections(*_scan_of_boxes([((1.0, 0.5), (1.8, 1.9))]))
+    assert max(one.extent) == pytest.approx(1.4, abs=0.05) and min(one.extent) == pytest.approx(0.8, abs=0.05)
+
+
 def test_a_sonar_echo_is_an_object_beyond_it_on_the_cones_axis():
     readings = [SonarReading((0.0, 0.0), math.pi, 0.5, 0.5, 1.0),        # an echo 0.5 m behind
                 SonarReading((0.0, 0.0), 0.0, math.inf, 0.5, 1.0),       # nothing within range

@@ -54,10 +54,14 @@ class DetectionParams:
                                    "residual [m]")
     sonar_radius: float = param(0.25, "a sonar echo is taken for the near side of an object this big on the "
                                       "cone's axis, until its track has shown its size [m]")
+    concave_depth: float = param(0.05, "a segment whose points lie this far beyond the line between its ends (away "
+                                       "from the sensor) is two objects, split there: a convex object's outline "
+                                       "bulges towards the sensor, two side by side meet in a notch [m]")
 
     def __post_init__(self) -> None:
-        if min(self.gap, self.max_extent, self.max_range, self.sonar_radius, self.range_std) <= 0:
-            raise ValueError("parameters 'gap', 'max_extent', 'max_range', 'sonar_radius' and 'range_std' must be > 0")
+        if min(self.gap, self.max_extent, self.max_range, self.sonar_radius, self.range_std, self.concave_depth) <= 0:
+            raise ValueError("parameters 'gap', 'max_extent', 'max_range', 'sonar_radius', 'range_std' and "
+                             "'concave_depth' must be > 0")
         if not 0 < self.min_radius <= self.max_radius:
             raise ValueError(f"need 0 < min_radius <= max_radius, got {self.min_radius}, {self.max_radius}")
         if self.min_points < 2:
@@ -274,6 +278,29 @@ def _open_ends(segment: np.ndarray, hidden: tuple[bool, bool], sensor: np.ndarra
     return ends[0], ends[1]
 
 
+def _convex_pieces(points: np.ndarray, sensor: np.ndarray, depth: float, start: int, end: int
+                   ) -> list[tuple[int, int]]:
+    """The segment ``points[start:end]`` as (start, end) pieces none of whose points lies more than
+    ``depth`` beyond the line between its ends as seen from ``sensor``: each split at its deepest
+    point (which both halves keep), until every piece is convex towards the sensor. (Two trolleys
+    side by side, one's face and the other's meeting in a corner that points away from the robot,
+    came out as one box between them, standing, while both moved.)"""
+    first, last = points[start], points[end - 1]
+    chord = last - first
+    length = float(np.hypot(*chord))
+    if end - start < 3 or length < 1e-9:
+        return [(start, end)]
+    normal = np.array([-chord[1], chord[0]]) / length
+    if float((first - sensor) @ normal) < 0:      # the normal points away from the sensor
+        normal = -normal
+    beyond = (points[start + 1:end - 1] - first) @ normal
+    k = int(np.argmax(beyond))
+    if beyond[k] <= depth:
+        return [(start, end)]
+    corner = start + 1 + k
+    return _convex_pieces(points, sensor, depth, start, corner + 1) + _convex_pieces(points, sensor, depth, corner, end)
+
+
 def scan_detections(origin: tuple[float, float], angle_min: float, angle_increment: float, ranges: np.ndarray,
                     params: DetectionParams | None = None) -> list[Detection]:
     """Objects in a scan whose first beam points at world angle ``angle_min`` from ``origin``."""
@@ -303,11 +330,15 @@ def scan_detections(origin: tuple[float, float], angle_min: float, angle_increme
         return not 0 <= beside < ranges.size or bool(valid[beside] and ranges[beside] < ranges[beam])
 
     detections = []
-    for start, end in zip(starts, ends):
+    pieces = [(piece, (start, end)) for start, end in zip(starts, ends)
+              for piece in _convex_pieces(points, sensor, params.concave_depth, start, end)]
+    for (start, end), whole in pieces:
         segment = points[start:end]
-        if len(segment) < params.min_points or float(np.hypot(*(segment[-1] - segment[0]))) > params.max_extent:
+        span = float(np.hypot(*(segment[-1] - segment[0])))
+        if len(segment) < params.min_points or span > params.max_extent:
             continue
-        circle = _circle(segment, sensor, params)
+        # (a chord longer than the largest circle's diameter is no circle's)
+        circle = _circle(segment, sensor, params) if span <= 2 * params.max_radius else None
         if circle is not None:
             centre, radius, covariance = circle
             detections.append(Detection((float(centre[0]), float(centre[1])), radius, len(segment),
@@ -316,8 +347,9 @@ def scan_detections(origin: tuple[float, float], angle_min: float, angle_increme
             continue
         centre, yaw, extent = _rectangle(segment)
         first, last = int(index[start]), int(index[end - 1])
+        # (where a segment was split, either object may hide more of the other)
+        cut = (start != whole[0] or hidden(first, first - 1), end != whole[1] or hidden(last, last + 1))
         detections.append(Detection((float(centre[0]), float(centre[1])), max(extent) / 2, len(segment),
                                     (float(sensor[0]), float(sensor[1])), yaw, extent,
-                                    _open_ends(segment, (hidden(first, first - 1), hidden(last, last + 1)),
-                                               sensor, centre, yaw, extent), segment))
+                                    _open_ends(segment, cut, sensor, centre, yaw, extent), segment))
     return detections
