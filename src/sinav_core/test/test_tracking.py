@@ -316,6 +316,23 @@ def test_a_box_coming_into_view_gets_no_speed_from_its_growing_shape():
     assert track.position == pytest.approx((2.25, 0.0), abs=0.03)
 
 
+def test_a_box_coming_out_from_behind_another_keeps_its_speed():
+    """A trolley driving north at 0.2 m/s out from behind a cart: its north face (x 1.2-2.0) seen
+    whole, its west face from its north corner down to where the cart hides it, so that face
+    grows at the trolley's own speed. The growth is shape, the corner's motion is motion: the
+    track moves at the trolley's speed (it had 0.03 m/s, all of its motion taken for shape)."""
+    box = dict(points=60, sensor=(0.0, 0.0), yaw=0.0)
+    tracker = Tracker()
+    hidden_below = -1.25            # the cart's face: the trolley's west face is hidden south of it
+    for i in range(30):
+        t = 0.1 * i
+        north = -0.6 + 0.2 * t      # the trolley's north face, moving north
+        tracker.update(t, [Detection((1.6, (north + hidden_below) / 2), radius=0.4, extent=(0.8, north - hidden_below),
+                                     open_ends=((False, False), (True, False)), **box)])
+    (track,) = tracker.tracks
+    assert track.velocity == pytest.approx((0.0, 0.2), abs=0.03)
+
+
 def test_a_box_faces_hidden_ends_are_found():
     angles = np.linspace(-1.2, 1.2, 400)
     scan = (0.0, 0.0), float(angles[0]), float(angles[1] - angles[0])

@@ -280,28 +280,35 @@ class Tracker:
         full = size[::-1] if swapped else size           # along the detection's axes
         c, s = math.cos(detection.yaw), math.sin(detection.yaw)
         axes = np.array([[c, -s], [s, c]])               # columns: the detection's axes
-        shifts, variances, box_std = [], [], self.params.box_measurement_std
+        shifts, sides, variances, box_std = [], [], [], self.params.box_measurement_std
         for whole, part, (lower_open, upper_open) in zip(full, detection.extent, detection.open_ends):
             unseen = max(whole - part, 0.0)
-            shifts.append(0.0 if lower_open == upper_open else (unseen if upper_open else -unseen) / 2)
+            sides.append(0.0 if lower_open == upper_open else 1.0 if upper_open else -1.0)
+            shifts.append(sides[-1] * unseen / 2)
             variances.append(box_std ** 2 + ((whole / 2) ** 2 if lower_open and upper_open else 0.0))
         centre = (np.array(detection.position) + axes @ np.array(shifts)).reshape(2, 1)
         if before is not None:
-            self._reshape(track, centre, axes, np.array(full) - np.array(before[::-1] if swapped else before))
+            self._reshape(track, centre, axes, np.array(full) - np.array(before[::-1] if swapped else before),
+                          np.array(sides))
         return centre, axes @ np.diag(variances) @ axes.T
 
     @staticmethod
-    def _reshape(track: Track, centre: np.ndarray, axes: np.ndarray, grown: np.ndarray) -> None:
+    def _reshape(track: Track, centre: np.ndarray, axes: np.ndarray, grown: np.ndarray, sides: np.ndarray) -> None:
         """A box seen longer than before along an axis (by ``grown``) had its centre placed up to half
-        of that off: move the track's position towards ``centre`` by up to that much, velocity
-        unchanged, so that the filter does not take the better-known shape for motion (a long
-        cart coming into full view would otherwise get a speed of half its unseen length per
-        scan)."""
-        grown = np.maximum(grown, 0.0)[:, None]
+        of that off: move the track's position by that much, velocity unchanged, so that the filter
+        does not take the better-known shape for motion (a long cart coming into full view would
+        otherwise get a speed of half its unseen length per scan). With one end of the axis seen
+        and the other hidden (``sides``: +1 / -1, the hidden end the upper / lower one), the box is
+        longer towards the hidden end: the centre moves that way. (Moved towards the measurement,
+        a trolley coming out from behind a cart, its seen face growing at the trolley's own speed,
+        had all its motion taken for shape: a speed of 0.03 m/s, against 0.2.) With both ends seen,
+        or neither, towards ``centre``, by up to that much."""
+        grown = np.maximum(grown, 0.0)
         if grown.any():
             position = track.filter.x[[0, 2]]
-            along = axes.T @ (centre - position)          # along the detection's axes
-            track.filter.x[[0, 2]] = position + axes @ np.clip(along, -grown / 2, grown / 2)
+            along = (axes.T @ (centre - position))[:, 0]          # along the detection's axes
+            moved = np.where(sides != 0, sides * grown / 2, np.clip(along, -grown / 2, grown / 2))
+            track.filter.x[[0, 2]] = position + axes @ moved[:, None]
 
     def _echo_centre(self, track: Track, detection: Detection) -> tuple[np.ndarray, np.ndarray]:
         """A sonar echo's centre: the track's radius beyond the echo, at the track's (predicted)
