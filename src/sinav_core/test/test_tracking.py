@@ -244,6 +244,23 @@ def test_a_box_seen_by_one_face_or_in_part_keeps_its_centre():
         assert math.dist(track.position, (3.0, 0.0)) < 0.03
 
 
+def test_a_long_box_seen_by_its_end_face_keeps_its_track():
+    """A trolley 1.4 m long, seen whole, then only by its end face: the face's own centre lies
+    0.7 m from the track, beyond the 0.6 m gate, but the centre the track places behind it is
+    the track's (a new, tentative track took the face, and the old one coasted on a velocity from
+    before the trolley turned back)."""
+    tracker = Tracker()
+    box = dict(radius=0.7, points=40, sensor=(0.0, 0.0), yaw=0.0)
+    for i in range(5):               # seen whole: 1.4 m along x, 0.8 m along y, centre (2, 0)
+        tracker.update(0.1 * i, [Detection((2.0, 0.0), extent=(1.4, 0.8), **box)])
+    (track,) = tracker.tracks
+    end_face = Detection((1.3, 0.0), extent=(0.0, 0.8), open_ends=((False, True), (False, False)), **box)
+    for i in range(5, 10):
+        tracker.update(0.1 * i, [end_face])
+        assert tracker.tracks == [track]
+        assert math.dist(track.position, (2.0, 0.0)) < 0.03
+
+
 def test_a_box_centre_counts_as_less_certain_than_a_circle():
     """A trolley pushed at 0.5 m/s whose fitted rectangle's centre jumps 0.1 m as corners come and
     go (seen whole, its centre is still the fit of a few points per face): box_measurement_std

@@ -55,6 +55,22 @@ _NO_BEARING_STD = 1.0
 _LARGEST_ECHO_RADIUS = 0.45
 
 
+class _BoxFit(NamedTuple):
+    box: tuple[float, tuple[float, float]]      # the track's box after this detection: yaw, extents
+    seen: tuple[float, float]                   # the largest extents seen
+    centre: np.ndarray                          # (2, 1)
+    covariance: np.ndarray                      # (2, 2)
+    axes: np.ndarray                            # columns: the detection's axes
+    grown: np.ndarray | None                    # per axis, how much longer the box is than before (None: new box)
+    sides: np.ndarray                           # per axis: +1 / -1 the upper / lower end hidden, else 0
+
+
+def _is_box(track: Track) -> bool:
+    """Whether a track is a box's: its detections mostly rectangles (a person's track may have a
+    box from a scan that fitted one)."""
+    return track.box is not None and track.rectangular >= 0.5
+
+
 def _to_box(point: tuple[float, float], track: Track) -> float:
     """The distance from ``point`` to a box track's rectangle (its largest extents seen); 0 inside."""
     yaw, (length, width) = track.box
@@ -148,6 +164,7 @@ class Track:
     boost: float = field(default=1.0, repr=False)   # process-noise factor for the next step
     box: tuple[float, tuple[float, float]] | None = None   # a rectangle's yaw and extents (box_seen, box_depth)
     box_seen: tuple[float, float] = (0.0, 0.0)              # the largest extents seen [m]
+    rectangular: float = 0.0       # the share of its recent laser detections fitted as rectangles (running mean)
     born: float = 0.0                                       # time of the first detection [s]
     origin: tuple[float, float] = (0.0, 0.0)                # position of the first detection [m]
     evidence: int = 0                                       # detections that lay in earlier free space
@@ -228,7 +245,8 @@ class Tracker:
         kf.P = np.diag([p.measurement_std ** 2, p.initial_velocity_std ** 2] * 2)
         kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
         kf.R = np.eye(2) * p.measurement_std ** 2
-        track = Track(self._next_id, kf, time, detection.radius, born=time, seen=time)
+        track = Track(self._next_id, kf, time, detection.radius, born=time, seen=time,
+                      rectangular=float(detection.yaw is not None))
         centre, covariance = self._measured_centre(track, detection)
         kf.x[[0, 2]] = centre
         kf.P[np.ix_((0, 2), (0, 2))] = covariance
@@ -248,13 +266,9 @@ class Tracker:
             (_std(track.velocity_covariance) <= p.confirm_velocity_std or detection.cone > 0)
 
     def _measured_centre(self, track: Track, detection: Detection) -> tuple[np.ndarray, np.ndarray]:
-        """The detection's centre (2 x 1) and its covariance. A rectangle's centre moves along each
-        axis where the track has shown the box longer than seen now, towards the side that may
-        hide the rest (behind a nearer object, out of view, the far side of a box seen by one
-        face); with both sides hidden it stays, uncertain by half the unseen length. Remembers
-        the largest extents per orientation; a side never seen deeper than one face counts as
-        ``box_depth`` deep. When the box shows more of itself, the track's position moves by
-        the half of it first (:meth:`_reshape`)."""
+        """The detection's centre (2 x 1) and its covariance (a rectangle's: :meth:`_box_fit`,
+        whose extents the track then remembers). When the box shows more of itself, the track's
+        position moves by the half of it first (:meth:`_reshape`)."""
         std = self.params.measurement_std
         if detection.cone > 0:
             return self._echo_centre(track, detection)
@@ -263,20 +277,28 @@ class Tracker:
             if detection.covariance is not None and self.params.circle_fit_covariance:
                 covariance = detection.covariance + np.eye(2) * self.params.circle_std ** 2
             return np.array(detection.position).reshape(2, 1), covariance
-        if track.box is None or abs((detection.yaw - track.box[0] + math.pi / 4) % (math.pi / 2) - math.pi / 4) \
-                > _SAME_ORIENTATION:
-            track.box, track.box_seen = (detection.yaw, detection.extent), detection.extent
-            before = None
-        else:
-            before = track.box[1]
-        yaw, largest = track.box[0], track.box_seen
+        fit = self._box_fit(track, detection)
+        track.box, track.box_seen = fit.box, fit.seen
+        if fit.grown is not None:
+            self._reshape(track, fit.centre, fit.axes, fit.grown, fit.sides)
+        return fit.centre, fit.covariance
+
+    def _box_fit(self, track: Track, detection: Detection) -> _BoxFit:
+        """A rectangle detection's centre as the track would measure it, without changing the
+        track. The centre moves along each axis where the track has shown the box longer than seen
+        now, towards the side that may hide the rest (behind a nearer object, out of view, the
+        far side of a box seen by one face); with both sides hidden it stays, uncertain by half
+        the unseen length. The largest extents per orientation are remembered; a side never seen
+        deeper than one face counts as ``box_depth`` deep."""
+        same = track.box is not None and \
+            abs((detection.yaw - track.box[0] + math.pi / 4) % (math.pi / 2) - math.pi / 4) <= _SAME_ORIENTATION
+        yaw, largest = (track.box[0], track.box_seen) if same else (detection.yaw, detection.extent)
         # the same box may come with its axes named the other way round (yaw near 0 vs near pi/2)
         swapped = abs(detection.yaw - yaw) > math.pi / 4
         seen = detection.extent[::-1] if swapped else detection.extent
         largest = (min(max(largest[0], seen[0]), _LARGEST_SIDE), min(max(largest[1], seen[1]), _LARGEST_SIDE))
         # A side never seen deeper than one face has the assumed depth (a box is not a plane).
         size = tuple(max(e, self.params.box_depth) if e < ONE_FACE else e for e in largest)
-        track.box, track.box_seen = (yaw, size), largest
         full = size[::-1] if swapped else size           # along the detection's axes
         c, s = math.cos(detection.yaw), math.sin(detection.yaw)
         axes = np.array([[c, -s], [s, c]])               # columns: the detection's axes
@@ -287,10 +309,9 @@ class Tracker:
             shifts.append(sides[-1] * unseen / 2)
             variances.append(box_std ** 2 + ((whole / 2) ** 2 if lower_open and upper_open else 0.0))
         centre = (np.array(detection.position) + axes @ np.array(shifts)).reshape(2, 1)
-        if before is not None:
-            self._reshape(track, centre, axes, np.array(full) - np.array(before[::-1] if swapped else before),
-                          np.array(sides))
-        return centre, axes @ np.diag(variances) @ axes.T
+        before = track.box[1] if same else None
+        grown = None if before is None else np.array(full) - np.array(before[::-1] if swapped else before)
+        return _BoxFit((yaw, size), largest, centre, axes @ np.diag(variances) @ axes.T, axes, grown, np.array(sides))
 
     @staticmethod
     def _reshape(track: Track, centre: np.ndarray, axes: np.ndarray, grown: np.ndarray, sides: np.ndarray) -> None:
@@ -371,23 +392,40 @@ class Tracker:
         kf.predict()
         track.time, track.boost = time, 1.0
 
-    @staticmethod
-    def _distances(tracks: list[Track], detections: list[Detection]) -> np.ndarray:
+    def _distances(self, tracks: list[Track], detections: list[Detection]) -> np.ndarray:
+        """Distances between the tracks' predicted positions and the detections' centres; a box
+        track's (one whose detections are mostly rectangles) to a rectangle's centre as the track
+        would place it (:meth:`_box_fit`): a trolley
+        seen by one face lies half its remembered length behind it, farther than the gate from
+        the face's own centre (the track then coasted on a velocity from before the trolley turned
+        back, and a new, tentative track took the face)."""
         predicted = np.array([t.position for t in tracks])
         positions = np.array([d.position for d in detections])
-        return np.hypot(*(predicted[:, None, :] - positions[None, :, :]).transpose(2, 0, 1))
+        distances = np.hypot(*(predicted[:, None, :] - positions[None, :, :]).transpose(2, 0, 1))
+        for i, track in enumerate(tracks):
+            if not _is_box(track):
+                continue
+            for j, detection in enumerate(detections):
+                if detection.yaw is not None and distances[i, j] <= self.params.gate + max(track.box[1]):
+                    distances[i, j] = float(np.hypot(*(self._box_fit(track, detection).centre[:, 0] - predicted[i])))
+        return distances
 
     def _mahalanobis2(self, tracks: list[Track], detections: list[Detection]) -> np.ndarray:
         """Squared Mahalanobis distances of the detections' centres under each track's predicted
         position covariance plus the detection's own (an echo's across its cone, where it does not
-        place the object: an object gone behind the robot is picked up again by the sonars);
-        infinite beyond ``reacquire_distance``."""
+        place the object: an object gone behind the robot is picked up again by the sonars; a
+        rectangle's as a box track places it); infinite beyond ``reacquire_distance``."""
         rows = []
         for track in tracks:
             row = []
             for detection in detections:
-                centre, covariance = self._echo_centre(track, detection) if detection.cone > 0 else \
-                    (np.array(detection.position).reshape(2, 1), track.filter.R)
+                if detection.cone > 0:
+                    centre, covariance = self._echo_centre(track, detection)
+                elif detection.yaw is not None and _is_box(track):
+                    fit = self._box_fit(track, detection)
+                    centre, covariance = fit.centre, fit.covariance
+                else:
+                    centre, covariance = np.array(detection.position).reshape(2, 1), track.filter.R
                 offset = centre[:, 0] - np.array(track.position)
                 row.append(float(offset @ np.linalg.solve(track.position_covariance + covariance, offset)))
             rows.append(row)
@@ -455,6 +493,7 @@ class Tracker:
                 track.boost = 10.0
             if detection.cone == 0:         # (an echo says nothing of the object's size)
                 track.radius = 0.8 * track.radius + 0.2 * detection.radius
+                track.rectangular = 0.8 * track.rectangular + 0.2 * (detection.yaw is not None)
             track.hits += 1
             track.confirmed = track.confirmed or self._confirms(track, detection)
             track.misses = 0
