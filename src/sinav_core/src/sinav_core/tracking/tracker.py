@@ -395,10 +395,10 @@ class Tracker:
     def _distances(self, tracks: list[Track], detections: list[Detection]) -> np.ndarray:
         """Distances between the tracks' predicted positions and the detections' centres; a box
         track's (one whose detections are mostly rectangles) to a rectangle's centre as the track
-        would place it (:meth:`_box_fit`): a trolley
-        seen by one face lies half its remembered length behind it, farther than the gate from
-        the face's own centre (the track then coasted on a velocity from before the trolley turned
-        back, and a new, tentative track took the face)."""
+        would place it (:meth:`_box_fit`): a trolley seen by one face lies half its remembered
+        length behind it, farther than the gate from the face's own centre (the track then coasted
+        on a velocity from before the trolley turned back, and a new, tentative track took the
+        face)."""
         predicted = np.array([t.position for t in tracks])
         positions = np.array([d.position for d in detections])
         distances = np.hypot(*(predicted[:, None, :] - positions[None, :, :]).transpose(2, 0, 1))
