@@ -25,6 +25,7 @@ def test_tables_and_worker_independence(tmp_path):
     result = write_report(one, ["static_1"], (), tmp_path / "one", pictures=True)
     table = (tmp_path / "one" / "evaluation.md").read_text()
     assert "| planner |" in table and "| random |" in table and "Weighted summary" in table
+    assert "GA / SA 95 % interval |" in table
     assert set(result["summary"]) == {"planner", "random"}
     assert 0 <= result["summary"]["planner"]["sa"] <= 100
     assert (tmp_path / "one" / "trajectories_static_1_planner.png").read_bytes().startswith(b"\x89PNG")

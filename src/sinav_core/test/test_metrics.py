@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sinav_core.evaluation import TrialRecord, weighted_summary, world_metrics
+from sinav_core.evaluation import TrialRecord, weighted_summary, wilson_interval, world_metrics
 
 
 def trial(world="static_1", reached=True, collided=False, feasible=True, duration=10.0, path=((0, 0), (3, 4)),
@@ -26,6 +26,8 @@ def test_metrics_of_hand_made_trials():
     assert m.md == pytest.approx((0.4 + 0.4 + 1.0) / 3)
     assert m.at == pytest.approx(10.0)           # only trials that reached their goal
     assert m.infeasible_goals == 1
+    assert (m.sa_ci95_low, m.sa_ci95_high) == pytest.approx(tuple(100 * b for b in wilson_interval(2, 3)))
+    assert m.ga_ci95_low < m.ga < m.ga_ci95_high
 
 
 def test_no_goal_reached_has_no_time():
@@ -44,3 +46,13 @@ def test_weighted_summary_weights_dynamic_worlds():
 def test_mixed_worlds_are_rejected():
     with pytest.raises(ValueError, match="one world"):
         world_metrics([trial(world="a"), trial(world="b")])
+
+
+def test_a_rates_interval_is_wilsons():
+    assert wilson_interval(0, 20) == pytest.approx((0.0, 1.96 ** 2 / (20 + 1.96 ** 2)))     # not empty at 0
+    low, high = wilson_interval(59, 60)
+    assert (round(low, 3), round(high, 3)) == (0.911, 0.997)
+    assert wilson_interval(9, 60) == pytest.approx(tuple(1 - b for b in reversed(wilson_interval(51, 60))))
+    assert wilson_interval(30, 60, z=2.576)[0] < wilson_interval(30, 60)[0]                 # 99 % is wider
+    with pytest.raises(ValueError, match="successes"):
+        wilson_interval(3, 2)

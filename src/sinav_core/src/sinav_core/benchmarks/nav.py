@@ -11,7 +11,8 @@ it stays clear of every moving obstacle (by the robot's radius and ``_CLEAR_MARG
 ``_FREE_WINDOW`` seconds on end: in dynamic_1 and dynamic_2 every goal lies in some obstacle's
 path, and some lie where a slow trolley or table covers them nearly all the time. Success is
 reported over all goals and over the feasible ones; contacts over all trials, and separately those
-where a moving obstacle ran into the robot while it stood.
+where a moving obstacle ran into the robot while it stood. Each rate comes with its 95 % Wilson
+interval (``*_ci95``): over 60 trials a difference of a few trials is within it.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from collections import Counter
 import numpy as np
 from tqdm import tqdm
 
+from sinav_core.evaluation.metrics import wilson_interval
 from sinav_core.stack import NavStack
 from sinav_sim.reachability import sample_far_trip, sample_reachable_goal
 from sinav_sim.seeding import far_trip_seed, nav_benchmark_seed
@@ -73,16 +75,25 @@ def _hit_while_standing(outcome) -> bool:
     return float(np.hypot(*(path[-1] - path[0]))) / max(float(np.ptp(t[before])), 1e-9) < 0.05
 
 
+def _interval(count: int, trials: int) -> list[float] | None:
+    return [round(bound, 3) for bound in wilson_interval(count, trials)] if trials else None
+
+
 def _summary(outcomes: list, recoveries: list[int], feasible: list[bool]) -> dict:
     successes = [o for o in outcomes if o.succeeded]
     feasible_outcomes = [o for o, ok in zip(outcomes, feasible) if ok]
+    feasible_successes = sum(o.succeeded for o in feasible_outcomes)
+    collided = sum(bool(o.collisions) for o in outcomes)
     return {
         "trials": len(outcomes),
         "success_rate": round(len(successes) / len(outcomes), 4),
+        "success_rate_ci95": _interval(len(successes), len(outcomes)),
         "feasible_trials": len(feasible_outcomes),
-        "feasible_success_rate": round(sum(o.succeeded for o in feasible_outcomes) / len(feasible_outcomes), 4)
+        "feasible_success_rate": round(feasible_successes / len(feasible_outcomes), 4)
         if feasible_outcomes else None,
-        "trials_with_collision": sum(bool(o.collisions) for o in outcomes),
+        "feasible_success_rate_ci95": _interval(feasible_successes, len(feasible_outcomes)),
+        "trials_with_collision": collided,
+        "collision_rate_ci95": _interval(collided, len(outcomes)),
         "trials_hit_while_standing": sum(_hit_while_standing(o) for o in outcomes),
         "trials_with_recovery": sum(count > 0 for count in recoveries),
         "mean_time_s": round(float(np.mean([o.duration for o in successes])), 2) if successes else None,

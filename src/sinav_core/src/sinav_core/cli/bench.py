@@ -113,7 +113,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "pooled over the static worlds (success_rate, collisions) and the "
                     "dynamic ones (*_dynamic; feasible_success_rate_dynamic over the goals that stay clear of "
                     "the moving obstacles for 5 s on end within the trial), and per world, with the tracker's "
-                    "time per scan. With --far-trials, far trips too: from anywhere "
+                    "time per scan and each rate's 95 % Wilson interval (*_ci95). With --far-trials, far trips too: from anywhere "
                     "in the free space to a goal 5-8 m away behind an obstacle (far_*, far_worlds).")
     nav.add_argument("--worlds", default="static_1,static_2,static_3,dynamic_1,dynamic_2",
                      help="comma-separated world names or paths")

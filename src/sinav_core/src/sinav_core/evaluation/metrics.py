@@ -8,6 +8,8 @@
                             the nearest obstacle along its path (simulator ground truth) [m]
 - AT  (average time)      = mean time of the trials that reached their goal   [s]
 Summary (Table 5.8): the mean over worlds weighted 1 for static and 1.5 for dynamic worlds.
+A rate over a few dozen trials is uncertain by several points: :func:`wilson_interval` gives its
+95 % interval.
 """
 
 from __future__ import annotations
@@ -15,14 +17,29 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
 from sinav_sim.se2 import path_length
 
-__all__ = ["STATIC_WEIGHT", "DYNAMIC_WEIGHT", "TrialRecord", "WorldMetrics", "world_metrics", "weighted_summary"]
+__all__ = ["STATIC_WEIGHT", "DYNAMIC_WEIGHT", "TrialRecord", "WorldMetrics", "weighted_summary", "wilson_interval",
+           "world_metrics"]
 
 STATIC_WEIGHT = 1.0
 DYNAMIC_WEIGHT = 1.5
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of a binomial rate (Wilson 1927), by default at 95 %: unlike the
+    normal approximation it stays within [0, 1] and is not empty at 0 or ``trials`` successes
+    (59 of 60 goals: 0.911-0.997)."""
+    if trials <= 0 or not 0 <= successes <= trials:
+        raise ValueError(f"need 0 <= successes <= trials and trials > 0, got {successes} of {trials}")
+    rate = successes / trials
+    centre = (rate + z * z / (2 * trials)) / (1 + z * z / trials)
+    half = z / (1 + z * z / trials) * math.sqrt(rate * (1 - rate) / trials + z * z / (4 * trials * trials))
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 @dataclass(frozen=True)
@@ -53,6 +70,11 @@ class WorldMetrics:
     md: float                      # [m]
     at: float | None               # [s] (None if no goal was reached)
     infeasible_goals: int
+    # 95 % Wilson intervals of GA and SA [%] (25 trials at 84 %: 65-94)
+    ga_ci95_low: float
+    ga_ci95_high: float
+    sa_ci95_low: float
+    sa_ci95_high: float
 
 
 def world_metrics(records: Sequence[TrialRecord]) -> WorldMetrics:
@@ -63,15 +85,19 @@ def world_metrics(records: Sequence[TrialRecord]) -> WorldMetrics:
         raise ValueError(f"records of one world expected, got {sorted(worlds)}")
     feasible = [r for r in records if r.feasible]
     reached = [r for r in records if r.reached]
+    safe = sum(not r.collided for r in records)
+    ga_low, ga_high = wilson_interval(len(reached), len(records))
+    sa_low, sa_high = wilson_interval(safe, len(records))
     return WorldMetrics(
         world=records[0].world, trials=len(records),
         ga=100.0 * len(reached) / len(records),
         ga_feasible=100.0 * sum(r.reached for r in feasible) / len(feasible) if feasible else None,
-        sa=100.0 * sum(not r.collided for r in records) / len(records),
+        sa=100.0 * safe / len(records),
         apl=float(np.mean([r.path_length for r in records])),
         md=float(np.mean([np.mean(r.clearance) for r in records if len(r.clearance)] or [0.0])),
         at=float(np.mean([r.duration for r in reached])) if reached else None,
-        infeasible_goals=len(records) - len(feasible))
+        infeasible_goals=len(records) - len(feasible),
+        ga_ci95_low=100.0 * ga_low, ga_ci95_high=100.0 * ga_high, sa_ci95_low=100.0 * sa_low, sa_ci95_high=100.0 * sa_high)
 
 
 def weighted_summary(per_world: Sequence[WorldMetrics], dynamic: Sequence[str]) -> dict[str, float | None]:
@@ -84,3 +110,4 @@ def weighted_summary(per_world: Sequence[WorldMetrics], dynamic: Sequence[str]) 
         known = ~np.isnan(values)
         summary[key] = float(np.average(values[known], weights=weights[known])) if known.any() else None
     return summary
+

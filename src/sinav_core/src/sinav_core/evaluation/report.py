@@ -16,7 +16,8 @@ DEFINITIONS = """Metrics (per world, over its trials; sinav_core/evaluation/metr
 GA = goals reached / trials [%] (GA_f: over the goals feasible by ground truth); SA = trials without
 collision / trials [%]; APL = mean path length [m]; MD = mean distance between the robot's footprint
 and the nearest obstacle along the path [m]; AT = mean time of the trials that reached the goal [s].
-Summary = weighted mean over worlds (1 static, 1.5 dynamic; thesis Table 5.8)."""
+Summary = weighted mean over worlds (1 static, 1.5 dynamic; thesis Table 5.8). Per world, the 95 %
+Wilson intervals of GA and SA: over 25 trials a difference of a few trials lies within them."""
 
 _COLUMNS = [("GA %", "ga"), ("GA_f %", "ga_feasible"), ("SA %", "sa"), ("APL m", "apl"), ("MD m", "md"), ("AT s", "at")]
 
@@ -48,10 +49,12 @@ def write_report(by_agent: dict[str, list[tuple[str, TrialRecord]]], worlds: lis
         infeasible = next(iter(metrics.values()))[w].infeasible_goals
         lines += [f"## {w}{' (dynamic)' if w in dynamic else ''} — {next(iter(metrics.values()))[w].trials} trials, "
                   f"{infeasible} goals infeasible by ground truth", "",
-                  "| agent | " + " | ".join(c for c, _ in _COLUMNS) + " |", "|---|" + "---|" * len(_COLUMNS)]
+                  "| agent | " + " | ".join(c for c, _ in _COLUMNS) + " | GA / SA 95 % interval |",
+                  "|---|" + "---|" * (len(_COLUMNS) + 1)]
         for agent in metrics:
             m = metrics[agent][w]
-            lines.append(f"| {agent} | " + " | ".join(_fmt(getattr(m, key)) for _, key in _COLUMNS) + " |")
+            interval = f"{m.ga_ci95_low:.0f}–{m.ga_ci95_high:.0f} / {m.sa_ci95_low:.0f}–{m.sa_ci95_high:.0f}"
+            lines.append(f"| {agent} | " + " | ".join(_fmt(getattr(m, key)) for _, key in _COLUMNS) + f" | {interval} |")
             rows.append({"agent": agent, **asdict(m)})
         lines.append("")
     lines += ["## Weighted summary (Table 5.8 layout)", "", "| agent | " + " | ".join(c for c, _ in _COLUMNS) + " |",
