@@ -12,11 +12,13 @@ it stays clear of every moving obstacle (by the robot's radius and ``_CLEAR_MARG
 path, and some lie where a slow trolley or table covers them nearly all the time. Success is
 reported over all goals and over the feasible ones; contacts over all trials, and separately those
 where a moving obstacle ran into the robot while it stood. Each rate comes with its 95 % Wilson
-interval (``*_ci95``): over 60 trials a difference of a few trials is within it.
+interval (``*_ci95``): over 60 trials a difference of a few trials is within it. Two runs of the
+same trials (before and after a change) are compared trial by trial by :func:`compare_nav`.
 """
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 
 import numpy as np
@@ -29,7 +31,7 @@ from sinav_sim.seeding import far_trip_seed, nav_benchmark_seed
 from sinav_sim.robot import SimConfig
 from sinav_sim.simulator import Simulator, SimulatorError
 
-__all__ = ["STATIC_WORLDS", "DYNAMIC_WORLDS", "bench_nav"]
+__all__ = ["STATIC_WORLDS", "DYNAMIC_WORLDS", "NavCompareError", "bench_nav", "compare_nav"]
 
 STATIC_WORLDS = ("static_1", "static_2", "static_3")
 DYNAMIC_WORLDS = ("dynamic_1", "dynamic_2")
@@ -96,6 +98,9 @@ def _summary(outcomes: list, recoveries: list[int], feasible: list[bool]) -> dic
         "collision_rate_ci95": _interval(collided, len(outcomes)),
         "trials_hit_while_standing": sum(_hit_while_standing(o) for o in outcomes),
         "trials_with_recovery": sum(count > 0 for count in recoveries),
+        # trial by trial, for ``compare_nav``: two runs of the same seed have the same trials
+        "outcomes": [{"feasible": bool(ok), "succeeded": o.succeeded, "contact": bool(o.collisions)}
+                     for o, ok in zip(outcomes, feasible)],
         "mean_time_s": round(float(np.mean([o.duration for o in successes])), 2) if successes else None,
         "mean_path_m": round(float(np.mean([o.path_length for o in successes])), 2) if successes else None,
         "failures": dict(Counter(o.reason.split(" (")[0].split(" for ")[0] for o in outcomes if not o.succeeded)),
@@ -170,6 +175,9 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
     far_static_rate, far_static_collisions, far_static_trials = pooled(STATIC_WORLDS + others, far)
     far_dynamic_rate, far_dynamic_collisions, far_dynamic_trials = pooled(DYNAMIC_WORLDS, far)
     return {
+        "seed": seed,
+        "timeout_s": timeout,
+        "far_timeout_s": far_timeout,
         "costmap_update_ms_median": _ms(timings["costmap_update"], 50),
         "costmap_update_ms_p95": _ms(timings["costmap_update"], 95),
         "global_costmap_update_ms_median": _ms(timings["global_costmap_update"], 50),
@@ -197,3 +205,66 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
         "worlds": per_world,
         "far_worlds": far,
     }
+
+
+class NavCompareError(ValueError):
+    """Two ``bench nav`` results that cannot be compared trial by trial."""
+
+
+def sign_test(better: int, worse: int) -> float:
+    """The exact two-sided sign test (McNemar's, exact) of ``better`` against ``worse`` trials
+    (those where two runs differ): the chance of a split at least this uneven if the change made
+    no difference."""
+    n = better + worse
+    tail = sum(math.comb(n, k) for k in range(min(better, worse) + 1)) / 2 ** n
+    return min(1.0, 2 * tail)
+
+
+def _outcomes(result: dict, section: str, world: str, source: str) -> list[dict]:
+    try:
+        return result[section][world]["outcomes"]
+    except (KeyError, TypeError):
+        raise NavCompareError(f"{source}: no per-trial outcomes for {world} in '{section}' (a `sinav bench nav "
+                              f"--json` result of this version is needed)") from None
+
+
+def compare_nav(base: dict, new: dict, names: tuple[str, str] = ("base", "new")) -> dict:
+    """Trial by trial, the worlds (and far trips) two ``bench_nav`` results of the same seed share:
+    per world and measure (success of the feasible goals, trials without a contact), the counts,
+    the trials where ``new`` did better and worse, and the sign test's p-value of that split."""
+    for key in ("seed", "timeout_s", "far_timeout_s"):
+        if base.get(key) != new.get(key):
+            raise NavCompareError(f"{names[0]} and {names[1]} ran different trials: {key} {base.get(key)} against "
+                                  f"{new.get(key)}")
+    comparison: dict[str, dict] = {}
+    for section in ("worlds", "far_worlds"):
+        for world in [w for w in base.get(section) or {} if w in (new.get(section) or {})]:
+            before, after = (_outcomes(r, section, world, n) for r, n in zip((base, new), names))
+            if len(before) != len(after) or [o["feasible"] for o in before] != [o["feasible"] for o in after]:
+                raise NavCompareError(f"{world} ({section}): the two runs' trials differ ({len(before)} against "
+                                      f"{len(after)}, or other goals)")
+            measures = {}
+            for measure, good in (("success_feasible", lambda o: o["succeeded"]),
+                                  ("contact_free", lambda o: not o["contact"])):
+                trials = [i for i, o in enumerate(before) if o["feasible"] or measure == "contact_free"]
+                better = [i for i in trials if good(after[i]) and not good(before[i])]
+                worse = [i for i in trials if good(before[i]) and not good(after[i])]
+                measures[measure] = {"trials": len(trials), names[0]: sum(good(before[i]) for i in trials),
+                                     names[1]: sum(good(after[i]) for i in trials), "better": better, "worse": worse,
+                                     "p_value": round(sign_test(len(better), len(worse)), 4)}
+            comparison[f"{world} (far)" if section == "far_worlds" else world] = measures
+    if not comparison:
+        raise NavCompareError(f"{names[0]} and {names[1]} have no world in common")
+    return comparison
+
+
+def comparison_table(comparison: dict, names: tuple[str, str] = ("base", "new")) -> str:
+    """:func:`compare_nav`'s result as a Markdown table."""
+    lines = [f"| world | measure | {names[0]} | {names[1]} | better (trials) | worse (trials) | sign test p |",
+             "|---|---|---|---|---|---|---|"]
+    for world, measures in comparison.items():
+        for measure, m in measures.items():
+            listed = [f"{len(m[k])} ({', '.join(map(str, m[k]))})" if m[k] else "0" for k in ("better", "worse")]
+            lines.append(f"| {world} | {measure.replace('_', ' ')} | {m[names[0]]}/{m['trials']} | "
+                         f"{m[names[1]]}/{m['trials']} | {listed[0]} | {listed[1]} | {m['p_value']:.2f} |")
+    return "\n".join(lines)

@@ -30,6 +30,7 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     value); anything else is a bug and keeps its traceback."""
     from sinav_core.bags.recorder import BagError
     from sinav_core.bags.replay import ReplayError
+    from sinav_core.benchmarks.nav import NavCompareError
     from sinav_core.ddpg.config import ConfigError
     from sinav_core.ddpg.policy import PolicyFileError
     from sinav_core.params import ParamsError
@@ -38,8 +39,8 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     from sinav_sim.simulator import SimulatorError
     from sinav_sim.world import WorldError
 
-    return (BagError, ConfigError, FileNotFoundError, PackageNotFoundError, ParamsError, PolicyFileError,
-            RecordingError, ReplayError, SimulatorError, WorldError)
+    return (BagError, ConfigError, FileNotFoundError, NavCompareError, PackageNotFoundError, ParamsError,
+            PolicyFileError, RecordingError, ReplayError, SimulatorError, WorldError)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -37,6 +37,29 @@ def _nav(args: argparse.Namespace) -> int:
                             command_latency=args.command_latency), args.json)
 
 
+def _nav_compare(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from sinav_core.benchmarks.nav import NavCompareError, compare_nav, comparison_table
+
+    results = []
+    for path in (args.base, args.new):
+        try:
+            results.append(json.loads(Path(path).read_text()))
+        except json.JSONDecodeError as exc:
+            raise NavCompareError(f"{path}: not JSON ({exc.msg} at line {exc.lineno}); expected the output of "
+                                  f"`sinav bench nav --json`") from None
+        if not isinstance(results[-1], dict):
+            raise NavCompareError(f"{path}: expected the JSON object `sinav bench nav --json` prints")
+    names = (Path(args.base).stem, Path(args.new).stem) if Path(args.base).stem != Path(args.new).stem \
+        else ("base", "new")
+    comparison = compare_nav(*results, names=names)
+    if args.json:
+        return _print(comparison, True)
+    print(comparison_table(comparison, names))
+    return 0
+
+
 def _nav_ros(args: argparse.Namespace) -> int:
     from sinav_core.benchmarks.nav_ros import bench_nav_ros
 
@@ -125,6 +148,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     nav.add_argument("--command-latency", type=non_negative_float, default=0.0,
                      help="seconds from a command to the motors (SimConfig.command_latency: the delay a ROS graph "
                           "adds, which fast mode has not; docs/benchmarks.md: what 0.04 and 0.1 cost); 0 by default")
+    nav_compare = _bench(
+        bench_sub, "nav-compare", _nav_compare,
+        help="two bench nav results of the same trials, compared trial by trial",
+        description="Read two `sinav bench nav --json` results of the same seed and trials (before and after a "
+                    "change) and list, per world and for the far trips, the trials where the second did better "
+                    "and worse: success over the feasible goals, and trials without a contact, with the exact "
+                    "sign test's p-value of that split (the chance of one at least as uneven from a change that "
+                    "made no difference; a change in one early decision reshuffles a few trials either way). A "
+                    "Markdown table, or --json.")
+    nav_compare.add_argument("base", help="the first result (before the change), a JSON file")
+    nav_compare.add_argument("new", help="the second result (after it)")
     nav_ros = _bench(
         bench_sub, "nav-ros", _nav_ros,
         help="far trips through the ROS graph with an ordinary actionlib client",
