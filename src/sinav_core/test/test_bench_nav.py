@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from sinav_core.benchmarks.nav import NavCompareError, bench_nav, compare_nav, sign_test
+from sinav_core.benchmarks.nav import NavCompareError, bench_nav, compare_nav
 from sinav_core.cli import main
 
 
@@ -35,7 +35,6 @@ def test_two_runs_are_compared_trial_by_trial(static_1, tmp_path, capsys):
     changed["worlds"]["static_1"]["outcomes"][1].update(succeeded=False, contact=True)
     measures = compare_nav(static_1, changed)["static_1"]
     assert measures["success_feasible"]["worse"] == [1] and measures["contact_free"]["worse"] == [1]
-    assert sign_test(0, 5) == pytest.approx(2 / 32) and sign_test(3, 3) == 1.0
     before, after = tmp_path / "before.json", tmp_path / "after.json"
     before.write_text(json.dumps(static_1))
     after.write_text(json.dumps(changed))

@@ -26,6 +26,11 @@ def test_tables_and_worker_independence(tmp_path):
     table = (tmp_path / "one" / "evaluation.md").read_text()
     assert "| planner |" in table and "| random |" in table and "Weighted summary" in table
     assert "GA / SA 95 % interval |" in table
+    # the two agents trial by trial: the planner's goals that random missed count for the planner
+    ga = result["paired"]["planner vs random"]["static_1"]["ga"]
+    planner, random = ([r.reached for _, r in one[agent]] for agent in ("planner", "random"))
+    assert ga["worse"] == [i for i, (p, q) in enumerate(zip(planner, random)) if p and not q]
+    assert "| planner vs random | static_1 |" in table
     assert set(result["summary"]) == {"planner", "random"}
     assert 0 <= result["summary"]["planner"]["sa"] <= 100
     assert (tmp_path / "one" / "trajectories_static_1_planner.png").read_bytes().startswith(b"\x89PNG")

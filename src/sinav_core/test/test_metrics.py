@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sinav_core.evaluation import TrialRecord, weighted_summary, wilson_interval, world_metrics
+from sinav_core.evaluation import TrialRecord, paired, sign_test, weighted_summary, wilson_interval, world_metrics
 
 
 def trial(world="static_1", reached=True, collided=False, feasible=True, duration=10.0, path=((0, 0), (3, 4)),
@@ -56,3 +56,17 @@ def test_a_rates_interval_is_wilsons():
     assert wilson_interval(30, 60, z=2.576)[0] < wilson_interval(30, 60)[0]                 # 99 % is wider
     with pytest.raises(ValueError, match="successes"):
         wilson_interval(3, 2)
+
+
+def test_two_agents_on_the_same_trials_are_compared_trial_by_trial():
+    first = [trial(), trial(reached=False), trial(collided=True, reached=False)]
+    second = [trial(reached=False, collided=True), trial(), trial()]
+    first = [TrialRecord(**{**r.__dict__, "trial": i}) for i, r in enumerate(first)]
+    second = [TrialRecord(**{**r.__dict__, "trial": i}) for i, r in enumerate(second)]
+    result = paired(first, second)
+    assert (result["ga"]["better"], result["ga"]["worse"]) == ([1, 2], [0])
+    assert (result["sa"]["better"], result["sa"]["worse"]) == ([2], [0])
+    assert result["ga"]["p_value"] == pytest.approx(sign_test(2, 1)) == 1.0
+    assert sign_test(0, 5) == pytest.approx(2 / 32) and sign_test(0, 0) == 1.0
+    with pytest.raises(ValueError, match="same trials"):
+        paired(first, second[:2])

@@ -18,20 +18,19 @@ same trials (before and after a change) are compared trial by trial by :func:`co
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 
 import numpy as np
 from tqdm import tqdm
 
-from sinav_core.evaluation.metrics import wilson_interval
+from sinav_core.evaluation.metrics import sign_test, wilson_interval
 from sinav_core.stack import NavStack
 from sinav_sim.reachability import sample_far_trip, sample_reachable_goal
 from sinav_sim.seeding import far_trip_seed, nav_benchmark_seed
 from sinav_sim.robot import SimConfig
 from sinav_sim.simulator import Simulator, SimulatorError
 
-__all__ = ["STATIC_WORLDS", "DYNAMIC_WORLDS", "NavCompareError", "bench_nav", "compare_nav"]
+__all__ = ["STATIC_WORLDS", "DYNAMIC_WORLDS", "NavCompareError", "bench_nav", "compare_nav", "comparison_table"]
 
 STATIC_WORLDS = ("static_1", "static_2", "static_3")
 DYNAMIC_WORLDS = ("dynamic_1", "dynamic_2")
@@ -209,15 +208,6 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
 
 class NavCompareError(ValueError):
     """Two ``bench nav`` results that cannot be compared trial by trial."""
-
-
-def sign_test(better: int, worse: int) -> float:
-    """The exact two-sided sign test (McNemar's, exact) of ``better`` against ``worse`` trials
-    (those where two runs differ): the chance of a split at least this uneven if the change made
-    no difference."""
-    n = better + worse
-    tail = sum(math.comb(n, k) for k in range(min(better, worse) + 1)) / 2 ** n
-    return min(1.0, 2 * tail)
 
 
 def _outcomes(result: dict, section: str, world: str, source: str) -> list[dict]:

@@ -23,8 +23,8 @@ import numpy as np
 
 from sinav_sim.se2 import path_length
 
-__all__ = ["STATIC_WEIGHT", "DYNAMIC_WEIGHT", "TrialRecord", "WorldMetrics", "weighted_summary", "wilson_interval",
-           "world_metrics"]
+__all__ = ["STATIC_WEIGHT", "DYNAMIC_WEIGHT", "TrialRecord", "WorldMetrics", "paired", "sign_test",
+           "weighted_summary", "wilson_interval", "world_metrics"]
 
 STATIC_WEIGHT = 1.0
 DYNAMIC_WEIGHT = 1.5
@@ -40,6 +40,15 @@ def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float
     centre = (rate + z * z / (2 * trials)) / (1 + z * z / trials)
     half = z / (1 + z * z / trials) * math.sqrt(rate * (1 - rate) / trials + z * z / (4 * trials * trials))
     return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def sign_test(better: int, worse: int) -> float:
+    """The exact two-sided sign test (McNemar's test, exact) of ``better`` against ``worse``: the
+    trials where two agents or two versions of the code, run on the same trials, differ. It is the
+    chance of a split at least this uneven if neither were better (5 against 0: 0.06)."""
+    n = better + worse
+    tail = sum(math.comb(n, k) for k in range(min(better, worse) + 1)) / 2 ** n
+    return min(1.0, 2 * tail)
 
 
 @dataclass(frozen=True)
@@ -111,3 +120,17 @@ def weighted_summary(per_world: Sequence[WorldMetrics], dynamic: Sequence[str]) 
         summary[key] = float(np.average(values[known], weights=weights[known])) if known.any() else None
     return summary
 
+
+
+def paired(first: Sequence[TrialRecord], second: Sequence[TrialRecord]) -> dict[str, dict]:
+    """Two agents' records of the same trials (one world, in the same order), trial by trial: for
+    GA (goal reached) and SA (no collision), the trials where ``second`` did better and worse than
+    ``first``, and the sign test's p-value of that split."""
+    if [(r.world, r.trial) for r in first] != [(r.world, r.trial) for r in second]:
+        raise ValueError("paired records must be of the same trials, in the same order")
+    result = {}
+    for metric, good in (("ga", lambda r: r.reached), ("sa", lambda r: not r.collided)):
+        better = [a.trial for a, b in zip(first, second) if good(b) and not good(a)]
+        worse = [a.trial for a, b in zip(first, second) if good(a) and not good(b)]
+        result[metric] = {"better": better, "worse": worse, "p_value": sign_test(len(better), len(worse))}
+    return result

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
-from sinav_core.evaluation.metrics import TrialRecord, WorldMetrics, weighted_summary, world_metrics
+from sinav_core.evaluation.metrics import TrialRecord, WorldMetrics, paired, weighted_summary, world_metrics
 
 __all__ = ["DEFINITIONS", "resolve_worlds", "write_report"]
 
@@ -36,6 +36,14 @@ def _fmt(value) -> str:
     return "–" if value is None else f"{value:.2f}" if isinstance(value, float) else str(value)
 
 
+def _paired(by_agent: dict[str, list[tuple[str, TrialRecord]]], worlds: list[str]) -> dict[str, dict[str, dict]]:
+    """Every agent against each one before it, per world (``paired``), keyed "FIRST vs SECOND"."""
+    agents = list(by_agent)
+    return {f"{a} vs {b}": {w: paired([r for world, r in by_agent[a] if world == w],
+                                      [r for world, r in by_agent[b] if world == w]) for w in worlds}
+            for i, a in enumerate(agents) for b in agents[i + 1:]}
+
+
 def write_report(by_agent: dict[str, list[tuple[str, TrialRecord]]], worlds: list[str], dynamic: tuple[str, ...],
                  out: Path, pictures: bool = True) -> dict:
     out.mkdir(parents=True, exist_ok=True)
@@ -61,13 +69,23 @@ def write_report(by_agent: dict[str, list[tuple[str, TrialRecord]]], worlds: lis
               "|---|" + "---|" * len(_COLUMNS)]
     for agent, values in summary.items():
         lines.append(f"| {agent} | " + " | ".join(_fmt(values[key]) for _, key in _COLUMNS) + " |")
+    pairs = _paired(by_agent, worlds)
+    if pairs:
+        lines += ["", "## Trial by trial", "",
+                  "Each agent against each one listed before it, on the same trials: the trials where the second "
+                  "did better / worse (GA: goal reached; SA: no collision) and the sign test's p-value of that split.",
+                  "", "| agents | world | GA better / worse (p) | SA better / worse (p) |", "|---|---|---|---|"]
+        for agents, per_world in pairs.items():
+            for w, m in per_world.items():
+                cells = [f"{len(m[k]['better'])} / {len(m[k]['worse'])} ({m[k]['p_value']:.2f})" for k in ("ga", "sa")]
+                lines.append(f"| {agents} | {w} | {cells[0]} | {cells[1]} |")
     (out / "evaluation.md").write_text("\n".join(lines) + "\n")
     with (out / "evaluation.csv").open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
     result = {"worlds": {agent: {w: asdict(m) for w, m in per.items()} for agent, per in metrics.items()},
-              "summary": summary, "dynamic": list(dynamic)}
+              "summary": summary, "dynamic": list(dynamic), "paired": pairs}
     (out / "evaluation.json").write_text(json.dumps(result, indent=2))
     if pictures:
         from sinav_sim.render import render_world
