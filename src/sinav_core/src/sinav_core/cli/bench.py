@@ -51,8 +51,10 @@ def _nav_compare(args: argparse.Namespace) -> int:
                                   f"`sinav bench nav --json`") from None
         if not isinstance(results[-1], dict):
             raise NavCompareError(f"{path}: expected the JSON object `sinav bench nav --json` prints")
-    names = (Path(args.base).stem, Path(args.new).stem) if Path(args.base).stem != Path(args.new).stem \
-        else ("base", "new")
+    # the files' names label the columns, unless they are alike or clash with the result's own keys
+    names = (Path(args.base).stem, Path(args.new).stem)
+    if names[0] == names[1] or set(names) & {"trials", "better", "worse", "p_value"}:
+        names = ("base", "new")
     comparison = compare_nav(*results, names=names)
     if args.json:
         return _print(comparison, True)
