@@ -53,6 +53,21 @@ def test_runs_of_other_trials_or_other_files_are_refused(static_1, tmp_path, cap
     assert main(["bench", "nav-compare", str(good), str(bad)]) == 2
     error = capsys.readouterr().err
     assert "bad.json: not JSON" in error and len(error.strip().splitlines()) == 1
-    bad.write_text(json.dumps({k: v for k, v in static_1.items() if k != "worlds"} | {"worlds": {"static_1": {}}}))
-    assert main(["bench", "nav-compare", str(good), str(bad)]) == 2
-    assert "no per-trial outcomes for static_1" in capsys.readouterr().err
+    for broken, message in (({"worlds": {"static_1": {"outcomes": None}}}, "no per-trial outcomes"),
+                            ({"seed": None}, "ran different trials: seed 0 against None")):
+        bad.write_text(json.dumps(static_1 | broken))
+        assert main(["bench", "nav-compare", str(good), str(bad)]) == 2
+        error = capsys.readouterr().err
+        assert message in error and "Traceback" not in error
+    old = {k: v for k, v in static_1.items() if k != "seed"}       # from before the runs said their seed
+    with pytest.raises(NavCompareError, match="no 'seed'"):
+        compare_nav(old, static_1)
+    assert main(["bench", "nav-compare", str(good), str(tmp_path)]) == 2        # a directory
+    assert f"{tmp_path}: cannot be read" in capsys.readouterr().err
+
+
+def test_worlds_only_one_run_has_are_left_out_with_a_warning(static_1, caplog):
+    more = copy.deepcopy(static_1)
+    more["worlds"]["static_2"] = more["worlds"]["static_1"]
+    assert list(compare_nav(static_1, more)) == ["static_1"]
+    assert "static_2" in caplog.text

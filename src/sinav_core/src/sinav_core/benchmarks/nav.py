@@ -18,6 +18,7 @@ same trials (before and after a change) are compared trial by trial by :func:`co
 
 from __future__ import annotations
 
+import logging
 from collections import Counter
 
 import numpy as np
@@ -31,6 +32,8 @@ from sinav_sim.robot import SimConfig
 from sinav_sim.simulator import Simulator, SimulatorError
 
 __all__ = ["STATIC_WORLDS", "DYNAMIC_WORLDS", "NavCompareError", "bench_nav", "compare_nav", "comparison_table"]
+
+_log = logging.getLogger(__name__)
 
 STATIC_WORLDS = ("static_1", "static_2", "static_3")
 DYNAMIC_WORLDS = ("dynamic_1", "dynamic_2")
@@ -94,6 +97,7 @@ def _summary(outcomes: list, recoveries: list[int], feasible: list[bool]) -> dic
         if feasible_outcomes else None,
         "feasible_success_rate_ci95": _interval(feasible_successes, len(feasible_outcomes)),
         "trials_with_collision": collided,
+        "collision_rate": round(collided / len(outcomes), 4),
         "collision_rate_ci95": _interval(collided, len(outcomes)),
         "trials_hit_while_standing": sum(_hit_while_standing(o) for o in outcomes),
         "trials_with_recovery": sum(count > 0 for count in recoveries),
@@ -211,50 +215,68 @@ class NavCompareError(ValueError):
 
 
 def _outcomes(result: dict, section: str, world: str, source: str) -> list[dict]:
-    try:
-        return result[section][world]["outcomes"]
-    except (KeyError, TypeError):
-        raise NavCompareError(f"{source}: no per-trial outcomes for {world} in '{section}' (a `sinav bench nav "
-                              f"--json` result of this version is needed)") from None
+    worlds = result.get(section)
+    entry = worlds.get(world) if isinstance(worlds, dict) else None
+    outcomes = entry.get("outcomes") if isinstance(entry, dict) else None
+    if not isinstance(outcomes, list) or not all(
+            isinstance(o, dict) and {"feasible", "succeeded", "contact"} <= set(o) for o in outcomes):
+        raise NavCompareError(f"{source}: no per-trial outcomes (feasible, succeeded, contact) for {world} in "
+                              f"'{section}' (a `sinav bench nav --json` result of this version is needed)")
+    return outcomes
 
 
-def compare_nav(base: dict, new: dict, names: tuple[str, str] = ("base", "new")) -> dict:
+def compare_nav(base: dict, new: dict, sources: tuple[str, str] = ("base", "new")) -> dict:
     """Trial by trial, the worlds (and far trips) two ``bench_nav`` results of the same seed share:
-    per world and measure (success of the feasible goals, trials without a contact), the counts,
-    the trials where ``new`` did better and worse, and the sign test's p-value of that split."""
+    per world and measure (success of the feasible goals, trials without a contact), the trials
+    of each and the successes of ``base`` and ``new``, the trials (0-based, in the run's order)
+    where ``new`` did better and worse, and the sign test's p-value of that split. ``sources``
+    name the two results in errors (their files); worlds only one of them ran are logged and left
+    out."""
     for key in ("seed", "timeout_s", "far_timeout_s"):
-        if base.get(key) != new.get(key):
-            raise NavCompareError(f"{names[0]} and {names[1]} ran different trials: {key} {base.get(key)} against "
-                                  f"{new.get(key)}")
+        for result, source in zip((base, new), sources):
+            if key not in result:
+                raise NavCompareError(f"{source}: no '{key}' (a `sinav bench nav --json` result of this version "
+                                      f"is needed)")
+        if base[key] != new[key]:
+            raise NavCompareError(f"{sources[0]} and {sources[1]} ran different trials: {key} {base[key]} against "
+                                  f"{new[key]}")
     comparison: dict[str, dict] = {}
     for section in ("worlds", "far_worlds"):
-        for world in [w for w in base.get(section) or {} if w in (new.get(section) or {})]:
-            before, after = (_outcomes(r, section, world, n) for r, n in zip((base, new), names))
-            if len(before) != len(after) or [o["feasible"] for o in before] != [o["feasible"] for o in after]:
-                raise NavCompareError(f"{world} ({section}): the two runs' trials differ ({len(before)} against "
-                                      f"{len(after)}, or other goals)")
+        first, second = (r.get(section) or {} for r in (base, new))
+        alone = sorted(set(first) ^ set(second))
+        if alone:
+            _log.warning("%s only in one of %s and %s, not compared: %s", section, *sources, ", ".join(alone))
+        for world in [w for w in first if w in second]:
+            before, after = (_outcomes(r, section, world, n) for r, n in zip((base, new), sources))
+            if len(before) != len(after):
+                raise NavCompareError(f"{world} ({section}): {sources[0]} has {len(before)} trials, {sources[1]} "
+                                      f"{len(after)}")
+            other = next((i for i, (a, b) in enumerate(zip(before, after)) if a["feasible"] != b["feasible"]), None)
+            if other is not None:
+                raise NavCompareError(f"{world} ({section}): trial {other}'s goal is feasible in one run and not in "
+                                      f"the other (other goals: other trials)")
             measures = {}
             for measure, good in (("success_feasible", lambda o: o["succeeded"]),
                                   ("contact_free", lambda o: not o["contact"])):
                 trials = [i for i, o in enumerate(before) if o["feasible"] or measure == "contact_free"]
                 better = [i for i in trials if good(after[i]) and not good(before[i])]
                 worse = [i for i in trials if good(before[i]) and not good(after[i])]
-                measures[measure] = {"trials": len(trials), names[0]: sum(good(before[i]) for i in trials),
-                                     names[1]: sum(good(after[i]) for i in trials), "better": better, "worse": worse,
+                measures[measure] = {"trials": len(trials), "base": sum(good(before[i]) for i in trials),
+                                     "new": sum(good(after[i]) for i in trials), "better": better, "worse": worse,
                                      "p_value": round(sign_test(len(better), len(worse)), 4)}
             comparison[f"{world} (far)" if section == "far_worlds" else world] = measures
     if not comparison:
-        raise NavCompareError(f"{names[0]} and {names[1]} have no world in common")
+        raise NavCompareError(f"{sources[0]} and {sources[1]} have no world in common")
     return comparison
 
 
 def comparison_table(comparison: dict, names: tuple[str, str] = ("base", "new")) -> str:
-    """:func:`compare_nav`'s result as a Markdown table."""
+    """:func:`compare_nav`'s result as a Markdown table, its two columns headed ``names``."""
     lines = [f"| world | measure | {names[0]} | {names[1]} | better (trials) | worse (trials) | sign test p |",
              "|---|---|---|---|---|---|---|"]
     for world, measures in comparison.items():
         for measure, m in measures.items():
             listed = [f"{len(m[k])} ({', '.join(map(str, m[k]))})" if m[k] else "0" for k in ("better", "worse")]
-            lines.append(f"| {world} | {measure.replace('_', ' ')} | {m[names[0]]}/{m['trials']} | "
-                         f"{m[names[1]]}/{m['trials']} | {listed[0]} | {listed[1]} | {m['p_value']:.2f} |")
+            lines.append(f"| {world} | {measure.replace('_', ' ')} | {m['base']}/{m['trials']} | "
+                         f"{m['new']}/{m['trials']} | {listed[0]} | {listed[1]} | {m['p_value']:.2f} |")
     return "\n".join(lines)

@@ -32,9 +32,13 @@ def _sim(args: argparse.Namespace) -> int:
 def _nav(args: argparse.Namespace) -> int:
     from sinav_core.benchmarks.nav import bench_nav
 
-    return _print(bench_nav(tuple(args.worlds.split(",")), args.trials, args.seed, args.timeout,
-                            progress=not args.json, far_trials=args.far_trials or 0,
-                            command_latency=args.command_latency), args.json)
+    result = bench_nav(tuple(args.worlds.split(",")), args.trials, args.seed, args.timeout,
+                       progress=not args.json, far_trials=args.far_trials or 0, command_latency=args.command_latency)
+    if not args.json:       # (the trial-by-trial outcomes are for nav-compare, which reads --json results)
+        for section in ("worlds", "far_worlds"):
+            for world in result[section].values():
+                world.pop("outcomes")
+    return _print(result, args.json)
 
 
 def _nav_compare(args: argparse.Namespace) -> int:
@@ -46,19 +50,20 @@ def _nav_compare(args: argparse.Namespace) -> int:
     for path in (args.base, args.new):
         try:
             results.append(json.loads(Path(path).read_text()))
+        except (OSError, UnicodeDecodeError) as exc:
+            raise NavCompareError(f"{path}: cannot be read ({exc.strerror if isinstance(exc, OSError) else exc})") \
+                from None
         except json.JSONDecodeError as exc:
             raise NavCompareError(f"{path}: not JSON ({exc.msg} at line {exc.lineno}); expected the output of "
                                   f"`sinav bench nav --json`") from None
         if not isinstance(results[-1], dict):
             raise NavCompareError(f"{path}: expected the JSON object `sinav bench nav --json` prints")
-    # the files' names label the columns, unless they are alike or clash with the result's own keys
-    names = (Path(args.base).stem, Path(args.new).stem)
-    if names[0] == names[1] or set(names) & {"trials", "better", "worse", "p_value"}:
-        names = ("base", "new")
-    comparison = compare_nav(*results, names=names)
+    comparison = compare_nav(*results, sources=(args.base, args.new))
     if args.json:
         return _print(comparison, True)
-    print(comparison_table(comparison, names))
+    # the files' names head the columns, unless they are alike
+    names = (Path(args.base).stem, Path(args.new).stem)
+    print(comparison_table(comparison, names if names[0] != names[1] else ("base", "new")))
     return 0
 
 
@@ -157,8 +162,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "change) and list, per world and for the far trips, the trials where the second did better "
                     "and worse: success over the feasible goals, and trials without a contact, with the exact "
                     "sign test's p-value of that split (the chance of one at least as uneven from a change that "
-                    "made no difference; a change in one early decision reshuffles a few trials either way). A "
-                    "Markdown table, or --json.")
+                    "made no difference; a change in one early decision reshuffles a few trials either way). "
+                    "Trials are numbered from 0 in the run's order. Results of another seed or other time limits, "
+                    "or whose goals differ, are refused (the command latency is not checked: comparing two "
+                    "latencies is one use); worlds only one of them ran are left out, with a warning. A Markdown table, or --json.")
     nav_compare.add_argument("base", help="the first result (before the change), a JSON file")
     nav_compare.add_argument("new", help="the second result (after it)")
     nav_ros = _bench(

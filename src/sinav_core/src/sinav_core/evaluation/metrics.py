@@ -14,10 +14,9 @@ A rate over a few dozen trials is uncertain by several points: :func:`wilson_int
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-
-import math
 
 import numpy as np
 
@@ -106,7 +105,8 @@ def world_metrics(records: Sequence[TrialRecord]) -> WorldMetrics:
         md=float(np.mean([np.mean(r.clearance) for r in records if len(r.clearance)] or [0.0])),
         at=float(np.mean([r.duration for r in reached])) if reached else None,
         infeasible_goals=len(records) - len(feasible),
-        ga_ci95_low=100.0 * ga_low, ga_ci95_high=100.0 * ga_high, sa_ci95_low=100.0 * sa_low, sa_ci95_high=100.0 * sa_high)
+        ga_ci95_low=100.0 * ga_low, ga_ci95_high=100.0 * ga_high,
+        sa_ci95_low=100.0 * sa_low, sa_ci95_high=100.0 * sa_high)
 
 
 def weighted_summary(per_world: Sequence[WorldMetrics], dynamic: Sequence[str]) -> dict[str, float | None]:
@@ -121,11 +121,10 @@ def weighted_summary(per_world: Sequence[WorldMetrics], dynamic: Sequence[str]) 
     return summary
 
 
-
 def paired(first: Sequence[TrialRecord], second: Sequence[TrialRecord]) -> dict[str, dict]:
     """Two agents' records of the same trials (one world, in the same order), trial by trial: for
-    GA (goal reached) and SA (no collision), the trials where ``second`` did better and worse than
-    ``first``, and the sign test's p-value of that split."""
+    GA (goal reached) and SA (no collision), the trials (their ``trial`` numbers) where ``second``
+    did better and worse than ``first``, and the sign test's p-value of that split."""
     if [(r.world, r.trial) for r in first] != [(r.world, r.trial) for r in second]:
         raise ValueError("paired records must be of the same trials, in the same order")
     result = {}

@@ -17,7 +17,7 @@ GA = goals reached / trials [%] (GA_f: over the goals feasible by ground truth);
 collision / trials [%]; APL = mean path length [m]; MD = mean distance between the robot's footprint
 and the nearest obstacle along the path [m]; AT = mean time of the trials that reached the goal [s].
 Summary = weighted mean over worlds (1 static, 1.5 dynamic; thesis Table 5.8). Per world, the 95 %
-Wilson intervals of GA and SA: over 25 trials a difference of a few trials lies within them."""
+Wilson intervals of GA and SA: over a few dozen trials a difference of a few lies within them."""
 
 _COLUMNS = [("GA %", "ga"), ("GA_f %", "ga_feasible"), ("SA %", "sa"), ("APL m", "apl"), ("MD m", "md"), ("AT s", "at")]
 
@@ -62,7 +62,8 @@ def write_report(by_agent: dict[str, list[tuple[str, TrialRecord]]], worlds: lis
         for agent in metrics:
             m = metrics[agent][w]
             interval = f"{m.ga_ci95_low:.0f}–{m.ga_ci95_high:.0f} / {m.sa_ci95_low:.0f}–{m.sa_ci95_high:.0f}"
-            lines.append(f"| {agent} | " + " | ".join(_fmt(getattr(m, key)) for _, key in _COLUMNS) + f" | {interval} |")
+            cells = " | ".join(_fmt(getattr(m, key)) for _, key in _COLUMNS)
+            lines.append(f"| {agent} | {cells} | {interval} |")
             rows.append({"agent": agent, **asdict(m)})
         lines.append("")
     lines += ["## Weighted summary (Table 5.8 layout)", "", "| agent | " + " | ".join(c for c, _ in _COLUMNS) + " |",
@@ -77,7 +78,8 @@ def write_report(by_agent: dict[str, list[tuple[str, TrialRecord]]], worlds: lis
                   "", "| agents | world | GA better / worse (p) | SA better / worse (p) |", "|---|---|---|---|"]
         for agents, per_world in pairs.items():
             for w, m in per_world.items():
-                cells = [f"{len(m[k]['better'])} / {len(m[k]['worse'])} ({m[k]['p_value']:.2f})" for k in ("ga", "sa")]
+                cells = [f"{len(m[k]['better'])} / {len(m[k]['worse'])} ({m[k]['p_value']:.2f})"
+                         for k in ("ga", "sa")]
                 lines.append(f"| {agents} | {w} | {cells[0]} | {cells[1]} |")
     (out / "evaluation.md").write_text("\n".join(lines) + "\n")
     with (out / "evaluation.csv").open("w", newline="") as handle:
