@@ -24,7 +24,7 @@ from collections import Counter
 import numpy as np
 from tqdm import tqdm
 
-from sinav_core.evaluation.metrics import sign_test, wilson_interval
+from sinav_core.evaluation.metrics import wilson_interval, won_and_lost
 from sinav_core.stack import NavStack
 from sinav_sim.reachability import sample_far_trip, sample_reachable_goal
 from sinav_sim.seeding import far_trip_seed, nav_benchmark_seed
@@ -259,11 +259,10 @@ def compare_nav(base: dict, new: dict, sources: tuple[str, str] = ("base", "new"
             for measure, good in (("success_feasible", lambda o: o["succeeded"]),
                                   ("contact_free", lambda o: not o["contact"])):
                 trials = [i for i, o in enumerate(before) if o["feasible"] or measure == "contact_free"]
-                better = [i for i in trials if good(after[i]) and not good(before[i])]
-                worse = [i for i in trials if good(before[i]) and not good(after[i])]
-                measures[measure] = {"trials": len(trials), "base": sum(good(before[i]) for i in trials),
-                                     "new": sum(good(after[i]) for i in trials), "better": better, "worse": worse,
-                                     "p_value": round(sign_test(len(better), len(worse)), 4)}
+                first, second = ([good(run[i]) for i in trials] for run in (before, after))
+                split = won_and_lost(first, second, trials)
+                measures[measure] = {"trials": len(trials), "base": sum(first), "new": sum(second),
+                                     **split, "p_value": round(split["p_value"], 4)}
             comparison[f"{world} (far)" if section == "far_worlds" else world] = measures
     if not comparison:
         raise NavCompareError(f"{sources[0]} and {sources[1]} have no world in common")

@@ -23,7 +23,7 @@ import numpy as np
 from sinav_sim.se2 import path_length
 
 __all__ = ["STATIC_WEIGHT", "DYNAMIC_WEIGHT", "TrialRecord", "WorldMetrics", "paired", "sign_test",
-           "weighted_summary", "wilson_interval", "world_metrics"]
+           "weighted_summary", "wilson_interval", "won_and_lost", "world_metrics"]
 
 STATIC_WEIGHT = 1.0
 DYNAMIC_WEIGHT = 1.5
@@ -121,15 +121,20 @@ def weighted_summary(per_world: Sequence[WorldMetrics], dynamic: Sequence[str]) 
     return summary
 
 
+def won_and_lost(first: Sequence[bool], second: Sequence[bool], ids: Sequence[int]) -> dict:
+    """Of trials ``ids`` where ``first`` and ``second`` say whether each run did well: those where
+    the second did better and worse, and the sign test's p-value of that split."""
+    better = [i for i, a, b in zip(ids, first, second) if b and not a]
+    worse = [i for i, a, b in zip(ids, first, second) if a and not b]
+    return {"better": better, "worse": worse, "p_value": sign_test(len(better), len(worse))}
+
+
 def paired(first: Sequence[TrialRecord], second: Sequence[TrialRecord]) -> dict[str, dict]:
     """Two agents' records of the same trials (one world, in the same order), trial by trial: for
     GA (goal reached) and SA (no collision), the trials (their ``trial`` numbers) where ``second``
     did better and worse than ``first``, and the sign test's p-value of that split."""
     if [(r.world, r.trial) for r in first] != [(r.world, r.trial) for r in second]:
         raise ValueError("paired records must be of the same trials, in the same order")
-    result = {}
-    for metric, good in (("ga", lambda r: r.reached), ("sa", lambda r: not r.collided)):
-        better = [a.trial for a, b in zip(first, second) if good(b) and not good(a)]
-        worse = [a.trial for a, b in zip(first, second) if good(a) and not good(b)]
-        result[metric] = {"better": better, "worse": worse, "p_value": sign_test(len(better), len(worse))}
-    return result
+    ids = [r.trial for r in first]
+    return {metric: won_and_lost([good(r) for r in first], [good(r) for r in second], ids)
+            for metric, good in (("ga", lambda r: r.reached), ("sa", lambda r: not r.collided))}
