@@ -1,15 +1,23 @@
 """``sinav bench nav``: a world's trials are the same whichever other worlds the run includes; each
-rate comes with its interval; two runs are compared trial by trial (``sinav bench nav-compare``)."""
+rate comes with its interval; a contact's cause; two runs are compared trial by trial (``sinav
+bench nav-compare``)."""
 
 from __future__ import annotations
 
 import copy
 import json
 
+import numpy as np
 import pytest
 
-from sinav_core.benchmarks.nav import NavCompareError, bench_nav, compare_nav
+from sinav_core.benchmarks.nav import (CONTACT_CAUSES, NavCompareError, TrackWitness, bench_nav, compare_nav,
+                                       contact_cause)
 from sinav_core.cli import main
+from sinav_core.planner import NavParams
+from sinav_core.stack import NavStack
+from sinav_core.testing.worlds import pacing_hall
+from sinav_sim.robot import Pose2D
+from sinav_sim.simulator import CollisionEvent, Simulator
 
 
 @pytest.fixture(scope="module")
@@ -26,6 +34,47 @@ def test_a_worlds_trials_do_not_depend_on_the_other_worlds_run(static_1):
     low, high = world["success_rate_ci95"]
     assert low < world["success_rate"] <= high and world["collision_rate_ci95"][0] == 0.0
     assert len(world["outcomes"]) == 2 and all(o["succeeded"] for o in world["outcomes"])
+    assert world["contact_causes"] == dict.fromkeys(CONTACT_CAUSES, 0)
+    assert [o["cause"] for o in world["outcomes"]] == [None, None]
+
+
+def test_a_contacts_cause_is_what_the_tracks_said_a_second_before(tmp_path):
+    """In the pacing hall the person walks up x = 0 at 0.4 m/s: at t = 4 s it is at (0, -0.4), at
+    t = 5 s at (0, 0). A contact at 5 s is judged by the tracks of 4 s (the last snapshot at least
+    CONTACT_LEAD before it, not the later one)."""
+    world = Simulator(str(pacing_hall(tmp_path)), seed=0).world
+    person = CollisionEvent(5.0, "person", (0.0, 0.0), Pose2D(0.0, 0.3, 0.0))
+
+    def cause(*track: float) -> str:
+        misleading = (4.5, np.array([[5.0, 5.0, 0.0, 0.0, 1.0]]))
+        return contact_cause(world, person, [(4.0, np.array([track]).reshape(-1, 5)), misleading])
+
+    assert cause(0.0, -0.4, 0.0, 0.4, 1.0) == "predicted"
+    assert cause(0.05, -0.45, 0.0, 0.4, 1.0) == "predicted"        # within the prediction's 0.2 m
+    assert cause(0.0, -0.4, 0.0, -0.4, 1.0) == "mispredicted"       # 0.8 m off at the contact
+    assert cause(0.0, -0.4, 0.0, 0.4, 0.0) == "not_moving"
+    assert cause(1.0, -0.4, 0.0, 0.4, 1.0) == "untracked"           # no track within 0.5 m
+    assert cause() == "untracked"
+    assert contact_cause(world, person, []) == "untracked"
+    wall = CollisionEvent(5.0, "wall_north", (0.0, 2.5), Pose2D(0.0, 2.2, 0.0))
+    assert contact_cause(world, wall, []) == "static"
+
+
+@pytest.mark.parametrize("track, cause", [(True, "predicted"), (False, "untracked")])
+def test_a_robot_that_does_not_give_way_hits_a_person_it_foresaw(tmp_path, track, cause):
+    """Driving across the pacing hall without giving way, the robot hits the person: foreseen when
+    the tracker ran (a constant walk), untracked without it."""
+    sim = Simulator(str(pacing_hall(tmp_path)), seed=0)
+    sim.reset(seed=0)
+    stack = NavStack(sim, nav_params=NavParams(moving_obstacles=False), track=track)
+    stack.reset_perception()
+    witness = TrackWitness(stack)
+    outcome = stack.navigate((2.5, 0.0, 0.0), timeout=20.0, observe=witness.observe)
+    assert outcome.collisions and outcome.collisions[0].obstacle == "person"
+    assert contact_cause(sim.world, outcome.collisions[0], witness.snapshots) == cause
+    # kept until the first contact, not to the end of the trip
+    assert bool(witness.snapshots) == track
+    assert all(time <= outcome.collisions[0].time for time, _ in witness.snapshots)
 
 
 def test_two_runs_are_compared_trial_by_trial(static_1, tmp_path, capsys):

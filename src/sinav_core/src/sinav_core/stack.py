@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import time
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,7 +29,7 @@ from sinav_core.tracking import (Detection, DetectionParams, ScanView, SensorVie
                                  Tracks, moving_obstacles, scan_detections, sonar_detections)
 from sinav_sim.robot import Pose2D, SonarParams
 from sinav_sim.se2 import path_length, relative
-from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan
+from sinav_sim.simulator import CollisionEvent, LaserScan, Simulator, SonarScan, Tick
 
 __all__ = ["NavOutcome", "NavStack", "laser_observation", "sonar_observations", "sonar_readings", "tracker_input"]
 
@@ -216,9 +217,10 @@ class NavStack:
         return tick
 
     def navigate(self, goal_map: tuple[float, float, float], timeout: float = 60.0,
-                 stop_on_collision: bool = False) -> NavOutcome:
+                 stop_on_collision: bool = False, observe: Callable[[Tick], None] | None = None) -> NavOutcome:
         """Drive to ``goal_map`` (map frame) until the navigator finishes, ``timeout`` passes, or
-        (optionally) the first collision."""
+        (optionally) the first collision; ``observe`` is called after every tick (a benchmark
+        keeping what the stack knew)."""
         start_time = self.sim.time
         self.navigator.set_goal(*self.goal_in_odom(goal_map), now=self.sim.time)
         self.replan()
@@ -226,6 +228,8 @@ class NavStack:
         collisions: list[CollisionEvent] = []
         while self.navigator.status is NavStatus.ACTIVE:
             tick = self.step()
+            if observe is not None:
+                observe(tick)
             trajectory.append((self.sim.time, *self.sim.pose[:2]))
             collisions.extend(tick.collisions)
             if stop_on_collision and collisions:

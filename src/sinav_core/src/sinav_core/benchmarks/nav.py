@@ -14,24 +14,36 @@ reported over all goals and over the feasible ones; contacts over all trials, an
 where a moving obstacle ran into the robot while it stood. Each rate comes with its 95 % Wilson
 interval (``*_ci95``): over 60 trials a difference of a few trials is within it. Two runs of the
 same trials (before and after a change) are compared trial by trial by :func:`compare_nav`.
+
+Each trial's first contact gets a cause (:func:`contact_cause`), from what the tracker knew
+``CONTACT_LEAD`` seconds before it, about what the robot needs to get out of the way: a
+``static`` obstacle (a wall or a box: the costmap's business); a moving one ``untracked`` (no
+known track within ``_TRACK_MATCH`` of its true centre), ``not_moving`` (tracked, not called
+moving: not given way to), ``mispredicted`` (moving, but its constant-velocity prediction for the
+time of the contact was more than ``_PREDICTION_ERROR`` off: it turned, or the track was poor) or
+``predicted`` (foreseen: the robot did not get out of the way). The counts say where the contacts
+come from: tracking, prediction or the guard.
 """
 
 from __future__ import annotations
 
 import logging
-from collections import Counter
+import math
+from collections import Counter, deque
 
 import numpy as np
 from tqdm import tqdm
 
 from sinav_core.evaluation.metrics import wilson_interval, won_and_lost
-from sinav_core.stack import NavStack
+from sinav_core.stack import NavOutcome, NavStack
 from sinav_sim.reachability import sample_far_trip, sample_reachable_goal
 from sinav_sim.seeding import far_trip_seed, nav_benchmark_seed
 from sinav_sim.robot import SimConfig
-from sinav_sim.simulator import Simulator, SimulatorError
+from sinav_sim.simulator import CollisionEvent, Simulator, SimulatorError, Tick
+from sinav_sim.world import World
 
-__all__ = ["STATIC_WORLDS", "DYNAMIC_WORLDS", "NavCompareError", "bench_nav", "compare_nav", "comparison_table"]
+__all__ = ["CONTACT_CAUSES", "CONTACT_LEAD", "STATIC_WORLDS", "DYNAMIC_WORLDS", "NavCompareError", "TrackWitness",
+           "bench_nav", "compare_nav", "comparison_table", "contact_cause"]
 
 _log = logging.getLogger(__name__)
 
@@ -43,6 +55,71 @@ DYNAMIC_WORLDS = ("dynamic_1", "dynamic_2")
 _CLEAR_MARGIN = 0.05
 #: [s] how long a feasible goal stays free on end (a robot waiting nearby has time to get there)
 _FREE_WINDOW = 5.0
+
+
+#: why a trial's first contact came (see the module), in the order of the stack's stages
+CONTACT_CAUSES = ("static", "untracked", "not_moving", "mispredicted", "predicted")
+#: [s] how long before a contact the tracks are judged
+CONTACT_LEAD = 1.0
+#: [m] a known track this far from a moving obstacle's true centre is not its track
+_TRACK_MATCH = 0.5
+#: [m] a prediction this far from the obstacle's true centre at the contact was wrong
+_PREDICTION_ERROR = 0.2
+
+
+class TrackWitness:
+    """Keeps, scan by scan, the known tracks of a stack's tracker in the map frame (x, y, vx, vy,
+    moving) for the last ``CONTACT_LEAD`` seconds and a little more, until the first contact:
+    pass :meth:`observe` to ``NavStack.navigate``."""
+
+    def __init__(self, stack: NavStack) -> None:
+        self.stack = stack
+        self.snapshots: deque[tuple[float, np.ndarray]] = deque(maxlen=int(round(CONTACT_LEAD * 10)) + 5)
+        self.touched = False
+
+    def observe(self, tick: Tick) -> None:
+        tracker = self.stack.tracker
+        if self.touched:
+            return
+        self.touched = bool(tick.collisions)
+        if tick.scan is None or tracker is None:
+            return
+        ox, oy, oyaw = self.stack.sim.odom_origin       # (the stack's map -> odom: its goals go through it)
+        c, s = math.cos(oyaw), math.sin(oyaw)
+        rows = [(ox + c * x - s * y, oy + s * x + c * y, c * vx - s * vy, s * vx + c * vy, float(t.moving))
+                for t in tracker.known for (x, y), (vx, vy) in [(t.position, t.velocity)]]
+        self.snapshots.append((tick.time, np.array(rows, dtype=float).reshape(-1, 5)))
+
+
+def contact_cause(world: World, contact: CollisionEvent, snapshots) -> str:
+    """Why ``contact`` came (one of ``CONTACT_CAUSES``, see the module), from ``snapshots``
+    ((time, tracks (N, 5) in the map frame: x, y, vx, vy, moving), oldest first, as
+    :class:`TrackWitness` keeps them): the last one at least ``CONTACT_LEAD`` before the contact
+    (the first one, for a contact sooner after the start)."""
+    obstacle = next((o for o in world.moving if o.name == contact.obstacle), None)
+    if obstacle is None:
+        return "static"
+    snapshots = list(snapshots)
+    if not snapshots:
+        return "untracked"
+    then, tracks = next((s for s in reversed(snapshots) if s[0] <= contact.time - CONTACT_LEAD), snapshots[0])
+    centre = np.array(obstacle.position(then))
+    distances = np.hypot(*(tracks[:, :2] - centre).T) if len(tracks) else np.array([])
+    if not len(distances) or distances.min() > _TRACK_MATCH:
+        return "untracked"
+    x, y, vx, vy, moving = tracks[int(np.argmin(distances))]
+    if not moving:
+        return "not_moving"
+    ahead = contact.time - then
+    error = math.dist((x + vx * ahead, y + vy * ahead), obstacle.position(contact.time))
+    return "mispredicted" if error > _PREDICTION_ERROR else "predicted"
+
+
+def _navigate_trial(sim: Simulator, stack: NavStack, goal, timeout: float) -> tuple[NavOutcome, str | None]:
+    """One trial: ``stack`` drives to ``goal``; its outcome and its first contact's cause (None: none)."""
+    witness = TrackWitness(stack)
+    outcome = stack.navigate(goal, timeout=timeout, observe=witness.observe)
+    return outcome, contact_cause(sim.world, outcome.collisions[0], witness.snapshots) if outcome.collisions else None
 
 
 def goal_feasible(sim: Simulator, goal, timeout: float) -> bool:
@@ -83,7 +160,7 @@ def _interval(count: int, trials: int) -> list[float] | None:
     return [round(bound, 3) for bound in wilson_interval(count, trials)] if trials else None
 
 
-def _summary(outcomes: list, recoveries: list[int], feasible: list[bool]) -> dict:
+def _summary(outcomes: list, recoveries: list[int], feasible: list[bool], causes: list[str | None]) -> dict:
     successes = [o for o in outcomes if o.succeeded]
     feasible_outcomes = [o for o, ok in zip(outcomes, feasible) if ok]
     feasible_successes = sum(o.succeeded for o in feasible_outcomes)
@@ -100,10 +177,11 @@ def _summary(outcomes: list, recoveries: list[int], feasible: list[bool]) -> dic
         "collision_rate": round(collided / len(outcomes), 4),
         "collision_rate_ci95": _interval(collided, len(outcomes)),
         "trials_hit_while_standing": sum(_hit_while_standing(o) for o in outcomes),
+        "contact_causes": {cause: causes.count(cause) for cause in CONTACT_CAUSES},
         "trials_with_recovery": sum(count > 0 for count in recoveries),
         # trial by trial, for ``compare_nav``: two runs of the same seed have the same trials
-        "outcomes": [{"feasible": bool(ok), "succeeded": o.succeeded, "contact": bool(o.collisions)}
-                     for o, ok in zip(outcomes, feasible)],
+        "outcomes": [{"feasible": bool(ok), "succeeded": o.succeeded, "contact": bool(o.collisions), "cause": cause}
+                     for o, ok, cause in zip(outcomes, feasible, causes)],
         "mean_time_s": round(float(np.mean([o.duration for o in successes])), 2) if successes else None,
         "mean_path_m": round(float(np.mean([o.path_length for o in successes])), 2) if successes else None,
         "failures": dict(Counter(o.reason.split(" (")[0].split(" for ")[0] for o in outcomes if not o.succeeded)),
@@ -112,7 +190,7 @@ def _summary(outcomes: list, recoveries: list[int], feasible: list[bool]) -> dic
 
 def _far_trips(sim: Simulator, stack: NavStack, seed: int, trials: int, timeout: float, bar) -> dict:
     """``trials`` far trips (5-8 m behind an obstacle) in ``sim``'s world."""
-    outcomes, recoveries, feasible = [], [], []
+    outcomes, recoveries, feasible, causes = [], [], [], []
     for trial in range(trials):
         rng = np.random.default_rng(far_trip_seed(seed, sim.world.name, trial))
         while True:
@@ -124,10 +202,12 @@ def _far_trips(sim: Simulator, stack: NavStack, seed: int, trials: int, timeout:
                 continue
         stack.reset_perception()
         feasible.append(goal_feasible(sim, goal, timeout))
-        outcomes.append(stack.navigate(goal, timeout=timeout))
+        outcome, cause = _navigate_trial(sim, stack, goal, timeout)
+        outcomes.append(outcome)
+        causes.append(cause)
         recoveries.append(len(stack.navigator.recovery_log))
         bar.update()
-    return _summary(outcomes, recoveries, feasible)
+    return _summary(outcomes, recoveries, feasible, causes)
 
 
 def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: int = 20, seed: int = 0,
@@ -140,17 +220,19 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
     for name in worlds:
         sim = Simulator(name, SimConfig(command_latency=command_latency), seed=seed)
         stack = NavStack(sim, profile=True)
-        outcomes, recoveries, feasible = [], [], []
+        outcomes, recoveries, feasible, causes = [], [], [], []
         for trial in range(trials):
             start = sim.reset(seed=nav_benchmark_seed(seed, name, trial))
             stack.reset_perception()
             goal = sample_reachable_goal(sim.world, start, sim.rng, min_distance=1.0)
             feasible.append(goal_feasible(sim, goal, timeout))
-            outcomes.append(stack.navigate(goal, timeout=timeout))
+            outcome, cause = _navigate_trial(sim, stack, goal, timeout)
+            outcomes.append(outcome)
+            causes.append(cause)
             recoveries.append(len(stack.navigator.recovery_log))
             bar.update()
         if trials:
-            per_world[name] = _summary(outcomes, recoveries, feasible)
+            per_world[name] = _summary(outcomes, recoveries, feasible, causes)
         if far_trials:
             far[name] = _far_trips(sim, stack, seed, far_trials, far_timeout, bar)
         for key in timings:
