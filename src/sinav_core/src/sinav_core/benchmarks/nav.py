@@ -30,6 +30,7 @@ from __future__ import annotations
 import logging
 import math
 from collections import Counter, deque
+from collections.abc import Iterable
 
 import numpy as np
 from tqdm import tqdm
@@ -65,47 +66,57 @@ CONTACT_LEAD = 1.0
 _TRACK_MATCH = 0.5
 #: [m] a prediction this far from the obstacle's true centre at the contact was wrong
 _PREDICTION_ERROR = 0.2
+#: [s] scan times are multiples of the physics tick: 1.2 - 1.0 is a little less than 0.2
+_TIME_TOLERANCE = 1e-9
 
 
 class TrackWitness:
-    """Keeps, scan by scan, the known tracks of a stack's tracker in the map frame (x, y, vx, vy,
-    moving) for the last ``CONTACT_LEAD`` seconds and a little more, until the first contact:
-    pass :meth:`observe` to ``NavStack.navigate``."""
+    """Keeps, scan by scan until the first contact, the known tracks of a stack's tracker in the
+    map frame (x, y, vx, vy, moving): those of the last ``CONTACT_LEAD`` seconds and the newest
+    one older than that. Pass :meth:`observe` to ``NavStack.navigate``."""
 
     def __init__(self, stack: NavStack) -> None:
         self.stack = stack
-        self.snapshots: deque[tuple[float, np.ndarray]] = deque(maxlen=int(round(CONTACT_LEAD * 10)) + 5)
+        self.snapshots: deque[tuple[float, np.ndarray]] = deque()
         self.touched = False
 
     def observe(self, tick: Tick) -> None:
-        tracker = self.stack.tracker
         if self.touched:
             return
         self.touched = bool(tick.collisions)
+        tracker = self.stack.tracker
         if tick.scan is None or tracker is None:
             return
         ox, oy, oyaw = self.stack.sim.odom_origin       # (the stack's map -> odom: its goals go through it)
         c, s = math.cos(oyaw), math.sin(oyaw)
-        rows = [(ox + c * x - s * y, oy + s * x + c * y, c * vx - s * vy, s * vx + c * vy, float(t.moving))
-                for t in tracker.known for (x, y), (vx, vy) in [(t.position, t.velocity)]]
+        rows = []
+        for track in tracker.known:
+            (x, y), (vx, vy) = track.position, track.velocity
+            rows.append((ox + c * x - s * y, oy + s * x + c * y, c * vx - s * vy, s * vx + c * vy, float(track.moving)))
         self.snapshots.append((tick.time, np.array(rows, dtype=float).reshape(-1, 5)))
+        while len(self.snapshots) > 1 and self.snapshots[1][0] <= tick.time - CONTACT_LEAD + _TIME_TOLERANCE:
+            self.snapshots.popleft()
 
 
-def contact_cause(world: World, contact: CollisionEvent, snapshots) -> str:
+def contact_cause(world: World, contact: CollisionEvent, snapshots: Iterable[tuple[float, np.ndarray]]) -> str:
     """Why ``contact`` came (one of ``CONTACT_CAUSES``, see the module), from ``snapshots``
     ((time, tracks (N, 5) in the map frame: x, y, vx, vy, moving), oldest first, as
-    :class:`TrackWitness` keeps them): the last one at least ``CONTACT_LEAD`` before the contact
-    (the first one, for a contact sooner after the start)."""
+    :class:`TrackWitness` keeps them): the newest one at least ``CONTACT_LEAD`` before the
+    contact, or the oldest for a contact sooner after the start. Without any (no tracker, or a
+    contact before the first scan) a moving obstacle counts as untracked. The obstacle's track is
+    the known one nearest its true centre."""
     obstacle = next((o for o in world.moving if o.name == contact.obstacle), None)
     if obstacle is None:
         return "static"
     snapshots = list(snapshots)
     if not snapshots:
         return "untracked"
-    then, tracks = next((s for s in reversed(snapshots) if s[0] <= contact.time - CONTACT_LEAD), snapshots[0])
-    centre = np.array(obstacle.position(then))
-    distances = np.hypot(*(tracks[:, :2] - centre).T) if len(tracks) else np.array([])
-    if not len(distances) or distances.min() > _TRACK_MATCH:
+    then, tracks = next((s for s in reversed(snapshots) if s[0] <= contact.time - CONTACT_LEAD + _TIME_TOLERANCE),
+                        snapshots[0])
+    if not len(tracks):
+        return "untracked"
+    distances = np.hypot(*(tracks[:, :2] - np.array(obstacle.position(then))).T)
+    if distances.min() > _TRACK_MATCH:
         return "untracked"
     x, y, vx, vy, moving = tracks[int(np.argmin(distances))]
     if not moving:
@@ -115,11 +126,28 @@ def contact_cause(world: World, contact: CollisionEvent, snapshots) -> str:
     return "mispredicted" if error > _PREDICTION_ERROR else "predicted"
 
 
-def _navigate_trial(sim: Simulator, stack: NavStack, goal, timeout: float) -> tuple[NavOutcome, str | None]:
-    """One trial: ``stack`` drives to ``goal``; its outcome and its first contact's cause (None: none)."""
-    witness = TrackWitness(stack)
-    outcome = stack.navigate(goal, timeout=timeout, observe=witness.observe)
-    return outcome, contact_cause(sim.world, outcome.collisions[0], witness.snapshots) if outcome.collisions else None
+class _Trials:
+    """One world's trials (region trials or far trips) as they are run, and their summary."""
+
+    def __init__(self) -> None:
+        self.outcomes: list[NavOutcome] = []
+        self.feasible: list[bool] = []
+        self.causes: list[str | None] = []
+        self.recoveries: list[int] = []
+
+    def run(self, sim: Simulator, stack: NavStack, goal, timeout: float) -> None:
+        """``stack`` drives to ``goal``; keeps the outcome, whether the goal was feasible, the first
+        contact's cause (None: no contact) and how many recovery behaviours ran."""
+        self.feasible.append(goal_feasible(sim, goal, timeout))
+        witness = TrackWitness(stack)
+        outcome = stack.navigate(goal, timeout=timeout, observe=witness.observe)
+        self.outcomes.append(outcome)
+        self.causes.append(contact_cause(sim.world, outcome.collisions[0], witness.snapshots)
+                           if outcome.collisions else None)
+        self.recoveries.append(len(stack.navigator.recovery_log))
+
+    def summary(self) -> dict:
+        return _summary(self.outcomes, self.recoveries, self.feasible, self.causes)
 
 
 def goal_feasible(sim: Simulator, goal, timeout: float) -> bool:
@@ -181,7 +209,7 @@ def _summary(outcomes: list, recoveries: list[int], feasible: list[bool], causes
         "trials_with_recovery": sum(count > 0 for count in recoveries),
         # trial by trial, for ``compare_nav``: two runs of the same seed have the same trials
         "outcomes": [{"feasible": bool(ok), "succeeded": o.succeeded, "contact": bool(o.collisions), "cause": cause}
-                     for o, ok, cause in zip(outcomes, feasible, causes)],
+                     for o, ok, cause in zip(outcomes, feasible, causes, strict=True)],
         "mean_time_s": round(float(np.mean([o.duration for o in successes])), 2) if successes else None,
         "mean_path_m": round(float(np.mean([o.path_length for o in successes])), 2) if successes else None,
         "failures": dict(Counter(o.reason.split(" (")[0].split(" for ")[0] for o in outcomes if not o.succeeded)),
@@ -190,7 +218,7 @@ def _summary(outcomes: list, recoveries: list[int], feasible: list[bool], causes
 
 def _far_trips(sim: Simulator, stack: NavStack, seed: int, trials: int, timeout: float, bar) -> dict:
     """``trials`` far trips (5-8 m behind an obstacle) in ``sim``'s world."""
-    outcomes, recoveries, feasible, causes = [], [], [], []
+    trips = _Trials()
     for trial in range(trials):
         rng = np.random.default_rng(far_trip_seed(seed, sim.world.name, trial))
         while True:
@@ -201,13 +229,9 @@ def _far_trips(sim: Simulator, stack: NavStack, seed: int, trials: int, timeout:
             except SimulatorError:   # a moving obstacle stands on the start: draw another trip
                 continue
         stack.reset_perception()
-        feasible.append(goal_feasible(sim, goal, timeout))
-        outcome, cause = _navigate_trial(sim, stack, goal, timeout)
-        outcomes.append(outcome)
-        causes.append(cause)
-        recoveries.append(len(stack.navigator.recovery_log))
+        trips.run(sim, stack, goal, timeout)
         bar.update()
-    return _summary(outcomes, recoveries, feasible, causes)
+    return trips.summary()
 
 
 def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: int = 20, seed: int = 0,
@@ -220,19 +244,14 @@ def bench_nav(worlds: tuple[str, ...] = STATIC_WORLDS + DYNAMIC_WORLDS, trials: 
     for name in worlds:
         sim = Simulator(name, SimConfig(command_latency=command_latency), seed=seed)
         stack = NavStack(sim, profile=True)
-        outcomes, recoveries, feasible, causes = [], [], [], []
+        region = _Trials()
         for trial in range(trials):
             start = sim.reset(seed=nav_benchmark_seed(seed, name, trial))
             stack.reset_perception()
-            goal = sample_reachable_goal(sim.world, start, sim.rng, min_distance=1.0)
-            feasible.append(goal_feasible(sim, goal, timeout))
-            outcome, cause = _navigate_trial(sim, stack, goal, timeout)
-            outcomes.append(outcome)
-            causes.append(cause)
-            recoveries.append(len(stack.navigator.recovery_log))
+            region.run(sim, stack, sample_reachable_goal(sim.world, start, sim.rng, min_distance=1.0), timeout)
             bar.update()
         if trials:
-            per_world[name] = _summary(outcomes, recoveries, feasible, causes)
+            per_world[name] = region.summary()
         if far_trials:
             far[name] = _far_trips(sim, stack, seed, far_trials, far_timeout, bar)
         for key in timings:
