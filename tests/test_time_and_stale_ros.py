@@ -172,10 +172,27 @@ def drive(client, robot, msg=None) -> None:
                lambda: f"state {client.get_state()} {client.get_goal_status_text()!r}\n{robot.log()}")
 
 
-def aborted_text(client, rospy, timeout_s: float = 30.0) -> str:
+def aborted_text(client, robot, timeout_s: float = 30.0) -> str:
+    """The text move_base aborted the client's goal with: from the client's result, or from the
+    goal's status on /move_base/status. (In one CI run on a loaded machine the client never took
+    the result of a goal that move_base's log shows it aborted at once, the first goal after the
+    client connected; the status topic carries the same state and text.)"""
     from actionlib_msgs.msg import GoalStatus
 
-    assert client.wait_for_result(rospy.Duration(timeout_s))
+    goal_id = client.gh.comm_state_machine.action_goal.goal_id.id
+
+    def server_status():
+        return next((status for array in reversed(robot.statuses) for status in array.status_list
+                     if status.goal_id.id == goal_id and status.status not in (GoalStatus.PENDING, GoalStatus.ACTIVE)),
+                    None)
+
+    done = (GoalStatus.ABORTED, GoalStatus.SUCCEEDED, GoalStatus.PREEMPTED, GoalStatus.RECALLED, GoalStatus.REJECTED,
+            GoalStatus.LOST)
+    wait_until(lambda: client.get_state() in done or server_status() is not None, timeout_s, robot.log)
+    status = server_status()
+    if client.get_state() not in done and status is not None:
+        assert status.status == GoalStatus.ABORTED, (status.status, status.text)
+        return status.text
     assert client.get_state() == GoalStatus.ABORTED, (client.get_state(), client.get_goal_status_text())
     return client.get_goal_status_text()
 
@@ -189,7 +206,7 @@ def aborted_text(client, rospy, timeout_s: float = 30.0) -> str:
 ])
 def test_invalid_goals_are_aborted_with_what_was_sent(rospy_node, nodes, client, sent, expected):
     client.send_goal(sent)
-    text = aborted_text(client, rospy_node)
+    text = aborted_text(client, nodes)
     assert expected in text
     if "not connected" not in expected:
         p, q = sent.target_pose.pose.position, sent.target_pose.pose.orientation
@@ -207,7 +224,7 @@ def test_stale_scans_stop_the_robot_and_abort_the_goal_until_they_come_back(rosp
     drive(client, nodes)
     nodes.scans = False
     started = time.monotonic()
-    text = aborted_text(client, rospy)
+    text = aborted_text(client, nodes)
     aborted_after = time.monotonic() - started
     assert "costmap stale" in text and "~costmap_timeout 1.0 s" in text and "stopped for safety" in text, text
     time.sleep(0.3)
@@ -226,7 +243,7 @@ def test_time_moving_backwards_aborts_the_goal_and_the_nodes_go_on(rospy_node, n
     drive(client, nodes)
     before = nodes.costmaps[-1].header.stamp.to_sec()
     nodes.jump_to(1.0)                         # a second `rosbag play` of a recording that began at 1 s
-    text = aborted_text(client, rospy)
+    text = aborted_text(client, nodes)
     assert "ROS time moved backwards" in text and "goal given up, inputs reset" in text, text
     wait_until(lambda: nodes.costmaps[-1].header.stamp.to_sec() < before, 30, nodes.log)
     costmaps, statuses = len(nodes.costmaps), len(nodes.statuses)
