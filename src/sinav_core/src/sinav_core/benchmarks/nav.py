@@ -38,6 +38,7 @@ from tqdm import tqdm
 from sinav_core.evaluation.metrics import wilson_interval, won_and_lost
 from sinav_core.stack import NavOutcome, NavStack
 from sinav_sim.reachability import sample_far_trip, sample_reachable_goal
+from sinav_sim.se2 import compose
 from sinav_sim.seeding import far_trip_seed, nav_benchmark_seed
 from sinav_sim.robot import SimConfig
 from sinav_sim.simulator import CollisionEvent, Simulator, SimulatorError, Tick
@@ -87,12 +88,13 @@ class TrackWitness:
         tracker = self.stack.tracker
         if tick.scan is None or tracker is None:
             return
-        ox, oy, oyaw = self.stack.sim.odom_origin       # (the stack's map -> odom: its goals go through it)
-        c, s = math.cos(oyaw), math.sin(oyaw)
+        origin = self.stack.sim.odom_origin         # (the stack's map -> odom: its goals go through it)
+        c, s = math.cos(origin[2]), math.sin(origin[2])
         rows = []
         for track in tracker.known:
-            (x, y), (vx, vy) = track.position, track.velocity
-            rows.append((ox + c * x - s * y, oy + s * x + c * y, c * vx - s * vy, s * vx + c * vy, float(track.moving)))
+            x, y, _ = compose(origin, (*track.position, 0.0))
+            vx, vy = track.velocity
+            rows.append((x, y, c * vx - s * vy, s * vx + c * vy, float(track.moving)))
         self.snapshots.append((tick.time, np.array(rows, dtype=float).reshape(-1, 5)))
         while len(self.snapshots) > 1 and self.snapshots[1][0] <= tick.time - CONTACT_LEAD + _TIME_TOLERANCE:
             self.snapshots.popleft()
